@@ -1,0 +1,10 @@
+//! `twin`: a simulation-in-the-loop digital twin of a vision-guided robotic assembly cell.
+//!
+//! The cell follows Lopez-Juarez et al., "Distributed Architecture for Intelligent Robotic
+//! Assembly, Part III: Design of the Invariant Object Recognition System": a camera frame
+//! goes through the CFD&POSE recognition pipeline ([`vision`]), whose descriptor is
+//! classified by a Fuzzy ARTMAP network, and the poses guide the robot. See
+//! `ARCHITECTURE.md` for the stages and how data flows between them.
+
+pub mod shape;
+pub mod cli;
