@@ -8,3 +8,5 @@
 
 pub mod shape;
 pub mod cli;
+pub mod synthetic;
+pub mod vision;

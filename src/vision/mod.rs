@@ -1,0 +1,249 @@
+//! The CFD&POSE recognition pipeline of chapter 6.3, one module per step, each a pure
+//! function over a greyscale frame or over what the step before it returned.
+//!
+//! | step (chapter)                  | module          |
+//! |---------------------------------|-----------------|
+//! | 6.3.2 region of interest (LEDs) | [`zone`]        |
+//! | 6.3.3 histogram, threshold      | [`histogram`]   |
+//! | 6.3.4 search for pieces         | [`search`]      |
+//! | 6.3.5 centroid                  | [`search`] (accumulated while filling, eq. 1) |
+//! | 6.3.6 orientation               | [`orientation`] |
+//! | 6.3.7 boundary object function  | [`bof`]         |
+//! | 6.3.8-9 CFD&POSE vector         | [`descriptor`]  |
+//! | 7.1 classification              | [`classify`]    |
+//!
+//! [`recognize`] composes them. Nothing here does I/O or imports another stage of the cell.
+
+pub mod bof;
+pub mod classify;
+pub mod descriptor;
+pub mod histogram;
+pub mod orientation;
+pub mod search;
+pub mod zone;
+
+pub use classify::{Classification, Classifier, PrototypeClassifier};
+pub use descriptor::CfdPose;
+pub use zone::ZoneFrame;
+
+use crate::shape::Class;
+use image::GrayImage;
+
+/// What the recognizer knows of the cell before it looks: the LED criteria of 6.3.2, the
+/// size below which a blob is noise, and the height that goes into the descriptor.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Calibration {
+    /// An LED pixel is brighter than this grey level (the chapter's GL > 245).
+    pub led_grey_min: u8,
+    /// The LED perimeter range in px, measured as 2 sqrt(pi A) (the chapter's 25-35 px).
+    pub led_perimeter_px: [f64; 2],
+    /// The LED diameter, mm: before the scale is known it turns an LED's size into a scale.
+    pub led_diameter_mm: f64,
+    /// The distance between the two LED centres, mm.
+    pub led_spacing_mm: f64,
+    /// How far the LED spacing may be off, mm.
+    pub led_spacing_tolerance_mm: f64,
+    /// Blobs smaller than this (mm², when the zone frame gives the scale) are noise.
+    pub min_piece_area_mm2: f64,
+    /// Blobs smaller than this (px, when there is no zone frame) are noise.
+    pub min_piece_area_px: u64,
+    /// The parts' height Z that the CFD&POSE vector carries, mm.
+    pub part_height_mm: f64,
+    /// The histogram samples every n-th pixel of every n-th row (1 = every pixel).
+    pub histogram_stride_px: usize,
+}
+
+impl Default for Calibration {
+    /// The chapter's cell: LEDs of 3 mm, 50 +/- 3 mm apart, brighter than 245.
+    fn default() -> Self {
+        Calibration {
+            led_grey_min: 245,
+            led_perimeter_px: [25.0, 35.0],
+            led_diameter_mm: 3.0,
+            led_spacing_mm: 50.0,
+            led_spacing_tolerance_mm: 3.0,
+            min_piece_area_mm2: 100.0,
+            min_piece_area_px: 300,
+            part_height_mm: 0.0,
+            histogram_stride_px: 2,
+        }
+    }
+}
+
+/// One recognised part.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Piece {
+    /// The class the classifier chose.
+    pub class: Class,
+    /// The classifier's confidence in [0, 1].
+    pub confidence: f64,
+    /// Area centroid, px (eq. 1, at pixel centres).
+    pub centroid_px: [f64; 2],
+    /// Area centroid in the zone frame, mm; `None` without a zone frame.
+    pub centroid_mm: Option<[f64; 2]>,
+    /// Orientation reduced on the class's symmetry, degrees from zone +X towards +Y
+    /// (image +x without a zone frame); `None` for circles.
+    pub orientation_deg: Option<f64>,
+    /// The chapter's own estimate (6.3.6, eqs. 2-3): the direction of the longest chord
+    /// through the centroid, in the same frame, degrees in [0, 180).
+    pub chord_deg: f64,
+    /// Bounding box `[x0, y0, x1, y1)`, px (pixel edges: x1, y1 exclusive).
+    pub bbox_px: [u32; 4],
+    /// Number of pixels of the binarised part.
+    pub area_px: u64,
+    /// The CFD&POSE vector.
+    pub descriptor: CfdPose,
+}
+
+/// Why a blob was left out.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RejectReason {
+    /// The blob touches the frame border, so the part may be cut.
+    TouchesBorder,
+    /// The blob is too small to be a part.
+    Noise,
+}
+
+impl RejectReason {
+    /// The name the JSON output uses.
+    pub fn name(self) -> &'static str {
+        match self {
+            RejectReason::TouchesBorder => "touches_border",
+            RejectReason::Noise => "noise",
+        }
+    }
+}
+
+/// A blob that is not reported as a piece.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Rejected {
+    /// Why it was left out.
+    pub reason: RejectReason,
+    /// Bounding box `[x0, y0, x1, y1)`, px.
+    pub bbox_px: [u32; 4],
+    /// Number of pixels.
+    pub area_px: u64,
+}
+
+/// Everything the pipeline found in one frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Recognition {
+    /// Frame width, px.
+    pub width_px: u32,
+    /// Frame height, px.
+    pub height_px: u32,
+    /// The zone frame from the two LEDs, when exactly one pair meets the criteria.
+    pub zone: Option<ZoneFrame>,
+    /// How the LED search ended (for diagnostics when `zone` is `None`).
+    pub led_search: zone::LedSearch,
+    /// The binarisation threshold, `None` when the histogram has no two peaks.
+    pub threshold: Option<histogram::Threshold>,
+    /// The recognised parts, in scan order.
+    pub pieces: Vec<Piece>,
+    /// Blobs left out, in scan order.
+    pub rejected: Vec<Rejected>,
+}
+
+/// Recognises the parts in a frame with the prototype classifier of the Primitive
+/// Knowledge Base.
+pub fn recognize(frame: &GrayImage, calibration: &Calibration) -> Recognition {
+    recognize_with(frame, calibration, PrototypeClassifier::shared())
+}
+
+/// Recognises the parts in a frame, classifying each descriptor with `classifier`.
+pub fn recognize_with(
+    frame: &GrayImage,
+    calibration: &Calibration,
+    classifier: &dyn Classifier,
+) -> Recognition {
+    let leds = zone::find_leds(frame, calibration);
+    let led_search = zone::pair_leds(&leds, calibration);
+    let zone = led_search.frame();
+    let hist = histogram::Histogram::of(frame, calibration.histogram_stride_px);
+    let threshold = histogram::two_peak_threshold(&hist);
+    let mut pieces = Vec::new();
+    let mut rejected = Vec::new();
+    let Some(threshold) = threshold else {
+        return Recognition {
+            width_px: frame.width(),
+            height_px: frame.height(),
+            zone,
+            led_search,
+            threshold,
+            pieces,
+            rejected,
+        };
+    };
+    let min_area_px = match &zone {
+        Some(z) => (calibration.min_piece_area_mm2 * z.scale_px_per_mm.powi(2)).ceil() as u64,
+        None => calibration.min_piece_area_px,
+    };
+    for blob in search::find_blobs(frame, threshold.level) {
+        if leds.iter().any(|led| led.is_blob(&blob)) {
+            continue;
+        }
+        let reason = if blob.touches_border(frame.width(), frame.height()) {
+            Some(RejectReason::TouchesBorder)
+        } else if blob.area_px < min_area_px {
+            Some(RejectReason::Noise)
+        } else {
+            None
+        };
+        if let Some(reason) = reason {
+            rejected.push(Rejected {
+                reason,
+                bbox_px: blob.bbox_px,
+                area_px: blob.area_px,
+            });
+            continue;
+        }
+        pieces.push(describe(&blob, zone.as_ref(), calibration, classifier));
+    }
+    Recognition {
+        width_px: frame.width(),
+        height_px: frame.height(),
+        zone,
+        led_search,
+        threshold: Some(threshold),
+        pieces,
+        rejected,
+    }
+}
+
+/// Steps 6.3.5-7.1 for one blob: centroid, orientation, BOF, descriptor, class.
+fn describe(
+    blob: &search::Blob,
+    zone: Option<&ZoneFrame>,
+    calibration: &Calibration,
+    classifier: &dyn Classifier,
+) -> Piece {
+    let centroid_px = blob.centroid_px();
+    let profile = bof::RadialProfile::of(&blob.boundary, centroid_px, 0.0, orientation::SAMPLES);
+    let start_rad = orientation::canonical_direction_rad(&profile);
+    let bof = bof::boundary_object_function(&blob.boundary, centroid_px, start_rad);
+    let image_to_zone_deg = zone.map_or(0.0, |z| z.x_axis_deg());
+    let centroid_mm = zone.map(|z| z.to_zone_mm(centroid_px));
+    let canonical_deg = start_rad.to_degrees() - image_to_zone_deg;
+    let chord_deg = (orientation::longest_chord_deg(&profile) - image_to_zone_deg).rem_euclid(180.0);
+    let unclassified = CfdPose::new(bof, centroid_mm, 0.0, calibration.part_height_mm, None);
+    let Classification { class, confidence } = classifier.classify(&unclassified);
+    let orientation_deg = orientation::class_orientation_deg(class, canonical_deg);
+    let descriptor = CfdPose::new(
+        unclassified.bof,
+        centroid_mm,
+        orientation_deg.unwrap_or(0.0),
+        calibration.part_height_mm,
+        Some(class),
+    );
+    Piece {
+        class,
+        confidence,
+        centroid_px,
+        centroid_mm,
+        orientation_deg,
+        chord_deg,
+        bbox_px: blob.bbox_px,
+        area_px: blob.area_px,
+        descriptor,
+    }
+}

@@ -1,0 +1,105 @@
+//! Step 6.3.6: the orientation of a piece.
+//!
+//! The chapter's method is the longest straight line through the centroid (eqs. 2-3):
+//! [`longest_chord_deg`] finds it on the radial profile, as the direction whose two
+//! opposite distances add up most. For a square that is a diagonal, read to about a degree
+//! from pixel corners, which is not enough for the spec. So the orientation that the
+//! pipeline reports is refined ([`canonical_direction_rad`]): the phase of the profile's
+//! fourth harmonic gives the corner directions of a square to a fraction of a degree from
+//! the whole boundary, and of those four the one nearest the centroid is the radiused
+//! square's rounded corner (its BOF is not symmetric, so it fixes the angle over 360
+//! degrees). This runs before classification and needs no class: a square's four corners
+//! are alike, and a circle has none, which is why their reported orientation is reduced
+//! (mod 90) or dropped.
+
+use super::bof::RadialProfile;
+use crate::shape::Class;
+use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
+
+/// Samples of the radial profile used for orientation (one per degree).
+pub const SAMPLES: usize = 360;
+
+/// The direction of the longest chord through the centroid, degrees in [0, 180), image
+/// frame (the chapter's eqs. 2-3).
+pub fn longest_chord_deg(profile: &RadialProfile) -> f64 {
+    let n = profile.radius_px.len();
+    let half = n / 2;
+    let best = (0..half.max(1))
+        .max_by(|&a, &b| {
+            let la = profile.radius_px[a] + profile.radius_px[(a + half) % n];
+            let lb = profile.radius_px[b] + profile.radius_px[(b + half) % n];
+            la.total_cmp(&lb)
+        })
+        .unwrap_or(0);
+    let angle = profile.start_rad + best as f64 * std::f64::consts::TAU / n as f64;
+    angle.to_degrees().rem_euclid(180.0)
+}
+
+/// The refined corner direction, radians in the image frame: the maximum of the fourth
+/// harmonic of the profile, turned by a multiple of 90 degrees to the corner nearest the
+/// centroid.
+pub fn canonical_direction_rad(profile: &RadialProfile) -> f64 {
+    let n = profile.radius_px.len() as f64;
+    let (mut s4, mut c4) = (0.0, 0.0);
+    for (k, &r) in profile.radius_px.iter().enumerate() {
+        let phi = profile.start_rad + k as f64 * std::f64::consts::TAU / n;
+        let (s, c) = (4.0 * phi).sin_cos();
+        s4 += r * s;
+        c4 += r * c;
+    }
+    let corner = s4.atan2(c4) / 4.0;
+    let nearest = (0..4)
+        .map(|k| corner + k as f64 * FRAC_PI_2)
+        .min_by(|&a, &b| profile.at(a).total_cmp(&profile.at(b)))
+        .unwrap_or(corner);
+    nearest.rem_euclid(2.0 * PI)
+}
+
+/// The spec's orientation of a piece of `class` whose canonical corner points at
+/// `corner_deg` (zone frame): edges at the corner direction less 45 degrees, reduced on
+/// the class's symmetry; `None` for circles.
+pub fn class_orientation_deg(class: Class, corner_deg: f64) -> Option<f64> {
+    class.reduce_orientation_deg(corner_deg - FRAC_PI_4.to_degrees())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn profile_of(f: impl Fn(f64) -> f64) -> RadialProfile {
+        let radius_px = (0..SAMPLES)
+            .map(|k| f(k as f64 * std::f64::consts::TAU / SAMPLES as f64))
+            .collect();
+        RadialProfile {
+            start_rad: 0.0,
+            radius_px,
+        }
+    }
+
+    #[test]
+    fn an_exact_square_profile_gives_its_corner() {
+        let square = crate::shape::Shape::new(Class::Square, 25.0);
+        let tilt = 0.3;
+        let p = profile_of(|a| square.radius_at_mm(a - tilt));
+        let c = canonical_direction_rad(&p);
+        let err = ((c - tilt - FRAC_PI_4).rem_euclid(FRAC_PI_2) + FRAC_PI_4).rem_euclid(FRAC_PI_2)
+            - FRAC_PI_4;
+        assert!(err.abs() < 1e-3, "{c} {err}");
+        let chord = longest_chord_deg(&p);
+        let diag = (tilt + FRAC_PI_4).to_degrees().rem_euclid(90.0);
+        assert!((chord.rem_euclid(90.0) - diag).abs() < 1.0, "{chord} {diag}");
+    }
+
+    #[test]
+    fn the_rounded_corner_fixes_the_radiused_square_over_360() {
+        let rs = crate::shape::Shape::new(Class::RadiusedSquare, 25.0);
+        for tilt_deg in [0.0f64, 100.0, 200.0, 300.0] {
+            let tilt = tilt_deg.to_radians();
+            let p = profile_of(|a| rs.radius_at_mm(a - tilt));
+            let c = canonical_direction_rad(&p).to_degrees();
+            let phi = class_orientation_deg(Class::RadiusedSquare, c).unwrap();
+            let err = Class::RadiusedSquare.orientation_error_deg(phi, tilt_deg).unwrap();
+            assert!(err.abs() < 0.1, "tilt {tilt_deg}: phi {phi}");
+        }
+    }
+}

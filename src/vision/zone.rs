@@ -1,0 +1,246 @@
+//! Step 6.3.2: the region of interest from the two calibration LEDs, which define the zone
+//! frame and the millimetre scale (`../shared/spec/frames-and-poses.md`).
+//!
+//! An LED is a blob brighter than GL 245 whose perimeter, measured as 2 sqrt(pi A), lies
+//! in 25-35 px. Its area is measured with sub-pixel coverage from the grey levels around
+//! the saturated core, so that the LED's equivalent diameter can stand for its 3 mm before
+//! the scale is known; a pair passes when its centres are 50 +/- 3 mm apart by that
+//! measure. A specular highlight on a part may pass the first two criteria; the spacing
+//! rule is what rejects it.
+
+use super::Calibration;
+use super::search::Blob;
+use image::GrayImage;
+use std::f64::consts::PI;
+
+/// The zone frame: origin at LED A, +X towards LED B, +Y = +X turned +90 degrees in the
+/// image, and the scale from the LED spacing.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ZoneFrame {
+    /// Centre of LED A (the smaller image x), px.
+    pub led_a_px: [f64; 2],
+    /// Centre of LED B, px.
+    pub led_b_px: [f64; 2],
+    /// Scale on the LED plane, px/mm: |B - A| / spacing.
+    pub scale_px_per_mm: f64,
+}
+
+impl ZoneFrame {
+    /// The frame that two LED centres define (A is the one with the smaller x).
+    pub fn from_leds(p: [f64; 2], q: [f64; 2], spacing_mm: f64) -> Self {
+        let (a, b) = if p[0] <= q[0] { (p, q) } else { (q, p) };
+        let d = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
+        ZoneFrame {
+            led_a_px: a,
+            led_b_px: b,
+            scale_px_per_mm: d / spacing_mm,
+        }
+    }
+
+    fn unit_x(&self) -> [f64; 2] {
+        let d = [self.led_b_px[0] - self.led_a_px[0], self.led_b_px[1] - self.led_a_px[1]];
+        let n = (d[0] * d[0] + d[1] * d[1]).sqrt();
+        [d[0] / n, d[1] / n]
+    }
+
+    /// The direction of zone +X in the image, degrees from image +x towards image +y.
+    pub fn x_axis_deg(&self) -> f64 {
+        let u = self.unit_x();
+        u[1].atan2(u[0]).to_degrees()
+    }
+
+    /// Maps an image point (px) to the zone frame (mm).
+    pub fn to_zone_mm(&self, p_px: [f64; 2]) -> [f64; 2] {
+        let u = self.unit_x();
+        let d = [p_px[0] - self.led_a_px[0], p_px[1] - self.led_a_px[1]];
+        let s = self.scale_px_per_mm;
+        // +Y is (-u.y, u.x).
+        [(d[0] * u[0] + d[1] * u[1]) / s, (-d[0] * u[1] + d[1] * u[0]) / s]
+    }
+
+    /// Maps a zone-frame point (mm) to the image (px).
+    pub fn to_image_px(&self, p_mm: [f64; 2]) -> [f64; 2] {
+        let u = self.unit_x();
+        let s = self.scale_px_per_mm;
+        [
+            self.led_a_px[0] + s * (p_mm[0] * u[0] - p_mm[1] * u[1]),
+            self.led_a_px[1] + s * (p_mm[0] * u[1] + p_mm[1] * u[0]),
+        ]
+    }
+}
+
+/// A bright blob that meets the LED's grey-level and perimeter criteria.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Led {
+    /// Coverage-weighted centre, px.
+    pub centre_px: [f64; 2],
+    /// Area with sub-pixel coverage, px².
+    pub area_px: f64,
+    /// Perimeter of the disc of equal area, 2 sqrt(pi A), px.
+    pub perimeter_px: f64,
+    /// Bounding box of the saturated core, `[x0, y0, x1, y1)`, px.
+    pub core_bbox_px: [u32; 4],
+}
+
+impl Led {
+    /// The diameter of the disc of equal area, px.
+    pub fn equivalent_diameter_px(&self) -> f64 {
+        2.0 * (self.area_px / PI).sqrt()
+    }
+
+    /// Whether a blob of the piece search is this LED rather than a part.
+    pub fn is_blob(&self, blob: &Blob) -> bool {
+        let [x0, y0, x1, y1] = blob.bbox_px;
+        let [cx, cy] = self.centre_px;
+        (blob.area_px as f64) < 2.0 * self.area_px
+            && cx >= x0 as f64
+            && cx <= x1 as f64
+            && cy >= y0 as f64
+            && cy <= y1 as f64
+    }
+}
+
+/// How the LED pairing ended.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LedSearch {
+    /// Exactly one pair met the spacing rule.
+    Found(ZoneFrame),
+    /// No pair met it; `candidates` blobs met the grey-level and perimeter criteria.
+    NoPair {
+        /// How many LED-like blobs there were.
+        candidates: usize,
+    },
+    /// More than one pair met it, so the zone frame is ambiguous.
+    Ambiguous {
+        /// How many pairs met the spacing rule.
+        pairs: usize,
+    },
+}
+
+impl LedSearch {
+    /// The zone frame, when the search found exactly one pair.
+    pub fn frame(&self) -> Option<ZoneFrame> {
+        match self {
+            LedSearch::Found(z) => Some(*z),
+            _ => None,
+        }
+    }
+}
+
+/// Finds the blobs brighter than `led_grey_min` whose perimeter lies in the LED range.
+pub fn find_leds(frame: &GrayImage, calibration: &Calibration) -> Vec<Led> {
+    let gl = calibration.led_grey_min;
+    let [pmin, pmax] = calibration.led_perimeter_px;
+    // A core bigger than the largest LED disc cannot be an LED: skip its refinement.
+    let max_core_px = (pmax * pmax / (4.0 * PI)).ceil() as u64;
+    super::search::find_blobs(frame, gl)
+        .into_iter()
+        .filter(|b| b.area_px <= max_core_px)
+        .filter_map(|b| refine_led(frame, &b))
+        .filter(|led| led.perimeter_px >= pmin && led.perimeter_px <= pmax)
+        .collect()
+}
+
+/// How far (grey levels) an LED must stand above its surround.
+const MIN_LED_CONTRAST: f64 = 64.0;
+
+/// The least share of its bounding box that an LED's saturated core fills.
+const MIN_CORE_FILL: f64 = 0.55;
+
+/// Measures an LED-like core with sub-pixel coverage: c = (I - bg) / (255 - bg) over the
+/// core's box grown by 2 px, bg the median of that box's outer ring.
+fn refine_led(frame: &GrayImage, core: &Blob) -> Option<Led> {
+    const GROW: u32 = 2;
+    let (w, h) = frame.dimensions();
+    let [cx0, cy0, cx1, cy1] = core.bbox_px;
+    let x0 = cx0.saturating_sub(GROW + 1);
+    let y0 = cy0.saturating_sub(GROW + 1);
+    let x1 = (cx1 + GROW + 1).min(w);
+    let y1 = (cy1 + GROW + 1).min(h);
+    let mut ring = Vec::new();
+    for y in y0..y1 {
+        for x in x0..x1 {
+            if x == x0 || y == y0 || x + 1 == x1 || y + 1 == y1 {
+                ring.push(frame.get_pixel(x, y).0[0]);
+            }
+        }
+    }
+    ring.sort_unstable();
+    let bg = *ring.get(ring.len() / 2)? as f64;
+    let upper = *ring.get(ring.len() * 3 / 4)? as f64;
+    let span = 255.0 - bg;
+    // An LED is a bright disc on a darker surround all round; a cluster of saturated
+    // pixels on a bright part, or at its edge, has bright pixels around it.
+    if 255.0 - upper < MIN_LED_CONTRAST {
+        return None;
+    }
+    // The saturated core of a disc fills about pi/4 of its box; noise clusters do not.
+    let box_px = ((cx1 - cx0) * (cy1 - cy0)) as f64;
+    if (core.area_px as f64) < MIN_CORE_FILL * box_px {
+        return None;
+    }
+    let (mut area, mut sx, mut sy, mut sw) = (0.0, 0.0, 0.0, 0.0);
+    for y in (y0 + 1)..(y1 - 1) {
+        for x in (x0 + 1)..(x1 - 1) {
+            // Unclamped below, so that background noise averages out of the area.
+            let c = ((frame.get_pixel(x, y).0[0] as f64 - bg) / span).min(1.0);
+            area += c;
+            let wgt = c.max(0.0);
+            sx += wgt * (x as f64 + 0.5);
+            sy += wgt * (y as f64 + 0.5);
+            sw += wgt;
+        }
+    }
+    if area <= 0.0 || sw <= 0.0 {
+        return None;
+    }
+    Some(Led {
+        centre_px: [sx / sw, sy / sw],
+        area_px: area,
+        perimeter_px: 2.0 * (PI * area).sqrt(),
+        core_bbox_px: core.bbox_px,
+    })
+}
+
+/// Pairs the LED candidates by the spacing rule and builds the zone frame.
+pub fn pair_leds(leds: &[Led], calibration: &Calibration) -> LedSearch {
+    let mut passing = Vec::new();
+    for (i, a) in leds.iter().enumerate() {
+        for b in &leds[i + 1..] {
+            let d_px = ((a.centre_px[0] - b.centre_px[0]).powi(2)
+                + (a.centre_px[1] - b.centre_px[1]).powi(2))
+            .sqrt();
+            // Before the scale is known, the LEDs' own size stands for their diameter.
+            let est_scale = 0.5 * (a.equivalent_diameter_px() + b.equivalent_diameter_px())
+                / calibration.led_diameter_mm;
+            let d_mm = d_px / est_scale;
+            if (d_mm - calibration.led_spacing_mm).abs() <= calibration.led_spacing_tolerance_mm {
+                passing.push((a.centre_px, b.centre_px));
+            }
+        }
+    }
+    match passing.as_slice() {
+        [] => LedSearch::NoPair {
+            candidates: leds.len(),
+        },
+        [(a, b)] => LedSearch::Found(ZoneFrame::from_leds(*a, *b, calibration.led_spacing_mm)),
+        many => LedSearch::Ambiguous { pairs: many.len() },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn zone_maps_are_inverse_and_follow_the_spec_axes() {
+        let z = ZoneFrame::from_leds([260.0, 40.0], [100.0, 40.0], 50.0);
+        assert_eq!(z.led_a_px, [100.0, 40.0]);
+        assert!((z.scale_px_per_mm - 3.2).abs() < 1e-12);
+        // LEDs along image-right: +Y is image-down.
+        let p = z.to_zone_mm([100.0, 72.0]);
+        assert!(p[0].abs() < 1e-12 && (p[1] - 10.0).abs() < 1e-12);
+        let q = z.to_image_px(z.to_zone_mm([321.0, 123.0]));
+        assert!((q[0] - 321.0).abs() < 1e-9 && (q[1] - 123.0).abs() < 1e-9);
+    }
+}

@@ -1,0 +1,62 @@
+//! The harness that every integration test shares: drawn frames with known truth, the
+//! `twin` binary, and scratch files.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use twin::shape::{Class, Shape};
+use twin::synthetic::{FrameSpec, PartSpec};
+
+/// The conditions of one frame of the vision matrix: light gain, scale, LED line angle.
+#[derive(Clone, Copy, Debug)]
+pub struct Conditions {
+    pub gain: f64,
+    pub scale_px_per_mm: f64,
+    pub led_line_deg: f64,
+    pub seed: u64,
+}
+
+/// A frame with three parts (one per class) at `size_mm`, rotated by `rotation_deg`
+/// plus a per-class offset, under `c`: gradient, noise sigma 4 and shadows included.
+pub fn three_part_frame(size_mm: f64, rotation_deg: f64, c: Conditions) -> FrameSpec {
+    let jitter = |k: u64| ((c.seed.wrapping_mul(2654435761).wrapping_add(k * 97)) % 1000) as f64 / 1000.0;
+    let positions = [[35.0, 40.0], [92.0, 42.0], [62.0, 86.0]];
+    let parts = Class::ALL
+        .iter()
+        .zip(positions)
+        .enumerate()
+        .map(|(k, (&class, p))| PartSpec {
+            shape: Shape::new(class, size_mm),
+            centroid_mm: [p[0] + 4.0 * jitter(k as u64) - 2.0, p[1] + 4.0 * jitter(k as u64 + 7) - 2.0],
+            orientation_deg: rotation_deg + 37.0 * k as f64,
+        })
+        .collect();
+    FrameSpec {
+        scale_px_per_mm: c.scale_px_per_mm,
+        led_line_deg: c.led_line_deg,
+        light_gain: c.gain,
+        gradient: [0.3, -0.2],
+        noise_sigma: 4.0,
+        parts,
+        seed: c.seed,
+        ..FrameSpec::default()
+    }
+}
+
+/// The `twin` binary built for these tests.
+pub fn twin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_twin"))
+}
+
+/// Runs `twin` with `args` and returns its output.
+pub fn run(args: &[&str]) -> Output {
+    twin().args(args).output().expect("the twin binary runs")
+}
+
+/// A fresh scratch directory for one test.
+pub fn scratch(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("scratch dir");
+    dir
+}
