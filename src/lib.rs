@@ -10,3 +10,6 @@ pub mod shape;
 pub mod cli;
 pub mod synthetic;
 pub mod vision;
+pub mod frame;
+pub mod output;
+pub mod report;

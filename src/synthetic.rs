@@ -438,3 +438,69 @@ mod tests {
         assert_ne!(draw(&spec).0, draw(&other).0);
     }
 }
+
+/// The example frames of `assets/` (name without extension, spec): the README's and
+/// `make run`'s frames, checked against the committed files by the test suite.
+pub fn examples() -> Vec<(&'static str, FrameSpec)> {
+    let part = |class, size_mm, centroid_mm, orientation_deg| PartSpec {
+        shape: Shape::new(class, size_mm),
+        centroid_mm,
+        orientation_deg,
+    };
+    vec![
+        (
+            "zone1_nominal",
+            FrameSpec {
+                gradient: [0.2, -0.1],
+                noise_sigma: 4.0,
+                parts: vec![
+                    part(Class::Square, 25.0, [40.0, 45.0], 12.0),
+                    part(Class::RadiusedSquare, 25.0, [100.0, 50.0], 215.0),
+                    part(Class::Circle, 25.0, [70.0, 100.0], 0.0),
+                ],
+                seed: 1,
+                ..FrameSpec::default()
+            },
+        ),
+        (
+            "zone1_dim_turned",
+            FrameSpec {
+                scale_px_per_mm: 3.0,
+                led_line_deg: 7.0,
+                light_gain: 0.4,
+                gradient: [0.3, 0.2],
+                noise_sigma: 4.0,
+                parts: vec![
+                    part(Class::Circle, 20.0, [30.0, 40.0], 0.0),
+                    part(Class::RadiusedSquare, 30.0, [95.0, 45.0], 301.0),
+                    part(Class::Square, 20.0, [60.0, 95.0], 71.0),
+                ],
+                seed: 2,
+                ..FrameSpec::default()
+            },
+        ),
+        (
+            "zone1_bright_cut",
+            FrameSpec {
+                scale_px_per_mm: 3.4,
+                led_line_deg: -4.0,
+                light_gain: 1.4,
+                gradient: [-0.2, 0.1],
+                noise_sigma: 4.0,
+                parts: vec![
+                    part(Class::Square, 30.0, [45.0, 50.0], 33.0),
+                    part(Class::RadiusedSquare, 20.0, [110.0, 45.0], 128.0),
+                    // Cut by the right border: the recognizer leaves it out.
+                    part(Class::Circle, 25.0, [170.0, 90.0], 0.0),
+                ],
+                // A specular highlight on the square, as bright as an LED.
+                spots: vec![Spot {
+                    centre_mm: [48.0, 47.0],
+                    diameter_mm: 3.0,
+                }],
+                seed: 3,
+                ..FrameSpec::default()
+            },
+        ),
+    ]
+}

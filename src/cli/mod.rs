@@ -1,14 +1,47 @@
-//! The command line: argument parsing and the I/O at the edge of the library.
+//! The command line: argument parsing, file I/O and printing, over the library.
 
-use clap::Parser;
+mod recognize;
 
-/// `twin`: a digital twin of a vision-guided robotic assembly cell.
+use clap::{Parser, Subcommand};
+
+/// twin: a digital twin of a vision-guided robotic assembly cell.
+///
+/// Recognises aluminium pegs (circle, square, radiused square) in 640x480 greyscale
+/// frames with the CFD&POSE method of Lopez-Juarez et al., and reports their poses in
+/// the zone frame defined by two calibration LEDs.
 #[derive(Parser, Debug)]
-#[command(name = "twin", version, about)]
-struct Cli {}
+#[command(name = "twin", version, about, long_about, propagate_version = true)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Recognise the parts in camera frames (PNG or PGM) and print their poses.
+    ///
+    /// Prints a table per frame, or with --json one JSON object per frame and line, as
+    /// ../shared/spec/frames-and-poses.md defines it. A frame that cannot be read is
+    /// reported on stderr and gives exit code 2; the other frames are still recognised.
+    Recognize(recognize::Args),
+}
+
+/// Exit code of a run where an input could not be read.
+pub const EXIT_BAD_INPUT: i32 = 2;
 
 /// Runs the command line and returns the process exit code.
 pub fn main() -> i32 {
-    let _cli = Cli::parse();
-    0
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Recognize(args) => recognize::run(&args),
+    };
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("twin: {e:#}");
+            1
+        }
+    }
 }

@@ -1,0 +1,137 @@
+//! `twin recognize`: frames in, poses out.
+
+use crate::frame;
+use crate::report::FrameReport;
+use crate::vision::{self, Calibration, Recognition};
+use std::io::Write;
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Arguments of `twin recognize`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Frames to recognise (PNG or PGM; greyscale 8/16 bit, RGB or RGBA).
+    #[arg(required = true, value_name = "FRAME")]
+    pub frames: Vec<PathBuf>,
+    /// Print one JSON object per frame and line (the spec's schema) instead of a table.
+    #[arg(long)]
+    pub json: bool,
+    /// The parts' height Z (mm) that goes into the CFD&POSE vector.
+    #[arg(long, value_name = "MM", default_value_t = 0.0)]
+    pub height_mm: f64,
+}
+
+/// Recognises every frame; returns exit code 2 if any could not be read.
+pub fn run(args: &Args) -> anyhow::Result<i32> {
+    let calibration = Calibration {
+        part_height_mm: args.height_mm,
+        ..Calibration::default()
+    };
+    let classifier = vision::PrototypeClassifier::shared();
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    let mut code = 0;
+    for path in &args.frames {
+        let img = match frame::load(path) {
+            Ok(img) => img,
+            Err(e) => {
+                eprintln!("twin: {}: {e}", path.display());
+                code = super::EXIT_BAD_INPUT;
+                continue;
+            }
+        };
+        let started = Instant::now();
+        let rec = vision::recognize_with(&img, &calibration, classifier);
+        let total_us = started.elapsed().as_micros() as u64;
+        warn_about_zone(path, &rec);
+        if args.json {
+            let report = FrameReport::of_recognition(&rec, total_us);
+            writeln!(out, "{}", serde_json::to_string(&report)?)?;
+        } else {
+            write_table(&mut out, path, &rec, total_us)?;
+        }
+    }
+    out.flush()?;
+    Ok(code)
+}
+
+fn warn_about_zone(path: &std::path::Path, rec: &Recognition) {
+    use vision::zone::LedSearch;
+    match rec.led_search {
+        LedSearch::Found(_) => {}
+        LedSearch::NoPair { candidates } => eprintln!(
+            "twin: warning: {}: no two LEDs 50 +/- 3 mm apart ({candidates} LED-like blobs); \
+             poses are in pixels only",
+            path.display()
+        ),
+        LedSearch::Ambiguous { pairs } => eprintln!(
+            "twin: warning: {}: {pairs} LED pairs meet the criteria, so the zone frame is \
+             ambiguous; poses are in pixels only",
+            path.display()
+        ),
+    }
+}
+
+fn write_table(
+    out: &mut impl Write,
+    path: &std::path::Path,
+    rec: &Recognition,
+    total_us: u64,
+) -> std::io::Result<()> {
+    writeln!(out, "{}  ({}x{} px, {} µs)", path.display(), rec.width_px, rec.height_px, total_us)?;
+    match rec.zone {
+        Some(z) => writeln!(
+            out,
+            "  zone frame: LED A ({:.2}, {:.2}) px, LED B ({:.2}, {:.2}) px, {:.4} px/mm",
+            z.led_a_px[0], z.led_a_px[1], z.led_b_px[0], z.led_b_px[1], z.scale_px_per_mm
+        )?,
+        None => writeln!(out, "  zone frame: none (no unique LED pair)")?,
+    }
+    match rec.threshold {
+        Some(t) => writeln!(
+            out,
+            "  threshold: {} (background peak {}, pieces peak {})",
+            t.level, t.background, t.foreground
+        )?,
+        None => writeln!(out, "  threshold: none (the histogram has one mode)")?,
+    }
+    if rec.pieces.is_empty() {
+        writeln!(out, "  no pieces")?;
+    } else {
+        writeln!(
+            out,
+            "  {:>2}  {:<16} {:>5}  {:>8} {:>8}  {:>7}  {:>8} {:>8}  {:>7}",
+            "#", "class", "conf", "x_mm", "y_mm", "phi_deg", "x_px", "y_px", "area_px"
+        )?;
+        for (i, p) in rec.pieces.iter().enumerate() {
+            let mm = |k: usize| p.centroid_mm.map_or("-".to_string(), |c| format!("{:.2}", c[k]));
+            let phi = p.orientation_deg.map_or("-".to_string(), |a| format!("{a:.2}"));
+            writeln!(
+                out,
+                "  {:>2}  {:<16} {:>5.2}  {:>8} {:>8}  {:>7}  {:>8.2} {:>8.2}  {:>7}",
+                i + 1,
+                p.class.name(),
+                p.confidence,
+                mm(0),
+                mm(1),
+                phi,
+                p.centroid_px[0],
+                p.centroid_px[1],
+                p.area_px
+            )?;
+        }
+    }
+    for r in &rec.rejected {
+        writeln!(
+            out,
+            "  rejected: {} at [{}, {}, {}, {}) px, {} px",
+            r.reason.name(),
+            r.bbox_px[0],
+            r.bbox_px[1],
+            r.bbox_px[2],
+            r.bbox_px[3],
+            r.area_px
+        )?;
+    }
+    Ok(())
+}

@@ -1,0 +1,169 @@
+//! The JSON of `../shared/spec/frames-and-poses.md`: what `twin recognize --json` prints,
+//! and the ground truth of drawn (and later rendered) frames in the same schema.
+
+use crate::synthetic::FrameTruth;
+use crate::vision::classify::prototype_bof;
+use crate::vision::{CfdPose, Recognition};
+use serde::{Deserialize, Serialize};
+
+/// One frame's report, field for field the spec's object.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FrameReport {
+    /// Frame size.
+    pub image: ImageSize,
+    /// LED A and LED B centres, px; `null` without a zone frame.
+    pub leds_px: Option<[[f64; 2]; 2]>,
+    /// Scale on the LED plane, px/mm; `null` without a zone frame.
+    pub scale_px_per_mm: Option<f64>,
+    /// The recognised parts in scan order.
+    pub pieces: Vec<PieceReport>,
+    /// Blobs left out, with the reason.
+    pub rejected: Vec<RejectedReport>,
+    /// Time the recognition took; `null` in ground-truth files.
+    pub timing_us: Option<Timing>,
+}
+
+/// Frame width and height, px.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ImageSize {
+    /// Width, px.
+    pub width: u32,
+    /// Height, px.
+    pub height: u32,
+}
+
+/// One part of the report.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PieceReport {
+    /// `circle`, `square` or `radiused_square`.
+    pub class: String,
+    /// The classifier's confidence (1 in ground truth).
+    pub confidence: f64,
+    /// Area centroid, px.
+    pub centroid_px: [f64; 2],
+    /// Area centroid in the zone frame, mm; `null` without a zone frame.
+    pub centroid_mm: Option<[f64; 2]>,
+    /// Orientation on the class's symmetry, degrees; `null` for circles.
+    pub orientation_deg: Option<f64>,
+    /// Bounding box `[x0, y0, x1, y1)`, px.
+    pub bbox_px: [u32; 4],
+    /// Area, px.
+    pub area_px: u64,
+    /// The 185 CFD&POSE values; Xc and Yc are `null` without a zone frame.
+    pub descriptor: Vec<Option<f64>>,
+}
+
+/// One blob left out.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RejectedReport {
+    /// `touches_border` or `noise`.
+    pub reason: String,
+    /// Bounding box `[x0, y0, x1, y1)`, px.
+    pub bbox_px: [u32; 4],
+    /// Area, px.
+    pub area_px: u64,
+}
+
+/// Timing of one recognition.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Timing {
+    /// Wall time of the whole pipeline, µs.
+    pub total: u64,
+}
+
+fn round(v: f64, decimals: i32) -> f64 {
+    let k = 10f64.powi(decimals);
+    (v * k).round() / k
+}
+
+fn round2(p: [f64; 2], decimals: i32) -> [f64; 2] {
+    [round(p[0], decimals), round(p[1], decimals)]
+}
+
+fn descriptor_values(d: &CfdPose) -> Vec<Option<f64>> {
+    d.values().into_iter().map(|v| v.map(|x| round(x, 4))).collect()
+}
+
+impl FrameReport {
+    /// The report of a recognition that took `total_us`.
+    pub fn of_recognition(rec: &Recognition, total_us: u64) -> Self {
+        FrameReport {
+            image: ImageSize {
+                width: rec.width_px,
+                height: rec.height_px,
+            },
+            leds_px: rec
+                .zone
+                .map(|z| [round2(z.led_a_px, 3), round2(z.led_b_px, 3)]),
+            scale_px_per_mm: rec.zone.map(|z| round(z.scale_px_per_mm, 5)),
+            pieces: rec
+                .pieces
+                .iter()
+                .map(|p| PieceReport {
+                    class: p.class.name().to_string(),
+                    confidence: round(p.confidence, 4),
+                    centroid_px: round2(p.centroid_px, 3),
+                    centroid_mm: p.centroid_mm.map(|c| round2(c, 3)),
+                    orientation_deg: p.orientation_deg.map(|a| round(a, 3)),
+                    bbox_px: p.bbox_px,
+                    area_px: p.area_px,
+                    descriptor: descriptor_values(&p.descriptor),
+                })
+                .collect(),
+            rejected: rec
+                .rejected
+                .iter()
+                .map(|r| RejectedReport {
+                    reason: r.reason.name().to_string(),
+                    bbox_px: r.bbox_px,
+                    area_px: r.area_px,
+                })
+                .collect(),
+            timing_us: Some(Timing { total: total_us }),
+        }
+    }
+
+    /// The ground truth of a drawn frame, in the same schema: exact poses, confidence 1,
+    /// the prototype BOF as descriptor, no timing. Parts cut by the border are listed
+    /// under `rejected`, as the recognizer would.
+    pub fn of_truth(t: &FrameTruth, width: u32, height: u32, part_height_mm: f64) -> Self {
+        let mut pieces = Vec::new();
+        let mut rejected = Vec::new();
+        for p in &t.parts {
+            let area_px = p.area_px.round() as u64;
+            if p.touches_border {
+                rejected.push(RejectedReport {
+                    reason: "touches_border".into(),
+                    bbox_px: p.bbox_px,
+                    area_px,
+                });
+                continue;
+            }
+            let d = CfdPose::new(
+                prototype_bof(p.class),
+                t.leds_px.map(|_| p.centroid_mm),
+                p.orientation_deg.unwrap_or(0.0),
+                part_height_mm,
+                Some(p.class),
+            );
+            pieces.push(PieceReport {
+                class: p.class.name().to_string(),
+                confidence: 1.0,
+                centroid_px: round2(p.centroid_px, 3),
+                centroid_mm: t.leds_px.map(|_| round2(p.centroid_mm, 3)),
+                orientation_deg: p.orientation_deg.map(|a| round(a, 3)),
+                bbox_px: p.bbox_px,
+                area_px,
+                descriptor: descriptor_values(&d),
+            });
+        }
+        FrameReport {
+            image: ImageSize { width, height },
+            leds_px: t.leds_px.map(|l| [round2(l[0], 3), round2(l[1], 3)]),
+            scale_px_per_mm: t.leds_px.map(|_| round(t.scale_px_per_mm, 5)),
+            pieces,
+            rejected,
+            timing_us: None,
+        }
+    }
+}
