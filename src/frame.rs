@@ -72,7 +72,9 @@ pub fn decode(bytes: &[u8]) -> Result<GrayImage, FrameError> {
     limits.max_image_width = Some(MAX_SIDE_PX);
     limits.max_image_height = Some(MAX_SIDE_PX);
     reader.limits(limits);
-    let img = reader.decode().map_err(|e| FrameError::Decode(e.to_string()))?;
+    let img = reader
+        .decode()
+        .map_err(|e| FrameError::Decode(e.to_string()))?;
     to_luma(img)
 }
 
@@ -91,7 +93,9 @@ pub fn to_luma(img: DynamicImage) -> Result<GrayImage, FrameError> {
     let (w, h) = (img.width(), img.height());
     let luma601 = |r: f64, g: f64, b: f64| 0.299 * r + 0.587 * g + 0.114 * b;
     let from_fn = |f: &dyn Fn(u32, u32) -> f64| {
-        GrayImage::from_fn(w, h, |x, y| image::Luma([f(x, y).round().clamp(0.0, 255.0) as u8]))
+        GrayImage::from_fn(w, h, |x, y| {
+            image::Luma([f(x, y).round().clamp(0.0, 255.0) as u8])
+        })
     };
     Ok(match img {
         DynamicImage::ImageLuma8(g) => g,

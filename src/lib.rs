@@ -6,10 +6,10 @@
 //! classified by a Fuzzy ARTMAP network, and the poses guide the robot. See
 //! `ARCHITECTURE.md` for the stages and how data flows between them.
 
-pub mod shape;
 pub mod cli;
-pub mod synthetic;
-pub mod vision;
 pub mod frame;
 pub mod output;
 pub mod report;
+pub mod shape;
+pub mod synthetic;
+pub mod vision;

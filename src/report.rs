@@ -81,7 +81,10 @@ fn round2(p: [f64; 2], decimals: i32) -> [f64; 2] {
 }
 
 fn descriptor_values(d: &CfdPose) -> Vec<Option<f64>> {
-    d.values().into_iter().map(|v| v.map(|x| round(x, 4))).collect()
+    d.values()
+        .into_iter()
+        .map(|v| v.map(|x| round(x, 4)))
+        .collect()
 }
 
 impl FrameReport {

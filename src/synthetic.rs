@@ -163,7 +163,8 @@ impl FrameSpec {
     fn gain_at(&self, x: f64, y: f64) -> f64 {
         let w = self.width_px as f64;
         let h = self.height_px as f64;
-        self.light_gain * (1.0 + self.gradient[0] * (x / w - 0.5) + self.gradient[1] * (y / h - 0.5))
+        self.light_gain
+            * (1.0 + self.gradient[0] * (x / w - 0.5) + self.gradient[1] * (y / h - 0.5))
     }
 }
 
@@ -276,7 +277,12 @@ pub fn draw(spec: &FrameSpec) -> (GrayImage, FrameTruth) {
         .iter()
         .map(|p| {
             let r = p.shape.bounding_radius_mm() * s;
-            rasterise(spec, spec.zone_to_px(p.centroid_mm), r, part_sdf(p, [0.0, 0.0]))
+            rasterise(
+                spec,
+                spec.zone_to_px(p.centroid_mm),
+                r,
+                part_sdf(p, [0.0, 0.0]),
+            )
         })
         .collect();
     let shadows: Vec<Coverage> = spec
@@ -288,7 +294,12 @@ pub fn draw(spec: &FrameSpec) -> (GrayImage, FrameTruth) {
                 p.centroid_mm[0] + spec.shadow_offset_mm[0],
                 p.centroid_mm[1] + spec.shadow_offset_mm[1],
             ];
-            rasterise(spec, spec.zone_to_px(c), r, part_sdf(p, spec.shadow_offset_mm))
+            rasterise(
+                spec,
+                spec.zone_to_px(c),
+                r,
+                part_sdf(p, spec.shadow_offset_mm),
+            )
         })
         .collect();
     let led_centres_mm = [[0.0, 0.0], [spec.led_spacing_mm, 0.0]];
@@ -360,8 +371,7 @@ fn truth_of(spec: &FrameSpec, part: &PartSpec, cov: &Coverage) -> (u32, u32, Tru
         for i in 0..cov.width {
             let c = cov.values[(j * cov.width + i) as usize];
             let (x, y) = (cov.x0 + i, cov.y0 + j);
-            if c > 0.0 && (x == 0 || y == 0 || x + 1 == spec.width_px || y + 1 == spec.height_px)
-            {
+            if c > 0.0 && (x == 0 || y == 0 || x + 1 == spec.width_px || y + 1 == spec.height_px) {
                 touches_border = true;
             }
             if c >= 0.5 {
@@ -387,56 +397,6 @@ fn truth_of(spec: &FrameSpec, part: &PartSpec, cov: &Coverage) -> (u32, u32, Tru
         touches_border,
     };
     (first.1, first.0, truth)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn zone_and_image_maps_are_inverse() {
-        let spec = FrameSpec {
-            led_line_deg: 7.0,
-            scale_px_per_mm: 3.1,
-            ..FrameSpec::default()
-        };
-        let p = [123.4, -56.7];
-        let q = spec.px_to_zone(spec.zone_to_px(p));
-        assert!((p[0] - q[0]).abs() < 1e-9 && (p[1] - q[1]).abs() < 1e-9);
-    }
-
-    #[test]
-    fn drawn_coverage_sums_to_the_exact_area() {
-        let spec = FrameSpec {
-            parts: vec![PartSpec {
-                shape: Shape::new(Class::RadiusedSquare, 25.0),
-                centroid_mm: [80.0, 60.0],
-                orientation_deg: 33.0,
-            }],
-            draw_leds: false,
-            ..FrameSpec::default()
-        };
-        let (img, truth) = draw(&spec);
-        // Undo the grey mixing: coverage = (v - belt) / (part - belt), ignoring the shadow.
-        let sum: f64 = img
-            .pixels()
-            .map(|p| ((p.0[0] as f64 - 60.0) / 105.0).clamp(0.0, 1.0))
-            .sum();
-        let area = truth.parts[0].area_px;
-        assert!((sum - area).abs() / area < 0.01, "{sum} vs {area}");
-    }
-
-    #[test]
-    fn same_seed_same_frame() {
-        let spec = FrameSpec {
-            noise_sigma: 4.0,
-            seed: 9,
-            ..FrameSpec::default()
-        };
-        assert_eq!(draw(&spec).0, draw(&spec).0);
-        let other = FrameSpec { seed: 10, ..spec.clone() };
-        assert_ne!(draw(&spec).0, draw(&other).0);
-    }
 }
 
 /// The example frames of `assets/` (name without extension, spec): the README's and
@@ -503,4 +463,57 @@ pub fn examples() -> Vec<(&'static str, FrameSpec)> {
             },
         ),
     ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn zone_and_image_maps_are_inverse() {
+        let spec = FrameSpec {
+            led_line_deg: 7.0,
+            scale_px_per_mm: 3.1,
+            ..FrameSpec::default()
+        };
+        let p = [123.4, -56.7];
+        let q = spec.px_to_zone(spec.zone_to_px(p));
+        assert!((p[0] - q[0]).abs() < 1e-9 && (p[1] - q[1]).abs() < 1e-9);
+    }
+
+    #[test]
+    fn drawn_coverage_sums_to_the_exact_area() {
+        let spec = FrameSpec {
+            parts: vec![PartSpec {
+                shape: Shape::new(Class::RadiusedSquare, 25.0),
+                centroid_mm: [80.0, 60.0],
+                orientation_deg: 33.0,
+            }],
+            draw_leds: false,
+            ..FrameSpec::default()
+        };
+        let (img, truth) = draw(&spec);
+        // Undo the grey mixing: coverage = (v - belt) / (part - belt), ignoring the shadow.
+        let sum: f64 = img
+            .pixels()
+            .map(|p| ((p.0[0] as f64 - 60.0) / 105.0).clamp(0.0, 1.0))
+            .sum();
+        let area = truth.parts[0].area_px;
+        assert!((sum - area).abs() / area < 0.01, "{sum} vs {area}");
+    }
+
+    #[test]
+    fn same_seed_same_frame() {
+        let spec = FrameSpec {
+            noise_sigma: 4.0,
+            seed: 9,
+            ..FrameSpec::default()
+        };
+        assert_eq!(draw(&spec).0, draw(&spec).0);
+        let other = FrameSpec {
+            seed: 10,
+            ..spec.clone()
+        };
+        assert_ne!(draw(&spec).0, draw(&other).0);
+    }
 }

@@ -24,10 +24,20 @@ fn assets_match_the_drawing_code_and_their_truth() {
             twin::output::write_png_atomic(&png, &img).unwrap();
             twin::output::write_atomic(&json, truth_text.as_bytes()).unwrap();
         }
-        let committed = twin::frame::load(&png).unwrap_or_else(|e| panic!("{}: {e}", png.display()));
-        assert!(committed == img, "{} differs from the drawing code: bless it", png.display());
+        let committed =
+            twin::frame::load(&png).unwrap_or_else(|e| panic!("{}: {e}", png.display()));
+        assert!(
+            committed == img,
+            "{} differs from the drawing code: bless it",
+            png.display()
+        );
         let committed_truth = std::fs::read_to_string(&json).unwrap();
-        assert_eq!(committed_truth, truth_text, "{} is stale: bless it", json.display());
+        assert_eq!(
+            committed_truth,
+            truth_text,
+            "{} is stale: bless it",
+            json.display()
+        );
 
         let rec = recognize(&img, &Calibration::default());
         assert!(rec.zone.is_some(), "{name}: no zone frame");
@@ -35,8 +45,16 @@ fn assets_match_the_drawing_code_and_their_truth() {
         for (p, t) in rec.pieces.iter().zip(&report.pieces) {
             assert_eq!(p.class.name(), t.class, "{name}");
             let (m, tm) = (p.centroid_mm.unwrap(), t.centroid_mm.unwrap());
-            assert!((m[0] - tm[0]).hypot(m[1] - tm[1]) < 0.15, "{name}: {m:?} vs {tm:?}");
+            assert!(
+                (m[0] - tm[0]).hypot(m[1] - tm[1]) < 0.15,
+                "{name}: {m:?} vs {tm:?}"
+            );
         }
-        assert_eq!(rec.rejected.len(), report.rejected.len(), "{name}: {:?}", rec.rejected);
+        assert_eq!(
+            rec.rejected.len(),
+            report.rejected.len(),
+            "{name}: {:?}",
+            rec.rejected
+        );
     }
 }

@@ -19,7 +19,8 @@ pub struct Conditions {
 /// A frame with three parts (one per class) at `size_mm`, rotated by `rotation_deg`
 /// plus a per-class offset, under `c`: gradient, noise sigma 4 and shadows included.
 pub fn three_part_frame(size_mm: f64, rotation_deg: f64, c: Conditions) -> FrameSpec {
-    let jitter = |k: u64| ((c.seed.wrapping_mul(2654435761).wrapping_add(k * 97)) % 1000) as f64 / 1000.0;
+    let jitter =
+        |k: u64| ((c.seed.wrapping_mul(2654435761).wrapping_add(k * 97)) % 1000) as f64 / 1000.0;
     let positions = [[35.0, 40.0], [92.0, 42.0], [62.0, 86.0]];
     let parts = Class::ALL
         .iter()
@@ -27,7 +28,10 @@ pub fn three_part_frame(size_mm: f64, rotation_deg: f64, c: Conditions) -> Frame
         .enumerate()
         .map(|(k, (&class, p))| PartSpec {
             shape: Shape::new(class, size_mm),
-            centroid_mm: [p[0] + 4.0 * jitter(k as u64) - 2.0, p[1] + 4.0 * jitter(k as u64 + 7) - 2.0],
+            centroid_mm: [
+                p[0] + 4.0 * jitter(k as u64) - 2.0,
+                p[1] + 4.0 * jitter(k as u64 + 7) - 2.0,
+            ],
             orientation_deg: rotation_deg + 37.0 * k as f64,
         })
         .collect();

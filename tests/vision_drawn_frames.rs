@@ -30,24 +30,45 @@ fn every_class_size_rotation_and_light_is_recognised_within_bounds() {
                 let spec = three_part_frame(size, rot as f64 * 30.0 + 3.7, c);
                 let (img, truth) = draw(&spec);
                 let rec = recognize(&img, &cal);
-                let zone = rec.zone.unwrap_or_else(|| panic!("no zone frame: {c:?} {:?}", rec.led_search));
-                assert!((zone.scale_px_per_mm - c.scale_px_per_mm).abs() < 0.01, "{c:?}");
-                assert_eq!(rec.pieces.len(), 3, "{c:?} size {size} rot {rot}: {:?}", rec.rejected);
+                let zone = rec
+                    .zone
+                    .unwrap_or_else(|| panic!("no zone frame: {c:?} {:?}", rec.led_search));
+                assert!(
+                    (zone.scale_px_per_mm - c.scale_px_per_mm).abs() < 0.01,
+                    "{c:?}"
+                );
+                assert_eq!(
+                    rec.pieces.len(),
+                    3,
+                    "{c:?} size {size} rot {rot}: {:?}",
+                    rec.rejected
+                );
                 for (p, t) in rec.pieces.iter().zip(&truth.parts) {
                     assert_eq!(p.class, t.class, "{c:?} size {size} rot {rot}");
                     let m = p.centroid_mm.unwrap();
-                    let e = ((m[0] - t.centroid_mm[0]).powi(2) + (m[1] - t.centroid_mm[1]).powi(2)).sqrt();
+                    let e = ((m[0] - t.centroid_mm[0]).powi(2) + (m[1] - t.centroid_mm[1]).powi(2))
+                        .sqrt();
                     worst_c = worst_c.max(e);
-                    assert!(e <= 0.15, "centroid error {e:.3} mm: {} {c:?} size {size} rot {rot}", t.class);
+                    assert!(
+                        e <= 0.15,
+                        "centroid error {e:.3} mm: {} {c:?} size {size} rot {rot}",
+                        t.class
+                    );
                     if let (Some(a), Some(b)) = (p.orientation_deg, t.orientation_deg) {
                         let err = t.class.orientation_error_deg(a, b).unwrap().abs();
                         worst_a = worst_a.max(err);
-                        assert!(err <= 1.0, "angle error {err:.2}: {} {a} vs {b} {c:?} size {size} rot {rot}", t.class);
+                        assert!(
+                            err <= 1.0,
+                            "angle error {err:.2}: {} {a} vs {b} {c:?} size {size} rot {rot}",
+                            t.class
+                        );
                     }
                     n += 1;
                 }
             }
         }
     }
-    eprintln!("{n} parts in {frames} frames: worst centroid error {worst_c:.3} mm, worst angle error {worst_a:.3} deg");
+    eprintln!(
+        "{n} parts in {frames} frames: worst centroid error {worst_c:.3} mm, worst angle error {worst_a:.3} deg"
+    );
 }

@@ -78,7 +78,14 @@ fn write_table(
     rec: &Recognition,
     total_us: u64,
 ) -> std::io::Result<()> {
-    writeln!(out, "{}  ({}x{} px, {} µs)", path.display(), rec.width_px, rec.height_px, total_us)?;
+    writeln!(
+        out,
+        "{}  ({}x{} px, {} µs)",
+        path.display(),
+        rec.width_px,
+        rec.height_px,
+        total_us
+    )?;
     match rec.zone {
         Some(z) => writeln!(
             out,
@@ -104,8 +111,13 @@ fn write_table(
             "#", "class", "conf", "x_mm", "y_mm", "phi_deg", "x_px", "y_px", "area_px"
         )?;
         for (i, p) in rec.pieces.iter().enumerate() {
-            let mm = |k: usize| p.centroid_mm.map_or("-".to_string(), |c| format!("{:.2}", c[k]));
-            let phi = p.orientation_deg.map_or("-".to_string(), |a| format!("{a:.2}"));
+            let mm = |k: usize| {
+                p.centroid_mm
+                    .map_or("-".to_string(), |c| format!("{:.2}", c[k]))
+            };
+            let phi = p
+                .orientation_deg
+                .map_or("-".to_string(), |a| format!("{a:.2}"));
             writeln!(
                 out,
                 "  {:>2}  {:<16} {:>5.2}  {:>8} {:>8}  {:>7}  {:>8.2} {:>8.2}  {:>7}",

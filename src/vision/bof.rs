@@ -18,78 +18,108 @@ pub const BOF_LEN: usize = 180;
 /// Half a pixel: how far inside the edge a boundary pixel's centre lies on average.
 const EDGE_OFFSET_PX: f64 = 0.5;
 
-/// Centroid-to-boundary distance at evenly spaced angles.
+/// Samples of the radial profile that orientation and BOF are read from (every half
+/// degree: fine enough that reading the 2-degree BOF from it by interpolation loses
+/// nothing measurable).
+pub const PROFILE_SAMPLES: usize = 720;
+
+/// Centroid-to-boundary distance at evenly spaced angles from image +x (angle 0).
 #[derive(Clone, Debug, PartialEq)]
 pub struct RadialProfile {
-    /// The angle of the first sample, radians from image +x towards image +y.
-    pub start_rad: f64,
-    /// Distance per sample, px.
+    /// Distance per sample, px; sample k lies at k * 360 / len degrees from image +x
+    /// towards image +y.
     pub radius_px: Vec<f64>,
 }
 
+/// The unit vectors of the profile's sample directions, computed once.
+static DIRECTIONS: std::sync::LazyLock<Vec<[f64; 2]>> =
+    std::sync::LazyLock::new(|| directions(PROFILE_SAMPLES));
+
+fn directions(n: usize) -> Vec<[f64; 2]> {
+    (0..n)
+        .map(|m| {
+            let (s, c) = (m as f64 * TAU / n as f64).sin_cos();
+            [c, s]
+        })
+        .collect()
+}
+
 impl RadialProfile {
-    /// Samples the boundary polygon at `samples` angles from `start_rad` round the circle.
-    pub fn of(boundary: &[[u32; 2]], centroid_px: [f64; 2], start_rad: f64, samples: usize) -> Self {
+    /// Samples the boundary polygon at `samples` angles round the circle.
+    pub fn of(boundary: &[[u32; 2]], centroid_px: [f64; 2], samples: usize) -> Self {
         let n = samples.max(1);
-        let step = TAU / n as f64;
+        let owned;
+        let dirs: &[[f64; 2]] = if n == PROFILE_SAMPLES {
+            &DIRECTIONS
+        } else {
+            owned = directions(n);
+            &owned
+        };
         let mut radius = vec![f64::NAN; n];
         let pts: Vec<[f64; 2]> = boundary
             .iter()
-            .map(|&[x, y]| [x as f64 + 0.5 - centroid_px[0], y as f64 + 0.5 - centroid_px[1]])
+            .map(|&[x, y]| {
+                [
+                    x as f64 + 0.5 - centroid_px[0],
+                    y as f64 + 0.5 - centroid_px[1],
+                ]
+            })
             .collect();
         if pts.len() >= 2 {
-            for k in 0..pts.len() {
-                let a = pts[k];
-                let b = pts[(k + 1) % pts.len()];
-                cast_edge(a, b, start_rad, step, &mut radius);
+            let mut ta = pts[pts.len() - 1][1].atan2(pts[pts.len() - 1][0]);
+            let mut a = pts[pts.len() - 1];
+            for &b in &pts {
+                let tb = b[1].atan2(b[0]);
+                cast_edge(a, b, ta, tb, dirs, &mut radius);
+                (a, ta) = (b, tb);
             }
         }
         fill_gaps(&mut radius, &pts);
         for r in &mut radius {
             *r += EDGE_OFFSET_PX;
         }
-        RadialProfile {
-            start_rad,
-            radius_px: radius,
-        }
+        RadialProfile { radius_px: radius }
+    }
+
+    /// The angle between samples, radians.
+    pub fn step_rad(&self) -> f64 {
+        TAU / self.radius_px.len() as f64
     }
 
     /// The distance at any angle, interpolated linearly between samples.
     pub fn at(&self, angle_rad: f64) -> f64 {
         let n = self.radius_px.len();
-        let step = TAU / n as f64;
-        let t = (angle_rad - self.start_rad).rem_euclid(TAU) / step;
+        let t = angle_rad.rem_euclid(TAU) / self.step_rad();
         let i = t.floor() as usize % n;
         let f = t - t.floor();
         self.radius_px[i] * (1.0 - f) + self.radius_px[(i + 1) % n] * f
     }
 }
 
-/// Intersects the rays at the sample angles that the edge a-b spans with that edge, and
-/// keeps the outermost crossing per sample.
-fn cast_edge(a: [f64; 2], b: [f64; 2], start: f64, step: f64, radius: &mut [f64]) {
-    let ta = a[1].atan2(a[0]);
-    let tb = b[1].atan2(b[0]);
+/// Intersects the rays at the sample angles that the edge a-b (at angles ta, tb) spans
+/// with that edge, and keeps the outermost crossing per sample.
+fn cast_edge(a: [f64; 2], b: [f64; 2], ta: f64, tb: f64, dirs: &[[f64; 2]], radius: &mut [f64]) {
     let mut span = tb - ta;
     if span > std::f64::consts::PI {
         span -= TAU;
     } else if span < -std::f64::consts::PI {
         span += TAU;
     }
+    let n = radius.len();
+    let step = TAU / n as f64;
     let e = [b[0] - a[0], b[1] - a[1]];
     let num = a[0] * e[1] - a[1] * e[0];
-    let s0 = (ta - start).rem_euclid(TAU) / step;
+    let s0 = ta.rem_euclid(TAU) / step;
     let s1 = s0 + span / step;
     let (lo, hi) = if s0 <= s1 { (s0, s1) } else { (s1, s0) };
-    let n = radius.len() as i64;
     let mut m = lo.ceil() as i64;
     while (m as f64) <= hi {
-        let phi = start + m as f64 * step;
-        let (s, c) = phi.sin_cos();
+        let k = m.rem_euclid(n as i64) as usize;
+        let [c, s] = dirs[k];
         let den = c * e[1] - s * e[0];
         if den.abs() > 1e-12 {
             let r = num / den;
-            let slot = &mut radius[m.rem_euclid(n) as usize];
+            let slot = &mut radius[k];
             if r > 0.0 && (slot.is_nan() || r > *slot) {
                 *slot = r;
             }
@@ -129,8 +159,20 @@ pub fn boundary_object_function(
     centroid_px: [f64; 2],
     start_rad: f64,
 ) -> [f64; BOF_LEN] {
-    let profile = RadialProfile::of(boundary, centroid_px, start_rad, BOF_LEN);
-    normalise(&profile.radius_px)
+    from_profile(
+        &RadialProfile::of(boundary, centroid_px, PROFILE_SAMPLES),
+        start_rad,
+    )
+}
+
+/// The BOF read from a radial profile: 180 samples from `start_rad`, 2 degrees apart,
+/// divided by their maximum.
+pub fn from_profile(profile: &RadialProfile, start_rad: f64) -> [f64; BOF_LEN] {
+    let step = TAU / BOF_LEN as f64;
+    let r: Vec<f64> = (0..BOF_LEN)
+        .map(|m| profile.at(start_rad + m as f64 * step))
+        .collect();
+    normalise(&r)
 }
 
 /// Divides a distance curve by its maximum (the chapter's normalisation, 7.1).
@@ -165,7 +207,7 @@ mod tests {
         for y in (1..20).rev() {
             b.push([0, y]);
         }
-        let p = RadialProfile::of(&b, [10.5, 10.5], 0.0, 360);
+        let p = RadialProfile::of(&b, [10.5, 10.5], 360);
         assert!((p.at(0.0) - 10.5).abs() < 1e-9, "{}", p.at(0.0));
         let diag = p.at(std::f64::consts::FRAC_PI_4);
         assert!((diag - (10.0 * 2f64.sqrt() + 0.5)).abs() < 1e-9, "{diag}");

@@ -24,7 +24,9 @@ pub trait Classifier: Sync {
 }
 
 /// The nearest-prototype classifier of the Primitive Knowledge Base: the class whose
-/// canonical BOF is nearest in mean absolute difference.
+/// canonical BOF is nearest in largest absolute difference. That metric, not the mean,
+/// because a square and a radiused square differ only near the rounded corner: there by
+/// 0.2 or more, while poses of one shape stay within about 0.04 everywhere.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PrototypeClassifier {
     prototypes: Vec<(Class, [f64; BOF_LEN])>,
@@ -55,7 +57,7 @@ impl PrototypeClassifier {
     pub fn distances(&self, descriptor: &CfdPose) -> Vec<(Class, f64)> {
         self.prototypes
             .iter()
-            .map(|(c, p)| (*c, bof_distance(&descriptor.bof, p)))
+            .map(|(c, p)| (*c, bof_max_difference(&descriptor.bof, p)))
             .collect()
     }
 }
@@ -68,7 +70,11 @@ impl Classifier for PrototypeClassifier {
         d.sort_by(|a, b| a.1.total_cmp(&b.1));
         let (class, d1) = d[0];
         let d2 = d.get(1).map_or(f64::INFINITY, |x| x.1);
-        let confidence = if d2 > 0.0 && d2.is_finite() { 1.0 - d1 / d2 } else { 1.0 };
+        let confidence = if d2 > 0.0 && d2.is_finite() {
+            1.0 - d1 / d2
+        } else {
+            1.0
+        };
         Classification { class, confidence }
     }
 }
@@ -92,5 +98,8 @@ pub fn bof_distance(a: &[f64; BOF_LEN], b: &[f64; BOF_LEN]) -> f64 {
 
 /// Largest absolute difference between two BOFs.
 pub fn bof_max_difference(a: &[f64; BOF_LEN], b: &[f64; BOF_LEN]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
 }

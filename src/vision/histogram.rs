@@ -84,7 +84,8 @@ pub fn two_peak_threshold(hist: &Histogram) -> Option<Threshold> {
     if total <= 0.0 {
         return None;
     }
-    let mass_near = |g: usize| -> f64 { h[g.saturating_sub(NEAR)..=(g + NEAR).min(255)].iter().sum() };
+    let mass_near =
+        |g: usize| -> f64 { h[g.saturating_sub(NEAR)..=(g + NEAR).min(255)].iter().sum() };
     let p1 = argmax(h.iter().copied())?;
     let p2 = argmax(h.iter().enumerate().map(|(g, &c)| {
         if mass_near(g) < 1e-3 * total {
@@ -138,9 +139,9 @@ pub fn histogram_2d(frame: &GrayImage, bins: usize) -> Vec<u32> {
     for y in 1..h.saturating_sub(1) {
         for x in 1..w.saturating_sub(1) {
             let i = y * w + x;
-            let mean = (px[i - 1] as usize + px[i + 1] as usize + px[i - w] as usize
-                + px[i + w] as usize)
-                / 4;
+            let mean =
+                (px[i - 1] as usize + px[i + 1] as usize + px[i - w] as usize + px[i + w] as usize)
+                    / 4;
             out[bin(px[i] as usize) * bins + bin(mean)] += 1;
         }
     }
@@ -179,7 +180,10 @@ mod tests {
         let img = two_level(160, 120, 50, 180);
         let t = two_peak_threshold(&Histogram::of(&img, 1)).unwrap();
         assert!(t.level > 50 && t.level < 180, "{t:?}");
-        assert!(t.background.abs_diff(50) <= 3 && t.foreground.abs_diff(180) <= 3, "{t:?}");
+        assert!(
+            t.background.abs_diff(50) <= 3 && t.foreground.abs_diff(180) <= 3,
+            "{t:?}"
+        );
     }
 
     #[test]

@@ -65,7 +65,7 @@ impl Default for Calibration {
             min_piece_area_mm2: 100.0,
             min_piece_area_px: 300,
             part_height_mm: 0.0,
-            histogram_stride_px: 2,
+            histogram_stride_px: 4,
         }
     }
 }
@@ -218,13 +218,14 @@ fn describe(
     classifier: &dyn Classifier,
 ) -> Piece {
     let centroid_px = blob.centroid_px();
-    let profile = bof::RadialProfile::of(&blob.boundary, centroid_px, 0.0, orientation::SAMPLES);
+    let profile = bof::RadialProfile::of(&blob.boundary, centroid_px, bof::PROFILE_SAMPLES);
     let start_rad = orientation::canonical_direction_rad(&profile);
-    let bof = bof::boundary_object_function(&blob.boundary, centroid_px, start_rad);
+    let bof = bof::from_profile(&profile, start_rad);
     let image_to_zone_deg = zone.map_or(0.0, |z| z.x_axis_deg());
     let centroid_mm = zone.map(|z| z.to_zone_mm(centroid_px));
     let canonical_deg = start_rad.to_degrees() - image_to_zone_deg;
-    let chord_deg = (orientation::longest_chord_deg(&profile) - image_to_zone_deg).rem_euclid(180.0);
+    let chord_deg =
+        (orientation::longest_chord_deg(&profile) - image_to_zone_deg).rem_euclid(180.0);
     let unclassified = CfdPose::new(bof, centroid_mm, 0.0, calibration.part_height_mm, None);
     let Classification { class, confidence } = classifier.classify(&unclassified);
     let orientation_deg = orientation::class_orientation_deg(class, canonical_deg);

@@ -16,9 +16,6 @@ use super::bof::RadialProfile;
 use crate::shape::Class;
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
 
-/// Samples of the radial profile used for orientation (one per degree).
-pub const SAMPLES: usize = 360;
-
 /// The direction of the longest chord through the centroid, degrees in [0, 180), image
 /// frame (the chapter's eqs. 2-3).
 pub fn longest_chord_deg(profile: &RadialProfile) -> f64 {
@@ -31,7 +28,7 @@ pub fn longest_chord_deg(profile: &RadialProfile) -> f64 {
             la.total_cmp(&lb)
         })
         .unwrap_or(0);
-    let angle = profile.start_rad + best as f64 * std::f64::consts::TAU / n as f64;
+    let angle = best as f64 * profile.step_rad();
     angle.to_degrees().rem_euclid(180.0)
 }
 
@@ -39,10 +36,9 @@ pub fn longest_chord_deg(profile: &RadialProfile) -> f64 {
 /// harmonic of the profile, turned by a multiple of 90 degrees to the corner nearest the
 /// centroid.
 pub fn canonical_direction_rad(profile: &RadialProfile) -> f64 {
-    let n = profile.radius_px.len() as f64;
     let (mut s4, mut c4) = (0.0, 0.0);
     for (k, &r) in profile.radius_px.iter().enumerate() {
-        let phi = profile.start_rad + k as f64 * std::f64::consts::TAU / n;
+        let phi = k as f64 * profile.step_rad();
         let (s, c) = (4.0 * phi).sin_cos();
         s4 += r * s;
         c4 += r * c;
@@ -67,13 +63,11 @@ mod tests {
     use super::*;
 
     fn profile_of(f: impl Fn(f64) -> f64) -> RadialProfile {
-        let radius_px = (0..SAMPLES)
-            .map(|k| f(k as f64 * std::f64::consts::TAU / SAMPLES as f64))
+        let n = crate::vision::bof::PROFILE_SAMPLES;
+        let radius_px = (0..n)
+            .map(|k| f(k as f64 * std::f64::consts::TAU / n as f64))
             .collect();
-        RadialProfile {
-            start_rad: 0.0,
-            radius_px,
-        }
+        RadialProfile { radius_px }
     }
 
     #[test]
@@ -87,7 +81,10 @@ mod tests {
         assert!(err.abs() < 1e-3, "{c} {err}");
         let chord = longest_chord_deg(&p);
         let diag = (tilt + FRAC_PI_4).to_degrees().rem_euclid(90.0);
-        assert!((chord.rem_euclid(90.0) - diag).abs() < 1.0, "{chord} {diag}");
+        assert!(
+            (chord.rem_euclid(90.0) - diag).abs() < 1.0,
+            "{chord} {diag}"
+        );
     }
 
     #[test]
@@ -98,7 +95,9 @@ mod tests {
             let p = profile_of(|a| rs.radius_at_mm(a - tilt));
             let c = canonical_direction_rad(&p).to_degrees();
             let phi = class_orientation_deg(Class::RadiusedSquare, c).unwrap();
-            let err = Class::RadiusedSquare.orientation_error_deg(phi, tilt_deg).unwrap();
+            let err = Class::RadiusedSquare
+                .orientation_error_deg(phi, tilt_deg)
+                .unwrap();
             assert!(err.abs() < 0.1, "tilt {tilt_deg}: phi {phi}");
         }
     }

@@ -53,10 +53,14 @@ const NEIGHBOURS: [(i32, i32); 8] = [
 ];
 
 fn direction_of(dx: i32, dy: i32) -> usize {
-    NEIGHBOURS
-        .iter()
-        .position(|&d| d == (dx, dy))
-        .unwrap_or(0)
+    NEIGHBOURS.iter().position(|&d| d == (dx, dy)).unwrap_or(0)
+}
+
+/// Pixels the scan skips at once when none of them is foreground.
+const SKIP: usize = 32;
+
+fn brightest(chunk: &[u8]) -> u8 {
+    chunk.iter().fold(0, |m, &p| m.max(p))
 }
 
 /// Finds every 8-connected blob of pixels brighter than `level`, in scan order of each
@@ -71,9 +75,10 @@ pub fn find_blobs(frame: &GrayImage, level: u8) -> Vec<Blob> {
         let row = &px[y * w..(y + 1) * w];
         let mut x = 0;
         while x < w {
-            // Skip dark runs sixteen pixels at a time (the common case by far).
-            if x + 16 <= w && row[x..x + 16].iter().all(|&p| p <= level) {
-                x += 16;
+            // Skip dark runs a chunk at a time (the common case by far); the max of a
+            // fixed-size chunk compiles to vector instructions.
+            if x + SKIP <= w && brightest(&row[x..x + SKIP]) <= level {
+                x += SKIP;
                 continue;
             }
             if row[x] > level && !visited[y * w + x] {
@@ -99,7 +104,11 @@ pub fn find_blobs(frame: &GrayImage, level: u8) -> Vec<Blob> {
 /// first left it.
 fn trace_boundary(px: &[u8], w: usize, h: usize, level: u8, x: usize, y: usize) -> Vec<[u32; 2]> {
     let is_fg = |x: i32, y: i32| -> bool {
-        x >= 0 && y >= 0 && (x as usize) < w && (y as usize) < h && px[y as usize * w + x as usize] > level
+        x >= 0
+            && y >= 0
+            && (x as usize) < w
+            && (y as usize) < h
+            && px[y as usize * w + x as usize] > level
     };
     let start = (x as i32, y as i32);
     let mut boundary = vec![[x as u32, y as u32]];
@@ -220,7 +229,11 @@ mod tests {
 
     fn frame(rows: &[&str]) -> GrayImage {
         GrayImage::from_fn(rows[0].len() as u32, rows.len() as u32, |x, y| {
-            image::Luma([if rows[y as usize].as_bytes()[x as usize] == b'#' { 200 } else { 10 }])
+            image::Luma([if rows[y as usize].as_bytes()[x as usize] == b'#' {
+                200
+            } else {
+                10
+            }])
         })
     }
 
@@ -231,7 +244,11 @@ mod tests {
         assert_eq!(blobs.len(), 1);
         let b = &blobs[0];
         assert_eq!(b.boundary[0], [1, 1]);
-        assert_eq!(b.boundary[1], [2, 1], "clockwise on screen goes right along the top");
+        assert_eq!(
+            b.boundary[1],
+            [2, 1],
+            "clockwise on screen goes right along the top"
+        );
         assert_eq!(b.boundary.len(), 8);
         assert_eq!(b.area_px, 9);
         assert_eq!(b.bbox_px, [1, 1, 4, 4]);

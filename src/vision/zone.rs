@@ -38,7 +38,10 @@ impl ZoneFrame {
     }
 
     fn unit_x(&self) -> [f64; 2] {
-        let d = [self.led_b_px[0] - self.led_a_px[0], self.led_b_px[1] - self.led_a_px[1]];
+        let d = [
+            self.led_b_px[0] - self.led_a_px[0],
+            self.led_b_px[1] - self.led_a_px[1],
+        ];
         let n = (d[0] * d[0] + d[1] * d[1]).sqrt();
         [d[0] / n, d[1] / n]
     }
@@ -55,7 +58,10 @@ impl ZoneFrame {
         let d = [p_px[0] - self.led_a_px[0], p_px[1] - self.led_a_px[1]];
         let s = self.scale_px_per_mm;
         // +Y is (-u.y, u.x).
-        [(d[0] * u[0] + d[1] * u[1]) / s, (-d[0] * u[1] + d[1] * u[0]) / s]
+        [
+            (d[0] * u[0] + d[1] * u[1]) / s,
+            (-d[0] * u[1] + d[1] * u[0]) / s,
+        ]
     }
 
     /// Maps a zone-frame point (mm) to the image (px).
