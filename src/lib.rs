@@ -7,6 +7,7 @@
 //! `ARCHITECTURE.md` for the stages and how data flows between them.
 
 pub mod cli;
+pub mod dataset;
 pub mod frame;
 pub mod output;
 pub mod report;

@@ -19,7 +19,7 @@ pub struct Classification {
 
 /// Anything that names the class of a CFD&POSE vector.
 pub trait Classifier: Sync {
-    /// Classifies one descriptor (its ID is not yet set and must not be used).
+    /// Classifies one descriptor (its ID is 0 and its phi the class-free orientation).
     fn classify(&self, descriptor: &CfdPose) -> Classification;
 }
 

@@ -87,12 +87,27 @@ pub struct Piece {
     /// The chapter's own estimate (6.3.6, eqs. 2-3): the direction of the longest chord
     /// through the centroid, in the same frame, degrees in [0, 180).
     pub chord_deg: f64,
+    /// The orientation before classification, degrees in [0, 360): the canonical corner
+    /// (where the BOF starts) less 45 degrees, as if the piece were a radiused square.
+    pub raw_orientation_deg: f64,
     /// Bounding box `[x0, y0, x1, y1)`, px (pixel edges: x1, y1 exclusive).
     pub bbox_px: [u32; 4],
     /// Number of pixels of the binarised part.
     pub area_px: u64,
     /// The CFD&POSE vector.
     pub descriptor: CfdPose,
+}
+
+impl Piece {
+    /// The descriptor as a classifier sees it: the class-free orientation as phi and no
+    /// ID, so that a classifier learns nothing from another classifier's decision.
+    pub fn classifier_input(&self) -> CfdPose {
+        CfdPose {
+            phi_deg: self.raw_orientation_deg,
+            id: 0,
+            ..self.descriptor.clone()
+        }
+    }
 }
 
 /// Why a blob was left out.
@@ -226,7 +241,14 @@ fn describe(
     let canonical_deg = start_rad.to_degrees() - image_to_zone_deg;
     let chord_deg =
         (orientation::longest_chord_deg(&profile) - image_to_zone_deg).rem_euclid(180.0);
-    let unclassified = CfdPose::new(bof, centroid_mm, 0.0, calibration.part_height_mm, None);
+    let raw_orientation_deg = (canonical_deg - 45.0).rem_euclid(360.0);
+    let unclassified = CfdPose::new(
+        bof,
+        centroid_mm,
+        raw_orientation_deg,
+        calibration.part_height_mm,
+        None,
+    );
     let Classification { class, confidence } = classifier.classify(&unclassified);
     let orientation_deg = orientation::class_orientation_deg(class, canonical_deg);
     let descriptor = CfdPose::new(
@@ -243,6 +265,7 @@ fn describe(
         centroid_mm,
         orientation_deg,
         chord_deg,
+        raw_orientation_deg,
         bbox_px: blob.bbox_px,
         area_px: blob.area_px,
         descriptor,
