@@ -6,5 +6,6 @@
 //! classified by a Fuzzy ARTMAP network, and the poses guide the robot. See
 //! `ARCHITECTURE.md` for the stages and how data flows between them.
 
-pub mod shape;
+pub mod artmap;
 pub mod cli;
+pub mod shape;
