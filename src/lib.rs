@@ -7,5 +7,5 @@
 //! `ARCHITECTURE.md` for the stages and how data flows between them.
 
 pub mod artmap;
-pub mod cli;
 pub mod shape;
+pub mod cli;
