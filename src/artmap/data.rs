@@ -19,8 +19,12 @@ pub(crate) fn validate_features(input: &[f32], dim: usize) -> Result<(), InputEr
             found: input.len(),
         });
     }
-    // A fast pass first; the slow one only runs to name the culprit.
-    if input.iter().all(|x| (0.0..=1.0).contains(x)) {
+    // A branch-free pass first (it vectorises; NaN fails both comparisons); the slow
+    // one only runs to name the culprit.
+    if input
+        .iter()
+        .fold(true, |ok, &x| ok & (x >= 0.0) & (x <= 1.0))
+    {
         return Ok(());
     }
     for (column, &value) in input.iter().enumerate() {

@@ -41,29 +41,76 @@ pub(crate) fn padded_len(dim: usize) -> usize {
     dim.div_ceil(LANES) * LANES
 }
 
-/// |I ^ w| for one category: `a` has M values, `u` and `v` are the padded halves.
+/// The input split for the kernel: its full chunks, and its tail zero-padded to a whole
+/// chunk (built once per input, not once per category, so that the per-category loop
+/// has no copy and no remainder).
+struct Input<'a> {
+    chunks: &'a [[f32; LANES]],
+    tail: Option<[f32; LANES]>,
+}
+
+impl<'a> Input<'a> {
+    #[inline(always)]
+    fn new(a: &'a [f32]) -> Self {
+        let (chunks, rest) = a.as_chunks::<LANES>();
+        // A zero pad meets a zero weight pad: min(0, 0) = min(1 - 0, 0) = 0.
+        let tail = (!rest.is_empty()).then(|| {
+            let mut t = [0.0f32; LANES];
+            t[..rest.len()].copy_from_slice(rest);
+            t
+        });
+        Input { chunks, tail }
+    }
+}
+
+/// Categories matched together: one pass over the input serves this many weight
+/// blocks, which halves the input loads and gives independent add chains to overlap.
+const GROUP: usize = 4;
+
+/// |I ^ w| for `G` consecutive categories of `blocks` (`G` blocks of `2 * padded`).
+///
+/// Each category's lanes see exactly the operations of a one-category pass, so the
+/// result does not depend on how categories are grouped. (No closures here: they would
+/// not inherit the caller's `target_feature` and stay out of line.)
 #[inline(always)]
-fn match_one(a: &[f32], u: &[f32], v: &[f32]) -> f32 {
-    let (ac, at) = a.as_chunks::<LANES>();
-    let (uc, _) = u.as_chunks::<LANES>();
-    let (vc, _) = v.as_chunks::<LANES>();
-    let mut acc = [0.0f32; LANES];
-    for ((x, p), q) in ac.iter().zip(uc).zip(vc) {
+fn match_group<const G: usize>(a: &Input<'_>, blocks: &[f32], padded: usize) -> [f32; G] {
+    let half = padded / LANES;
+    let (w, _) = blocks.as_chunks::<LANES>();
+    let mut acc = [[0.0f32; LANES]; G];
+    for (c, x) in a.chunks.iter().enumerate() {
+        group_step(&mut acc, x, w, half, c);
+    }
+    if let Some(x) = &a.tail {
+        group_step(&mut acc, x, w, half, a.chunks.len());
+    }
+    let mut out = [0.0f32; G];
+    for g in 0..G {
+        out[g] = reduce(acc[g]);
+    }
+    out
+}
+
+/// Adds chunk `c` of the input against each of the `G` blocks in `w` (chunked weights,
+/// `half` chunks per weight half) to the lanes.
+#[inline(always)]
+fn group_step<const G: usize>(
+    acc: &mut [[f32; LANES]; G],
+    x: &[f32; LANES],
+    w: &[[f32; LANES]],
+    half: usize,
+    c: usize,
+) {
+    let mut y = [0.0f32; LANES];
+    for k in 0..LANES {
+        y[k] = 1.0 - x[k];
+    }
+    for g in 0..G {
+        let p = &w[2 * g * half + c];
+        let q = &w[(2 * g + 1) * half + c];
         for k in 0..LANES {
-            acc[k] += fmin(x[k], p[k]) + fmin(1.0 - x[k], q[k]);
+            acc[g][k] += fmin(x[k], p[k]) + fmin(y[k], q[k]);
         }
     }
-    if !at.is_empty() {
-        // The tail of `a` is padded with zeros: min(0, 0) = min(1, 0) = 0 against the pad.
-        let n = ac.len();
-        let mut x = [0.0f32; LANES];
-        x[..at.len()].copy_from_slice(at);
-        let (p, q) = (&uc[n], &vc[n]);
-        for k in 0..LANES {
-            acc[k] += fmin(x[k], p[k]) + fmin(1.0 - x[k], q[k]);
-        }
-    }
-    reduce(acc)
 }
 
 /// The L1 norm |w| of one category's padded halves.
@@ -84,9 +131,16 @@ pub(crate) fn norm(u: &[f32], v: &[f32]) -> f32 {
 /// Writes |I ^ w_j| of every category into `out` (one value per block).
 #[inline(always)]
 fn match_all_body(a: &[f32], weights: &[f32], padded: usize, out: &mut [f32]) {
-    for (block, o) in weights.chunks_exact(2 * padded).zip(out.iter_mut()) {
-        let (u, v) = block.split_at(padded);
-        *o = match_one(a, u, v);
+    let a = Input::new(a);
+    let block = 2 * padded;
+    let groups = weights.chunks_exact(GROUP * block);
+    let rest = groups.remainder();
+    let mut outs = out.chunks_exact_mut(GROUP);
+    for (blocks, o) in groups.zip(&mut outs) {
+        o.copy_from_slice(&match_group::<GROUP>(&a, blocks, padded));
+    }
+    for (b, o) in rest.chunks_exact(block).zip(outs.into_remainder()) {
+        *o = match_group::<1>(&a, b, padded)[0];
     }
 }
 
@@ -100,16 +154,33 @@ fn best_body(
     norms: &[f32],
     alpha: f32,
 ) -> Option<(usize, f32, f32)> {
-    let mut best: Option<(usize, f32, f32)> = None;
-    for (j, (block, &n)) in weights.chunks_exact(2 * padded).zip(norms).enumerate() {
-        let (u, v) = block.split_at(padded);
-        let m = match_one(a, u, v);
-        let t = m / (alpha + n);
-        if best.is_none_or(|(_, bt, _)| t > bt) {
-            best = Some((j, t, m));
+    let a = Input::new(a);
+    let block = 2 * padded;
+    // (best index, its T, its match); T starts below any real choice value.
+    let mut best = (usize::MAX, -1.0f32, 0.0f32);
+    let groups = weights.chunks_exact(GROUP * block);
+    let rest = groups.remainder();
+    let mut j = 0;
+    for blocks in groups {
+        for m in match_group::<GROUP>(&a, blocks, padded) {
+            consider(&mut best, j, m / (alpha + norms[j]), m);
+            j += 1;
         }
     }
-    best
+    for b in rest.chunks_exact(block) {
+        let m = match_group::<1>(&a, b, padded)[0];
+        consider(&mut best, j, m / (alpha + norms[j]), m);
+        j += 1;
+    }
+    (j > 0).then_some(best)
+}
+
+/// Keeps the strictly better choice, so that ties stay with the lower index.
+#[inline(always)]
+fn consider(best: &mut (usize, f32, f32), j: usize, t: f32, m: f32) {
+    if t > best.1 {
+        *best = (j, t, m);
+    }
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -223,6 +294,28 @@ mod tests {
         match_all_body(&a, &w, padded, &mut portable);
         let bits = |x: &[f32]| x.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
         assert_eq!(bits(&fast), bits(&portable));
+        // Grouping categories changes nothing either: each block alone gives the same.
+        for (j, b) in w.chunks_exact(2 * padded).enumerate() {
+            let mut one = [0.0f32];
+            match_all(&a, b, padded, &mut one);
+            assert_eq!(one[0].to_bits(), fast[j].to_bits(), "category {j}");
+        }
+        // And the choice agrees with the matches it is computed from.
+        let norms: Vec<f32> = w
+            .chunks_exact(2 * padded)
+            .map(|b| norm(&b[..padded], &b[padded..]))
+            .collect();
+        let (j, t, m) = best(&a, &w, padded, &norms, 0.001).unwrap();
+        let ts: Vec<f32> = fast
+            .iter()
+            .zip(&norms)
+            .map(|(m, n)| m / (0.001 + n))
+            .collect();
+        let want = (0..7).fold(0, |b, k| if ts[k] > ts[b] { k } else { b });
+        assert_eq!(
+            (j, t.to_bits(), m.to_bits()),
+            (want, ts[want].to_bits(), fast[want].to_bits())
+        );
     }
 
     #[test]

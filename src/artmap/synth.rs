@@ -50,20 +50,35 @@ pub fn circle_in_square(n: usize, seed: u64) -> Dataset {
     data
 }
 
-/// A CFD&POSE-like dataset of `n` patterns of the three part classes, in turn.
+/// A CFD&POSE-like dataset of `n` patterns of the three part classes, in turn, as the
+/// chapter's first experiment had them: BOFs of parts of different sizes, divided by one
+/// fixed distance rather than normalised per part.
 ///
-/// Each BOF is the centroid-to-boundary distance of the ideal shape at 180 angles
-/// starting from the part's orientation, normalised by its maximum (the chapter's
-/// "maximum value divisor" method), with a few percent of multiplicative noise and an
-/// orientation error of up to +-3 degrees, as a camera would give. The pose columns are
-/// uniform (`xc`, `yc` in [0.1, 0.9], `phi` = orientation / 360), `z` is a part height
-/// with a little noise and `id` is 0 (unknown), so the class is in the BOF alone.
+/// Each BOF is the centroid-to-boundary distance of the ideal shape at 180 angles from
+/// the part's measured orientation (up to +-3 degrees off), with a few percent of
+/// multiplicative noise, for a part of relative size in [0.55, 1] (so a large circle and
+/// a small square overlap in places, as real data did). The pose columns are uniform
+/// (`xc`, `yc` in [0.1, 0.9], `phi` = orientation / 360), `z` is a part height with a
+/// little noise and `id` is 0 (unknown), so the class is in the BOF alone.
 pub fn cfd_pose(n: usize, seed: u64) -> Dataset {
+    generate_cfd_pose(n, seed, false)
+}
+
+/// Like [`cfd_pose`], but each BOF divided by its own maximum (the chapter's "maximum
+/// value divisor" normalisation of 7.1), which makes it independent of the part size.
+pub fn cfd_pose_normalised(n: usize, seed: u64) -> Dataset {
+    generate_cfd_pose(n, seed, true)
+}
+
+fn generate_cfd_pose(n: usize, seed: u64, normalise: bool) -> Dataset {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut data = Dataset::with_columns(cfd_pose_columns())
         .unwrap_or_else(|_| unreachable!("fixed valid column names"));
     let mut row = vec![0.0f32; CFD_POSE_DIM];
     let mut bof = [0.0f64; BOF_SAMPLES];
+    // The largest distance any part can show (the sharp corner of the largest square,
+    // with noise), so that raw BOFs stay within [0, 1].
+    let divisor = 1.5;
     for i in 0..n {
         let class = i % PART_CLASSES.len();
         let orientation: f64 = match class {
@@ -71,16 +86,21 @@ pub fn cfd_pose(n: usize, seed: u64) -> Dataset {
             1 => rng.random_range(0.0..90.0),
             _ => rng.random_range(0.0..360.0),
         };
+        let size = rng.random_range(0.4..1.0f64);
         let error = rng.random_range(-3.0..3.0f64).to_radians();
-        let noise = 0.01 + 0.02 * rng.random::<f64>();
+        let noise = 0.01 + 0.04 * rng.random::<f64>();
         for (k, d) in bof.iter_mut().enumerate() {
             let angle = 2.0 * PI * k as f64 / BOF_SAMPLES as f64 + error;
             let wobble = 1.0 + noise * (2.0 * rng.random::<f64>() - 1.0);
-            *d = boundary_distance(class, angle) * wobble;
+            *d = size * boundary_distance(class, angle) * wobble;
         }
-        let max = bof.iter().copied().fold(f64::MIN, f64::max);
+        let max = if normalise {
+            bof.iter().copied().fold(f64::MIN, f64::max)
+        } else {
+            divisor
+        };
         for (dst, d) in row.iter_mut().zip(&bof) {
-            *dst = (d / max) as f32;
+            *dst = (d / max).min(1.0) as f32;
         }
         row[BOF_SAMPLES] = rng.random_range(0.1..0.9);
         row[BOF_SAMPLES + 1] = rng.random_range(0.1..0.9);
