@@ -5,6 +5,8 @@
 //! `radiused_square` or any other name). Fields are trimmed; RFC 4180 quoting is
 //! understood. Every feature must be a finite number in [0, 1].
 
+use std::borrow::Cow;
+
 use super::error::{DataError, InputError};
 
 /// Name of the class column, which must be the last column of the header.
@@ -189,17 +191,12 @@ impl Dataset {
     /// Parses the CSV text form (see the module documentation).
     pub fn from_csv_str(text: &str) -> Result<Dataset, DataError> {
         let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-        let mut reader = csv::ReaderBuilder::new()
-            .has_headers(false)
-            .flexible(true)
-            .trim(csv::Trim::All)
-            .from_reader(text.as_bytes());
-        let mut records = reader.records();
-        let header = match records.next() {
-            None => return Err(DataError::Empty),
-            Some(r) => r.map_err(malformed)?,
-        };
-        let fields: Vec<String> = header.iter().map(str::to_owned).collect();
+        let mut reader = CsvReader::new(text);
+        let mut record = Vec::new();
+        if reader.next_record(&mut record)?.is_none() {
+            return Err(DataError::Empty);
+        }
+        let fields: Vec<String> = record.iter().map(|f| f.to_string()).collect();
         match fields.last() {
             Some(last) if last == LABEL_COLUMN => {}
             Some(last) => {
@@ -213,9 +210,8 @@ impl Dataset {
         let mut data = Dataset::with_columns(fields[..width - 1].to_vec())?;
         let m = data.dimension();
         let mut parsed = vec![0.0f32; m];
-        for (row, record) in records.enumerate() {
-            let record = record.map_err(malformed)?;
-            let line = record.position().map_or(0, |p| p.line());
+        let mut row = 0;
+        while let Some(line) = reader.next_record(&mut record)? {
             if record.len() != width {
                 return Err(DataError::WrongColumnCount {
                     line,
@@ -225,6 +221,7 @@ impl Dataset {
                 });
             }
             for (c, (text, slot)) in record.iter().zip(parsed.iter_mut()).enumerate() {
+                let text: &str = text;
                 let name = || data.columns[c].clone();
                 let value: f32 = text.parse().map_err(|_| DataError::NotANumber {
                     line,
@@ -262,6 +259,7 @@ impl Dataset {
                 });
             }
             data.push_valid(parsed.iter().copied(), label);
+            row += 1;
         }
         Ok(data)
     }
@@ -300,10 +298,104 @@ fn push_field(out: &mut String, field: &str) {
     }
 }
 
-fn malformed(e: csv::Error) -> DataError {
-    DataError::Malformed {
-        line: e.position().map(|p| p.line()),
-        message: e.to_string(),
+/// A minimal RFC 4180 reader that knows the line each record starts on (blank and
+/// whitespace-only lines are skipped but counted). Fields are trimmed of spaces and
+/// tabs outside quotes; a quoted field may hold commas, doubled quotes and newlines.
+struct CsvReader<'a> {
+    text: &'a str,
+    pos: usize,
+    /// 1-based line number at `pos`.
+    line: u64,
+}
+
+impl<'a> CsvReader<'a> {
+    fn new(text: &'a str) -> Self {
+        CsvReader {
+            text,
+            pos: 0,
+            line: 1,
+        }
+    }
+
+    /// Reads the next record into `fields`; returns its first line, `None` at the end.
+    fn next_record(&mut self, fields: &mut Vec<Cow<'a, str>>) -> Result<Option<u64>, DataError> {
+        fields.clear();
+        // Skip blank lines.
+        loop {
+            let rest = &self.text[self.pos..];
+            if rest.is_empty() {
+                return Ok(None);
+            }
+            let end = rest.find('\n').map_or(rest.len(), |i| i + 1);
+            if !rest[..end].trim().is_empty() {
+                break;
+            }
+            self.pos += end;
+            self.line += 1;
+        }
+        let start_line = self.line;
+        loop {
+            let (field, terminator) = self.next_field(start_line)?;
+            fields.push(field);
+            match terminator {
+                b',' => continue,
+                b'\n' => {
+                    self.line += 1;
+                    return Ok(Some(start_line));
+                }
+                _ => return Ok(Some(start_line)),
+            }
+        }
+    }
+
+    /// Reads one field and the byte that ended it (`,`, `\n`, or 0 at the end of text).
+    fn next_field(&mut self, start_line: u64) -> Result<(Cow<'a, str>, u8), DataError> {
+        let bytes = self.text.as_bytes();
+        while self.pos < bytes.len() && matches!(bytes[self.pos], b' ' | b'\t') {
+            self.pos += 1;
+        }
+        let field = if bytes.get(self.pos) == Some(&b'"') {
+            self.pos += 1;
+            let mut value = String::new();
+            loop {
+                let rest = &self.text[self.pos..];
+                let Some(q) = rest.find('"') else {
+                    return Err(DataError::Malformed {
+                        line: Some(start_line),
+                        message: "a quoted field is not closed".into(),
+                    });
+                };
+                value.push_str(&rest[..q]);
+                self.line += rest[..q].matches('\n').count() as u64;
+                self.pos += q + 1;
+                if bytes.get(self.pos) == Some(&b'"') {
+                    value.push('"');
+                    self.pos += 1;
+                } else {
+                    break;
+                }
+            }
+            while self.pos < bytes.len() && matches!(bytes[self.pos], b' ' | b'\t' | b'\r') {
+                self.pos += 1;
+            }
+            if !matches!(bytes.get(self.pos), None | Some(b',' | b'\n')) {
+                return Err(DataError::Malformed {
+                    line: Some(self.line),
+                    message: "unexpected text after a closing quote".into(),
+                });
+            }
+            Cow::Owned(value)
+        } else {
+            let rest = &self.text[self.pos..];
+            let len = rest.find([',', '\n']).unwrap_or(rest.len());
+            self.pos += len;
+            Cow::Borrowed(rest[..len].trim_end_matches([' ', '\t', '\r']))
+        };
+        let terminator = bytes.get(self.pos).copied().unwrap_or(0);
+        if terminator != 0 {
+            self.pos += 1;
+        }
+        Ok((field, terminator))
     }
 }
 
@@ -417,6 +509,42 @@ mod tests {
         ));
         assert_eq!(d.len(), 1);
         assert!(Dataset::new(0).is_err());
+    }
+
+    #[test]
+    fn quoted_fields_and_line_numbers() {
+        let text = "a,label\r\n0.5,\"multi\nline, \"\"quoted\"\"\"\r\n\n  \t\n0.25 , plain \n1,x";
+        let d = Dataset::from_csv_str(text).unwrap();
+        assert_eq!(d.classes(), ["multi\nline, \"quoted\"", "plain", "x"]);
+        assert_eq!(d.row(1), [0.25]);
+        let e = Dataset::from_csv_str("a,label\n0,\"x\ny\"\n\n2,z\n").unwrap_err();
+        assert!(
+            matches!(
+                e,
+                DataError::OutOfRange {
+                    line: 5,
+                    row: 1,
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        let e = Dataset::from_csv_str("a,label\n0,\"open\n").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "line 2: malformed CSV: a quoted field is not closed"
+        );
+        let e = Dataset::from_csv_str("a,label\n0,\"x\"y\n").unwrap_err();
+        assert!(
+            matches!(e, DataError::Malformed { line: Some(2), .. }),
+            "{e}"
+        );
+        // A trailing comma is an extra (empty) column.
+        let e = Dataset::from_csv_str("a,label\n0,x,\n").unwrap_err();
+        assert!(
+            matches!(e, DataError::WrongColumnCount { found: 3, .. }),
+            "{e}"
+        );
     }
 
     #[test]
