@@ -25,8 +25,11 @@ pub struct Sample {
 /// Why a training set could not be generated.
 #[derive(Debug, thiserror::Error)]
 pub enum DatasetError {
-    /// A drawn frame did not give one piece per drawn part (a pipeline failure).
-    #[error("frame {frame} (seed {seed}): {found} pieces recognised for 3 drawn parts")]
+    /// A drawn frame did not give one piece per drawn part, each within 5 px of its
+    /// part's true centroid (a pipeline failure).
+    #[error(
+        "frame {frame} (seed {seed}): {found} pieces recognised do not match the 3 drawn parts"
+    )]
     Recognition {
         /// Index of the frame in the set.
         frame: usize,
@@ -115,14 +118,31 @@ fn frame_samples(seed: u64, index: usize, cal: &Calibration) -> Result<Vec<Sampl
             found: rec.pieces.len(),
         });
     }
-    // Pieces and truth are both in scan order.
-    Ok(rec
-        .pieces
-        .into_iter()
-        .zip(&truth.parts)
-        .map(|(p, t)| Sample {
+    // Label each piece with the drawn part nearest its centroid: scan order alone can
+    // swap two parts whose top rows are within a pixel of each other.
+    let mut samples = Vec::with_capacity(rec.pieces.len());
+    for p in &rec.pieces {
+        let t = truth
+            .parts
+            .iter()
+            .min_by(|a, b| {
+                distance(a.centroid_px, p.centroid_px)
+                    .total_cmp(&distance(b.centroid_px, p.centroid_px))
+            })
+            .filter(|t| distance(t.centroid_px, p.centroid_px) < 5.0)
+            .ok_or(DatasetError::Recognition {
+                frame: index,
+                seed: spec.seed,
+                found: rec.pieces.len(),
+            })?;
+        samples.push(Sample {
             descriptor: p.classifier_input(),
             class: t.class,
-        })
-        .collect())
+        });
+    }
+    Ok(samples)
+}
+
+fn distance(a: [f64; 2], b: [f64; 2]) -> f64 {
+    (a[0] - b[0]).hypot(a[1] - b[1])
 }

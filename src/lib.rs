@@ -10,6 +10,7 @@ pub mod artmap;
 pub mod cli;
 pub mod dataset;
 pub mod frame;
+pub mod network;
 pub mod output;
 pub mod report;
 pub mod shape;

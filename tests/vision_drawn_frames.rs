@@ -43,7 +43,7 @@ fn every_class_size_rotation_and_light_is_recognised_within_bounds() {
                     "{c:?} size {size} rot {rot}: {:?}",
                     rec.rejected
                 );
-                for (p, t) in rec.pieces.iter().zip(&truth.parts) {
+                for (p, t) in util::match_truth(&rec.pieces, &truth) {
                     assert_eq!(p.class, t.class, "{c:?} size {size} rot {rot}");
                     let m = p.centroid_mm.unwrap();
                     let e = ((m[0] - t.centroid_mm[0]).powi(2) + (m[1] - t.centroid_mm[1]).powi(2))

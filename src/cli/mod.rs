@@ -1,5 +1,6 @@
 //! The command line: argument parsing, file I/O and printing, over the library.
 
+mod learn;
 mod recognize;
 
 use clap::{Parser, Subcommand};
@@ -26,7 +27,20 @@ pub enum Command {
     /// ../shared/spec/frames-and-poses.md defines it. A frame that cannot be read is
     /// reported on stderr and gives exit code 2; the other frames are still recognised.
     Recognize(recognize::Args),
+    /// Generate a CFD&POSE training set (CSV) from drawn frames of the three shapes.
+    Dataset(learn::DatasetArgs),
+    /// Train a Fuzzy ARTMAP network on a CSV training set and save the model (JSON).
+    ///
+    /// Prints, per epoch, the accuracy on the training data and the number of categories.
+    Train(learn::TrainArgs),
+    /// Classify a labelled CSV set with a trained model: accuracy and confusion matrix.
+    Classify(learn::ClassifyArgs),
 }
+
+/// An error caused by an input file (unreadable, malformed): exit code 2.
+#[derive(Debug, thiserror::Error)]
+#[error("{0:#}")]
+pub struct InputError(pub anyhow::Error);
 
 /// Exit code of a run where an input could not be read.
 pub const EXIT_BAD_INPUT: i32 = 2;
@@ -36,12 +50,19 @@ pub fn main() -> i32 {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Recognize(args) => recognize::run(&args),
+        Command::Dataset(args) => learn::run_dataset(&args),
+        Command::Train(args) => learn::run_train(&args),
+        Command::Classify(args) => learn::run_classify(&args),
     };
     match result {
         Ok(code) => code,
         Err(e) => {
             eprintln!("twin: {e:#}");
-            1
+            if e.is::<InputError>() {
+                EXIT_BAD_INPUT
+            } else {
+                1
+            }
         }
     }
 }

@@ -1,6 +1,7 @@
 //! `twin recognize`: frames in, poses out.
 
 use crate::frame;
+use crate::network::{ArtmapClassifier, FeatureScale};
 use crate::report::FrameReport;
 use crate::vision::{self, Calibration, Recognition};
 use std::io::Write;
@@ -16,9 +17,25 @@ pub struct Args {
     /// Print one JSON object per frame and line (the spec's schema) instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// Which classifier names the parts: the prototypes of the Primitive Knowledge Base,
+    /// or a trained Fuzzy ARTMAP network (needs --model).
+    #[arg(long, value_enum, default_value_t = ClassifierKind::Prototype)]
+    pub classifier: ClassifierKind,
+    /// The trained model for --classifier artmap (JSON, from `twin train`).
+    #[arg(long, value_name = "FILE")]
+    pub model: Option<PathBuf>,
     /// The parts' height Z (mm) that goes into the CFD&POSE vector.
     #[arg(long, value_name = "MM", default_value_t = 0.0)]
     pub height_mm: f64,
+}
+
+/// The classifiers `twin recognize` can use.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ClassifierKind {
+    /// Nearest prototype of the canonical shapes.
+    Prototype,
+    /// A trained Fuzzy ARTMAP network.
+    Artmap,
 }
 
 /// Recognises every frame; returns exit code 2 if any could not be read.
@@ -27,7 +44,20 @@ pub fn run(args: &Args) -> anyhow::Result<i32> {
         part_height_mm: args.height_mm,
         ..Calibration::default()
     };
-    let classifier = vision::PrototypeClassifier::shared();
+    let network;
+    let classifier: &dyn vision::Classifier = match (args.classifier, &args.model) {
+        (ClassifierKind::Prototype, None) => vision::PrototypeClassifier::shared(),
+        (ClassifierKind::Prototype, Some(_)) => {
+            anyhow::bail!("--model needs --classifier artmap")
+        }
+        (ClassifierKind::Artmap, None) => anyhow::bail!("--classifier artmap needs --model FILE"),
+        (ClassifierKind::Artmap, Some(path)) => {
+            let net = super::learn::read_model(path)?;
+            network = ArtmapClassifier::new(net, FeatureScale::default())
+                .map_err(|e| super::InputError(anyhow::anyhow!("{}: {e}", path.display())))?;
+            &network
+        }
+    };
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
     let mut code = 0;

@@ -64,3 +64,30 @@ pub fn scratch(name: &str) -> PathBuf {
     std::fs::create_dir_all(&dir).expect("scratch dir");
     dir
 }
+
+/// Pairs each recognised piece with the drawn part nearest its centroid (within 5 px);
+/// scan order alone can swap parts whose top rows are within a pixel.
+pub fn match_truth<'a>(
+    pieces: &'a [twin::vision::Piece],
+    truth: &'a twin::synthetic::FrameTruth,
+) -> Vec<(&'a twin::vision::Piece, &'a twin::synthetic::TruthPart)> {
+    let d = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).hypot(a[1] - b[1]);
+    pieces
+        .iter()
+        .map(|p| {
+            let t = truth
+                .parts
+                .iter()
+                .min_by(|a, b| {
+                    d(a.centroid_px, p.centroid_px).total_cmp(&d(b.centroid_px, p.centroid_px))
+                })
+                .expect("a drawn part");
+            assert!(
+                d(t.centroid_px, p.centroid_px) < 5.0,
+                "piece at {:?} matches no drawn part",
+                p.centroid_px
+            );
+            (p, t)
+        })
+        .collect()
+}
