@@ -1,7 +1,7 @@
 //! The JSON of `../shared/spec/frames-and-poses.md`: what `twin recognize --json` prints,
 //! and the ground truth of drawn (and later rendered) frames in the same schema.
 
-use crate::synthetic::FrameTruth;
+use crate::synthetic::{FrameTruth, TruthPart};
 use crate::vision::classify::prototype_bof;
 use crate::vision::{CfdPose, Recognition};
 use serde::{Deserialize, Serialize};
@@ -126,13 +126,20 @@ impl FrameReport {
         }
     }
 
-    /// The ground truth of a drawn frame, in the same schema: exact poses, confidence 1,
-    /// the prototype BOF as descriptor, no timing. Parts cut by the border are listed
-    /// under `rejected`, as the recognizer would.
-    pub fn of_truth(t: &FrameTruth, width: u32, height: u32, part_height_mm: f64) -> Self {
+    /// The ground truth of a drawn frame, in the same schema: exact poses of `parts`
+    /// (the frame's pegs in zone 1, its holes in zone 2), confidence 1, the prototype
+    /// BOF as descriptor, no timing. Parts cut by the border are listed under
+    /// `rejected`, as the recognizer would.
+    pub fn of_truth(
+        t: &FrameTruth,
+        parts: &[TruthPart],
+        width: u32,
+        height: u32,
+        part_height_mm: f64,
+    ) -> Self {
         let mut pieces = Vec::new();
         let mut rejected = Vec::new();
-        for p in &t.parts {
+        for p in parts {
             let area_px = p.area_px.round() as u64;
             if p.touches_border {
                 rejected.push(RejectedReport {

@@ -24,6 +24,17 @@ pub struct PartSpec {
     pub orientation_deg: f64,
 }
 
+/// A female block seen from above (zone 2): a bright square top with the hole of one
+/// shape through it, dark inside.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BlockSpec {
+    /// The hole: its shape, and its pose (area centroid, orientation) in the zone frame.
+    pub hole: PartSpec,
+    /// The side of the block's square top, mm; the block shares the hole's orientation
+    /// and is centred on the hole's bounding square.
+    pub side_mm: f64,
+}
+
 /// A bright disc that is not an LED (a specular highlight, a stray reflection), or an extra
 /// LED, in zone millimetres.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -65,8 +76,14 @@ pub struct FrameSpec {
     pub gradient: [f64; 2],
     /// Standard deviation of the Gaussian sensor noise, grey levels.
     pub noise_sigma: f64,
-    /// The parts.
+    /// The parts (pegs, bright tops).
     pub parts: Vec<PartSpec>,
+    /// The female blocks (bright tops with dark holes).
+    pub blocks: Vec<BlockSpec>,
+    /// Grey level of a block's top at gain 1.
+    pub block_grey: f64,
+    /// Grey level inside a hole at gain 1.
+    pub hole_grey: f64,
     /// Bright spots that are drawn like LEDs but are not the zone's two LEDs.
     pub spots: Vec<Spot>,
     /// Whether to draw the zone's two LEDs.
@@ -94,6 +111,9 @@ impl Default for FrameSpec {
             gradient: [0.0, 0.0],
             noise_sigma: 0.0,
             parts: Vec::new(),
+            blocks: Vec::new(),
+            block_grey: 170.0,
+            hole_grey: 20.0,
             spots: Vec::new(),
             draw_leds: true,
             seed: 0,
@@ -131,6 +151,8 @@ pub struct FrameTruth {
     pub scale_px_per_mm: f64,
     /// The parts, in the recognizer's scan order (top to bottom, then left to right).
     pub parts: Vec<TruthPart>,
+    /// The blocks' holes, in scan order, with the class of the hole's shape.
+    pub holes: Vec<TruthPart>,
 }
 
 impl FrameSpec {
@@ -302,6 +324,37 @@ pub fn draw(spec: &FrameSpec) -> (GrayImage, FrameTruth) {
             )
         })
         .collect();
+    let block_of = |b: &BlockSpec| {
+        // The block's square is centred on the hole's bounding square (the shape frame
+        // origin), not on the hole's centroid.
+        let g = b.hole.shape.centroid_mm();
+        let (s, c) = b.hole.orientation_deg.to_radians().sin_cos();
+        let origin = [
+            b.hole.centroid_mm[0] - (c * g[0] - s * g[1]),
+            b.hole.centroid_mm[1] - (s * g[0] + c * g[1]),
+        ];
+        PartSpec {
+            shape: Shape::new(Class::Square, b.side_mm),
+            centroid_mm: origin,
+            orientation_deg: b.hole.orientation_deg,
+        }
+    };
+    let blocks: Vec<PartSpec> = spec.blocks.iter().map(block_of).collect();
+    let cover = |p: &PartSpec, offset: [f64; 2]| {
+        let r = p.shape.bounding_radius_mm() * s;
+        let c = [p.centroid_mm[0] + offset[0], p.centroid_mm[1] + offset[1]];
+        rasterise(spec, spec.zone_to_px(c), r, part_sdf(p, offset))
+    };
+    let block_tops: Vec<Coverage> = blocks.iter().map(|b| cover(b, [0.0, 0.0])).collect();
+    let block_shadows: Vec<Coverage> = blocks
+        .iter()
+        .map(|b| cover(b, spec.shadow_offset_mm))
+        .collect();
+    let holes: Vec<Coverage> = spec
+        .blocks
+        .iter()
+        .map(|b| cover(&b.hole, [0.0, 0.0]))
+        .collect();
     let led_centres_mm = [[0.0, 0.0], [spec.led_spacing_mm, 0.0]];
     let mut emitters: Vec<Spot> = Vec::new();
     if spec.draw_leds {
@@ -329,10 +382,20 @@ pub fn draw(spec: &FrameSpec) -> (GrayImage, FrameTruth) {
         for x in 0..spec.width_px {
             let gain = spec.gain_at(x as f64 + 0.5, y as f64 + 0.5);
             let part: f32 = parts.iter().map(|c| c.at(x, y)).sum::<f32>().min(1.0);
-            let shadow: f32 = shadows.iter().map(|c| c.at(x, y)).sum::<f32>().min(1.0);
+            let shadow: f32 = shadows
+                .iter()
+                .chain(&block_shadows)
+                .map(|c| c.at(x, y))
+                .sum::<f32>()
+                .min(1.0);
             let light: f32 = lights.iter().map(|c| c.at(x, y)).sum::<f32>().min(1.0);
+            let top: f32 = block_tops.iter().map(|c| c.at(x, y)).sum::<f32>().min(1.0);
+            let hole: f32 = holes.iter().map(|c| c.at(x, y)).sum::<f32>().min(top);
             let belt = spec.belt_grey * gain * (1.0 - (1.0 - spec.shadow_factor) * shadow as f64);
-            let lit = belt * (1.0 - part as f64) + spec.part_grey * gain * part as f64;
+            let block =
+                spec.block_grey * gain * (1.0 - hole as f64) + spec.hole_grey * gain * hole as f64;
+            let floor = belt * (1.0 - top as f64) + block * top as f64;
+            let lit = floor * (1.0 - part as f64) + spec.part_grey * gain * part as f64;
             let mut v = lit * (1.0 - light as f64) + 255.0 * light as f64;
             if spec.noise_sigma > 0.0 {
                 v += spec.noise_sigma * gaussian(&mut rng);
@@ -348,6 +411,13 @@ pub fn draw(spec: &FrameSpec) -> (GrayImage, FrameTruth) {
         .map(|(p, cov)| truth_of(spec, p, cov))
         .collect();
     truth_parts.sort_by_key(|(y, x, _)| (*y, *x));
+    let mut truth_holes: Vec<(u32, u32, TruthPart)> = spec
+        .blocks
+        .iter()
+        .zip(&holes)
+        .map(|(b, cov)| truth_of(spec, &b.hole, cov))
+        .collect();
+    truth_holes.sort_by_key(|(y, x, _)| (*y, *x));
     let leds_px = spec.draw_leds.then(|| {
         let a = spec.zone_to_px(led_centres_mm[0]);
         let b = spec.zone_to_px(led_centres_mm[1]);
@@ -357,6 +427,7 @@ pub fn draw(spec: &FrameSpec) -> (GrayImage, FrameTruth) {
         leds_px,
         scale_px_per_mm: s,
         parts: truth_parts.into_iter().map(|(_, _, t)| t).collect(),
+        holes: truth_holes.into_iter().map(|(_, _, t)| t).collect(),
     };
     (img, truth)
 }
@@ -399,16 +470,36 @@ fn truth_of(spec: &FrameSpec, part: &PartSpec, cov: &Coverage) -> (u32, u32, Tru
     (first.1, first.0, truth)
 }
 
-/// The example frames of `assets/` (name without extension, spec): the README's and
-/// `make run`'s frames, checked against the committed files by the test suite.
-pub fn examples() -> Vec<(&'static str, FrameSpec)> {
+/// One example frame of `assets/`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Example {
+    /// File name without extension.
+    pub name: &'static str,
+    /// The vision zone it shows: 1 (pegs on the conveyor) or 2 (female blocks).
+    pub zone: u8,
+    /// What to draw.
+    pub spec: FrameSpec,
+}
+
+/// The example frames of `assets/`: the README's and `make run`'s frames, checked
+/// against the committed files by the test suite.
+pub fn examples() -> Vec<Example> {
     let part = |class, size_mm, centroid_mm, orientation_deg| PartSpec {
         shape: Shape::new(class, size_mm),
         centroid_mm,
         orientation_deg,
     };
+    let zone1 = |name, spec| Example {
+        name,
+        zone: 1,
+        spec,
+    };
+    let hole = |class, centroid_mm, orientation_deg| BlockSpec {
+        hole: part(class, 25.1, centroid_mm, orientation_deg),
+        side_mm: 40.0,
+    };
     vec![
-        (
+        zone1(
             "zone1_nominal",
             FrameSpec {
                 gradient: [0.2, -0.1],
@@ -422,7 +513,7 @@ pub fn examples() -> Vec<(&'static str, FrameSpec)> {
                 ..FrameSpec::default()
             },
         ),
-        (
+        zone1(
             "zone1_dim_turned",
             FrameSpec {
                 scale_px_per_mm: 3.0,
@@ -439,7 +530,7 @@ pub fn examples() -> Vec<(&'static str, FrameSpec)> {
                 ..FrameSpec::default()
             },
         ),
-        (
+        zone1(
             "zone1_bright_cut",
             FrameSpec {
                 scale_px_per_mm: 3.4,
@@ -462,6 +553,21 @@ pub fn examples() -> Vec<(&'static str, FrameSpec)> {
                 ..FrameSpec::default()
             },
         ),
+        Example {
+            name: "zone2_blocks",
+            zone: 2,
+            spec: FrameSpec {
+                gradient: [0.1, 0.2],
+                noise_sigma: 4.0,
+                blocks: vec![
+                    hole(Class::Circle, [40.0, 45.0], 0.0),
+                    hole(Class::Square, [105.0, 45.0], 8.0),
+                    hole(Class::RadiusedSquare, [70.0, 100.0], 96.0),
+                ],
+                seed: 4,
+                ..FrameSpec::default()
+            },
+        },
     ]
 }
 

@@ -8,15 +8,20 @@ mod util;
 use std::path::Path;
 use twin::report::FrameReport;
 use twin::synthetic::{draw, examples};
-use twin::vision::{Calibration, recognize};
+use twin::vision::{Calibration, Polarity, recognize};
 
 #[test]
 fn assets_match_the_drawing_code_and_their_truth() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
     let bless = std::env::var_os("TWIN_BLESS").is_some();
-    for (name, spec) in examples() {
-        let (img, truth) = draw(&spec);
-        let report = FrameReport::of_truth(&truth, img.width(), img.height(), 0.0);
+    for example in examples() {
+        let name = example.name;
+        let (img, truth) = draw(&example.spec);
+        let (parts, polarity) = match example.zone {
+            2 => (&truth.holes, Polarity::DarkHoles),
+            _ => (&truth.parts, Polarity::BrightPieces),
+        };
+        let report = FrameReport::of_truth(&truth, parts, img.width(), img.height(), 0.0);
         let png = dir.join(format!("{name}.png"));
         let json = dir.join(format!("{name}.truth.json"));
         let truth_text = serde_json::to_string_pretty(&report).unwrap() + "\n";
@@ -39,7 +44,13 @@ fn assets_match_the_drawing_code_and_their_truth() {
             json.display()
         );
 
-        let rec = recognize(&img, &Calibration::default());
+        let rec = recognize(
+            &img,
+            &Calibration {
+                polarity,
+                ..Calibration::default()
+            },
+        );
         assert!(rec.zone.is_some(), "{name}: no zone frame");
         assert_eq!(rec.pieces.len(), report.pieces.len(), "{name}");
         for (p, t) in rec.pieces.iter().zip(&report.pieces) {

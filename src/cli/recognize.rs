@@ -24,6 +24,10 @@ pub struct Args {
     /// The trained model for --classifier artmap (JSON, from `twin train`).
     #[arg(long, value_name = "FILE")]
     pub model: Option<PathBuf>,
+    /// The vision zone the frames show: 1, pegs on the conveyor (bright pieces), or 2,
+    /// the female blocks, whose holes (dark pieces) are what is found.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u8).range(1..=2))]
+    pub zone: u8,
     /// The parts' height Z (mm) that goes into the CFD&POSE vector.
     #[arg(long, value_name = "MM", default_value_t = 0.0)]
     pub height_mm: f64,
@@ -42,6 +46,11 @@ pub enum ClassifierKind {
 pub fn run(args: &Args) -> anyhow::Result<i32> {
     let calibration = Calibration {
         part_height_mm: args.height_mm,
+        polarity: if args.zone == 2 {
+            vision::Polarity::DarkHoles
+        } else {
+            vision::Polarity::BrightPieces
+        },
         ..Calibration::default()
     };
     let network;
@@ -127,7 +136,7 @@ fn write_table(
     match rec.threshold {
         Some(t) => writeln!(
             out,
-            "  threshold: {} (background peak {}, pieces peak {})",
+            "  threshold: {} (dark peak {}, bright peak {})",
             t.level, t.background, t.foreground
         )?,
         None => writeln!(out, "  threshold: none (the histogram has one mode)")?,

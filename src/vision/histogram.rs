@@ -21,9 +21,9 @@ pub struct Histogram {
 pub struct Threshold {
     /// Foreground is every pixel brighter than this grey level.
     pub level: u8,
-    /// The darker peak (the background), grey level.
+    /// The darker peak (the belt in zone 1; table and holes in zone 2), grey level.
     pub background: u8,
-    /// The brighter peak (the pieces), grey level.
+    /// The brighter peak (the pegs in zone 1; the block tops in zone 2), grey level.
     pub foreground: u8,
 }
 

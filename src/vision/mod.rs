@@ -51,6 +51,19 @@ pub struct Calibration {
     pub part_height_mm: f64,
     /// The histogram samples every n-th pixel of every n-th row (1 = every pixel).
     pub histogram_stride_px: usize,
+    /// What the pieces are: bright tops on a dark belt (zone 1) or dark holes in bright
+    /// female blocks (zone 2).
+    pub polarity: Polarity,
+}
+
+/// What the pieces look like against their surround.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Polarity {
+    /// Pieces are brighter than the background: pegs on the conveyor (zone 1).
+    #[default]
+    BrightPieces,
+    /// Pieces are darker than their surround: the holes of the female blocks (zone 2).
+    DarkHoles,
 }
 
 impl Default for Calibration {
@@ -66,6 +79,7 @@ impl Default for Calibration {
             min_piece_area_px: 300,
             part_height_mm: 0.0,
             histogram_stride_px: 4,
+            polarity: Polarity::BrightPieces,
         }
     }
 }
@@ -193,8 +207,21 @@ pub fn recognize_with(
         Some(z) => (calibration.min_piece_area_mm2 * z.scale_px_per_mm.powi(2)).ceil() as u64,
         None => calibration.min_piece_area_px,
     };
-    for blob in search::find_blobs(frame, threshold.level) {
+    let foreground = match calibration.polarity {
+        Polarity::BrightPieces => search::Foreground::Brighter(threshold.level),
+        // The level itself is background on both sides: pieces are strictly darker.
+        Polarity::DarkHoles => search::Foreground::Darker(threshold.level.saturating_add(1)),
+    };
+    for blob in search::find_blobs_of(frame, foreground) {
         if leds.iter().any(|led| led.is_blob(&blob)) {
+            continue;
+        }
+        let frame_px = frame.width() as u64 * frame.height() as u64;
+        if calibration.polarity == Polarity::DarkHoles
+            && blob.touches_border(frame.width(), frame.height())
+            && blob.area_px * 4 >= frame_px
+        {
+            // The dark surround of the blocks (table, belt) is background, not a cut hole.
             continue;
         }
         let reason = if blob.touches_border(frame.width(), frame.height()) {

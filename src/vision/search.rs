@@ -56,16 +56,48 @@ fn direction_of(dx: i32, dy: i32) -> usize {
     NEIGHBOURS.iter().position(|&d| d == (dx, dy)).unwrap_or(0)
 }
 
+/// Which pixels are foreground: those brighter than a level (aluminium tops on the
+/// belt), or those darker than it (the holes of the female blocks in zone 2).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Foreground {
+    /// Pixels brighter than the level.
+    Brighter(u8),
+    /// Pixels darker than the level.
+    Darker(u8),
+}
+
+impl Foreground {
+    #[inline]
+    fn has(self, p: u8) -> bool {
+        match self {
+            Foreground::Brighter(level) => p > level,
+            Foreground::Darker(level) => p < level,
+        }
+    }
+
+    /// Whether a chunk holds no foreground pixel; a fixed-size min or max compiles to
+    /// vector instructions.
+    #[inline]
+    fn none_in(self, chunk: &[u8]) -> bool {
+        match self {
+            Foreground::Brighter(level) => chunk.iter().fold(0, |m, &p| m.max(p)) <= level,
+            Foreground::Darker(level) => chunk.iter().fold(255, |m, &p| m.min(p)) >= level,
+        }
+    }
+}
+
 /// Pixels the scan skips at once when none of them is foreground.
 const SKIP: usize = 32;
-
-fn brightest(chunk: &[u8]) -> u8 {
-    chunk.iter().fold(0, |m, &p| m.max(p))
-}
 
 /// Finds every 8-connected blob of pixels brighter than `level`, in scan order of each
 /// blob's first pixel.
 pub fn find_blobs(frame: &GrayImage, level: u8) -> Vec<Blob> {
+    find_blobs_of(frame, Foreground::Brighter(level))
+}
+
+/// Finds every 8-connected blob of foreground pixels, in scan order of each blob's first
+/// pixel.
+pub fn find_blobs_of(frame: &GrayImage, fg: Foreground) -> Vec<Blob> {
     let (w, h) = (frame.width() as usize, frame.height() as usize);
     let px = frame.as_raw();
     let mut visited = vec![false; w * h];
@@ -75,14 +107,13 @@ pub fn find_blobs(frame: &GrayImage, level: u8) -> Vec<Blob> {
         let row = &px[y * w..(y + 1) * w];
         let mut x = 0;
         while x < w {
-            // Skip dark runs a chunk at a time (the common case by far); the max of a
-            // fixed-size chunk compiles to vector instructions.
-            if x + SKIP <= w && brightest(&row[x..x + SKIP]) <= level {
+            // Skip background runs a chunk at a time (the common case by far).
+            if x + SKIP <= w && fg.none_in(&row[x..x + SKIP]) {
                 x += SKIP;
                 continue;
             }
-            if row[x] > level && !visited[y * w + x] {
-                let boundary = trace_boundary(px, w, h, level, x, y);
+            if fg.has(row[x]) && !visited[y * w + x] {
+                let boundary = trace_boundary(px, w, h, fg, x, y);
                 let mut blob = Blob {
                     bbox_px: bounding_box(&boundary),
                     boundary,
@@ -90,7 +121,7 @@ pub fn find_blobs(frame: &GrayImage, level: u8) -> Vec<Blob> {
                     sum_x: 0,
                     sum_y: 0,
                 };
-                accumulate(px, w, h, level, &mut visited, &mut stack, x, y, &mut blob);
+                accumulate(px, w, h, fg, &mut visited, &mut stack, x, y, &mut blob);
                 blobs.push(blob);
             }
             x += 1;
@@ -102,13 +133,20 @@ pub fn find_blobs(frame: &GrayImage, level: u8) -> Vec<Blob> {
 /// Moore-neighbour tracing from the first pixel of a blob (its west neighbour is
 /// background), clockwise on screen, until the trace re-enters its start the way it
 /// first left it.
-fn trace_boundary(px: &[u8], w: usize, h: usize, level: u8, x: usize, y: usize) -> Vec<[u32; 2]> {
+fn trace_boundary(
+    px: &[u8],
+    w: usize,
+    h: usize,
+    fg: Foreground,
+    x: usize,
+    y: usize,
+) -> Vec<[u32; 2]> {
     let is_fg = |x: i32, y: i32| -> bool {
         x >= 0
             && y >= 0
             && (x as usize) < w
             && (y as usize) < h
-            && px[y as usize * w + x as usize] > level
+            && fg.has(px[y as usize * w + x as usize])
     };
     let start = (x as i32, y as i32);
     let mut boundary = vec![[x as u32, y as u32]];
@@ -170,7 +208,7 @@ fn accumulate(
     px: &[u8],
     w: usize,
     h: usize,
-    level: u8,
+    fg: Foreground,
     visited: &mut [bool],
     stack: &mut Vec<(usize, usize)>,
     x: usize,
@@ -179,7 +217,7 @@ fn accumulate(
 ) {
     stack.clear();
     stack.push((x, y));
-    let open = |i: usize, visited: &[bool]| px[i] > level && !visited[i];
+    let open = |i: usize, visited: &[bool]| fg.has(px[i]) && !visited[i];
     while let Some((sx, sy)) = stack.pop() {
         let row = sy * w;
         if !open(row + sx, visited) {
