@@ -10,6 +10,7 @@
 //! | 6.3.6 orientation               | [`orientation`] |
 //! | 6.3.7 boundary object function  | [`bof`]         |
 //! | 6.3.8-9 CFD&POSE vector         | [`descriptor`]  |
+//! | perspective (spec)              | [`perspective`] |
 //! | 7.1 classification              | [`classify`]    |
 //!
 //! [`recognize`] composes them. Nothing here does I/O or imports another stage of the cell.
@@ -19,6 +20,7 @@ pub mod classify;
 pub mod descriptor;
 pub mod histogram;
 pub mod orientation;
+pub mod perspective;
 pub mod search;
 pub mod zone;
 
@@ -54,6 +56,10 @@ pub struct Calibration {
     /// What the pieces are: bright tops on a dark belt (zone 1) or dark holes in bright
     /// female blocks (zone 2).
     pub polarity: Polarity,
+    /// The camera, when known (simulation): centroids in mm are then corrected for
+    /// perspective to the plane under the part's top at `part_height_mm`; without it the
+    /// image is taken as an orthographic view of the LED plane.
+    pub camera: Option<perspective::CameraModel>,
 }
 
 /// What the pieces look like against their surround.
@@ -80,6 +86,7 @@ impl Default for Calibration {
             part_height_mm: 0.0,
             histogram_stride_px: 4,
             polarity: Polarity::BrightPieces,
+            camera: None,
         }
     }
 }
@@ -264,7 +271,13 @@ fn describe(
     let start_rad = orientation::canonical_direction_rad(&profile);
     let bof = bof::from_profile(&profile, start_rad);
     let image_to_zone_deg = zone.map_or(0.0, |z| z.x_axis_deg());
-    let centroid_mm = zone.map(|z| z.to_zone_mm(centroid_px));
+    let centroid_mm = zone.map(|z| {
+        let seen = z.to_zone_mm(centroid_px);
+        match &calibration.camera {
+            Some(cam) => cam.to_plane_mm(z, seen, calibration.part_height_mm),
+            None => seen,
+        }
+    });
     let canonical_deg = start_rad.to_degrees() - image_to_zone_deg;
     let chord_deg =
         (orientation::longest_chord_deg(&profile) - image_to_zone_deg).rem_euclid(180.0);
