@@ -25,7 +25,7 @@ pub(crate) fn validate_features(input: &[f32], dim: usize) -> Result<(), InputEr
     // one only runs to name the culprit.
     if input
         .iter()
-        .fold(true, |ok, &x| ok & (x >= 0.0) & (x <= 1.0))
+        .fold(true, |ok, x| ok & (0.0..=1.0).contains(x))
     {
         return Ok(());
     }
