@@ -4,28 +4,16 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
-use twin::shape::{Class, Shape};
-use twin::synthetic::{FrameSpec, PartSpec, draw};
+use twin::synthetic::{draw, examples};
 use twin::vision::{self, Calibration, Classifier, bof, histogram, orientation, search, zone};
 
+/// The nominal example frame of `assets/`: three 25 mm parts, gradient, noise sigma 4.
 fn frame() -> image::GrayImage {
-    let part = |class, centroid_mm, orientation_deg| PartSpec {
-        shape: Shape::new(class, 25.0),
-        centroid_mm,
-        orientation_deg,
-    };
-    let spec = FrameSpec {
-        gradient: [0.2, -0.1],
-        noise_sigma: 4.0,
-        parts: vec![
-            part(Class::Square, [40.0, 45.0], 12.0),
-            part(Class::RadiusedSquare, [100.0, 50.0], 215.0),
-            part(Class::Circle, [70.0, 100.0], 0.0),
-        ],
-        seed: 1,
-        ..FrameSpec::default()
-    };
-    draw(&spec).0
+    let nominal = examples()
+        .into_iter()
+        .find(|e| e.name == "zone1_nominal")
+        .expect("example");
+    draw(&nominal.spec).0
 }
 
 fn pipeline(c: &mut Criterion) {
