@@ -8,3 +8,6 @@
 
 pub mod shape;
 pub mod cli;
+pub mod scene;
+pub mod physics;
+pub mod render;

@@ -1,0 +1,75 @@
+// Lit pass: linear scene radiance (diffuse + Blinn-Phong specular) under the shadowed key
+// light and the ambient light; emissive surfaces (the LEDs) add their own radiance.
+// The output is linear and unclamped so that the sensor pass can saturate it.
+
+struct Globals {
+    view_proj: mat4x4<f32>,
+    light_view_proj: mat4x4<f32>,
+    light_dir: vec4<f32>,
+    camera_pos: vec4<f32>,
+    lights: vec4<f32>,
+    materials: array<vec4<f32>, 8>,
+};
+
+@group(0) @binding(0) var<uniform> globals: Globals;
+@group(0) @binding(1) var shadow_map: texture_depth_2d;
+@group(0) @binding(2) var shadow_sampler: sampler_comparison;
+
+struct VsOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) world: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) @interpolate(flat) material: u32,
+};
+
+@vertex
+fn vs_main(
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) material: u32,
+) -> VsOut {
+    var out: VsOut;
+    out.clip = globals.view_proj * vec4<f32>(position, 1.0);
+    out.world = position;
+    out.normal = normal;
+    out.material = material;
+    return out;
+}
+
+// Fraction of the key light reaching `world` (3x3 PCF over hardware 2x2 comparisons).
+fn key_visibility(world: vec3<f32>, n: vec3<f32>) -> f32 {
+    // A normal offset keeps flat surfaces from shadowing themselves (acne).
+    let p = globals.light_view_proj * vec4<f32>(world + n * 0.3, 1.0);
+    let ndc = p.xyz / p.w;
+    let uv = vec2<f32>(ndc.x * 0.5 + 0.5, 0.5 - ndc.y * 0.5);
+    let depth = ndc.z - 0.0005;
+    let texel = globals.lights.z;
+    var lit = 0.0;
+    for (var i = -1; i <= 1; i = i + 1) {
+        for (var j = -1; j <= 1; j = j + 1) {
+            let o = vec2<f32>(f32(i), f32(j)) * texel;
+            lit = lit + textureSampleCompareLevel(shadow_map, shadow_sampler, uv + o, depth);
+        }
+    }
+    let outside = uv.x < 0.0 || uv.x > 1.0 || uv.y < 0.0 || uv.y > 1.0;
+    return select(lit / 9.0, 1.0, outside);
+}
+
+@fragment
+fn fs_main(in: VsOut) -> @location(0) vec4<f32> {
+    let m = globals.materials[in.material];
+    var n = normalize(in.normal);
+    let v = normalize(globals.camera_pos.xyz - in.world);
+    // Meshes are drawn double-sided: face the normal towards the viewer.
+    if dot(n, v) < 0.0 {
+        n = -n;
+    }
+    let l = normalize(globals.light_dir.xyz);
+    let ndl = max(dot(n, l), 0.0);
+    let vis = key_visibility(in.world, n);
+    let key = globals.lights.x * vis;
+    let h = normalize(l + v);
+    let spec = select(0.0, pow(max(dot(n, h), 0.0), m.z), ndl > 0.0);
+    let radiance = m.x * (globals.lights.y + key * ndl) + m.y * key * spec + m.w;
+    return vec4<f32>(radiance, radiance, radiance, 1.0);
+}

@@ -1,0 +1,52 @@
+// Camera sensor model: exposure and gain, vignetting, gamma, Gaussian read noise and
+// signal-dependent shot noise, saturation and 8-bit quantisation. Every random term comes
+// from a hash of (pixel, seed), so a frame is a pure function of the scene and the seed.
+
+struct Sensor {
+    // x: exposure * gain, y: gamma, z: vignetting, w: read noise (grey levels).
+    a: vec4<f32>,
+    // x: shot noise at full scale (grey levels), y, z: principal point (px),
+    // w: distance from the principal point to the farthest corner (px).
+    b: vec4<f32>,
+    // x, y: the seed's low and high words.
+    seed: vec4<u32>,
+};
+
+@group(0) @binding(0) var radiance: texture_2d<f32>;
+@group(0) @binding(1) var<uniform> sensor: Sensor;
+
+@vertex
+fn vs_main(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
+    // One triangle that covers the screen.
+    let x = f32(i32(i & 1u) * 4 - 1);
+    let y = f32(i32(i >> 1u) * 4 - 1);
+    return vec4<f32>(x, y, 0.0, 1.0);
+}
+
+fn pcg(v: u32) -> u32 {
+    let state = v * 747796405u + 2891336453u;
+    let word = ((state >> ((state >> 28u) + 4u)) ^ state) * 277803737u;
+    return (word >> 22u) ^ word;
+}
+
+// A uniform number in (0, 1].
+fn unit(h: u32) -> f32 {
+    return (f32(h >> 8u) + 1.0) / 16777216.0;
+}
+
+@fragment
+fn fs_main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
+    let px = vec2<u32>(frag.xy);
+    let e = textureLoad(radiance, vec2<i32>(px), 0).x;
+    let r = distance(frag.xy, sensor.b.yz) / sensor.b.w;
+    let signal = max(e * sensor.a.x * (1.0 - sensor.a.z * r * r), 0.0);
+    let tone = pow(min(signal, 4.0), sensor.a.y);
+    // Box-Muller from two hashed uniforms.
+    let h1 = pcg(px.x ^ pcg(px.y ^ pcg(sensor.seed.x ^ pcg(sensor.seed.y))));
+    let h2 = pcg(h1 ^ 0x9e3779b9u);
+    let g = sqrt(-2.0 * log(unit(h1))) * cos(6.2831853 * unit(h2));
+    let sigma = sqrt(sensor.a.w * sensor.a.w + sensor.b.x * sensor.b.x * min(tone, 1.0));
+    let grey = clamp(tone * 255.0 + sigma * g, 0.0, 255.0);
+    let q = round(grey) / 255.0;
+    return vec4<f32>(q, q, q, 1.0);
+}

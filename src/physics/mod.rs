@@ -1,0 +1,359 @@
+//! The rigid-body world of the cell (rapier3d), built from a [`Scene`].
+//!
+//! Units are mm, kg and s throughout (forces in mN). The integration parameters follow
+//! `shared/notes/engine-facts.md`: they are the ones that kept 0.1 mm-clearance contacts
+//! from penetrating or stalling; the defaults (tuned for metres) do not.
+
+use crate::scene::parts::block_parts;
+use crate::scene::snapshot::{BodyKind, BodyPose, Snapshot};
+use crate::scene::{Scene, Surface};
+use crate::shape::{Class, Shape};
+use anyhow::{Context, Result, bail};
+use glam::{Quat, Vec3};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rapier3d::prelude::*;
+
+/// Gravity along -z, mm/s^2.
+pub const GRAVITY_MM_S2: f32 = 9810.0;
+
+/// A peg as the world tracks it.
+#[derive(Clone, Copy, Debug)]
+struct Peg {
+    body: RigidBodyHandle,
+    shape: Shape,
+    length_mm: f64,
+}
+
+/// Makes the belt collider's contacts move its touching parts at the belt speed.
+struct BeltHooks {
+    belt: ColliderHandle,
+    speed_mm_s: f32,
+}
+
+impl PhysicsHooks for BeltHooks {
+    fn modify_solver_contacts(&self, context: &mut ContactModificationContext) {
+        // The tangent velocity is that of collider 2's surface seen from collider 1, so the
+        // sign depends on which side of the pair the belt is.
+        let sign = if context.collider1 == self.belt {
+            -1.0
+        } else if context.collider2 == self.belt {
+            1.0
+        } else {
+            return;
+        };
+        if let Some(rigid) = context.rigid_mut() {
+            for c in rigid.solver_contacts.iter_mut() {
+                c.tangent_velocity = Vec3::new(sign * self.speed_mm_s, 0.0, 0.0);
+            }
+        }
+    }
+}
+
+/// The colliders of a peg in its body frame (origin at the area centroid, mid-height).
+///
+/// Primitive shapes rather than convex hulls: a hull of a many-sided prism rested on the
+/// belt with a persistent creep of about 1 mm/s, the cylinder and boxes do not. The
+/// radiused square is the union of an L of two boxes and a cylinder of radius h at the
+/// bounding-square centre (exact, since its rounded corner has radius h = side / 2); the
+/// pieces overlap, so the colliders carry no mass and the body gets it explicitly.
+fn peg_colliders(shape: &Shape, length_mm: f64) -> Vec<ColliderBuilder> {
+    let g = shape.centroid_mm();
+    let h = (shape.size_mm / 2.0) as f32;
+    let hl = (length_mm / 2.0) as f32;
+    let off = Vec3::new(-g[0] as f32, -g[1] as f32, 0.0);
+    // parry cylinders run along y: turn them to run along z.
+    let upright = Quat::from_rotation_x(std::f32::consts::FRAC_PI_2);
+    let cylinder = |r: f32, at: Vec3| {
+        ColliderBuilder::cylinder(hl, r).position(Pose::from_parts(at, upright))
+    };
+    match shape.class {
+        Class::Circle => vec![cylinder(h, off)],
+        Class::Square => vec![ColliderBuilder::cuboid(h, h, hl).translation(off)],
+        Class::RadiusedSquare => vec![
+            ColliderBuilder::cuboid(h, h / 2.0, hl).translation(off + Vec3::new(0.0, -h / 2.0, 0.0)),
+            ColliderBuilder::cuboid(h / 2.0, h / 2.0, hl)
+                .translation(off + Vec3::new(-h / 2.0, h / 2.0, 0.0)),
+            cylinder(h, off),
+        ],
+    }
+}
+
+/// The physics world of the cell: table, conveyor, female blocks and pegs.
+pub struct World {
+    world: PhysicsWorld,
+    hooks: BeltHooks,
+    pegs: Vec<Peg>,
+    blocks: Vec<BodyPose>,
+    belt_surface_z_mm: f32,
+    time_s: f64,
+}
+
+/// The integration parameters for mm-scale contacts (see engine-facts).
+pub fn integration_parameters() -> IntegrationParameters {
+    IntegrationParameters {
+        dt: 1e-3,
+        length_unit: 1000.0,
+        normalized_allowed_linear_error: 2e-6,
+        normalized_prediction_distance: 2e-4,
+        normalized_max_corrective_velocity: 0.05,
+        contact_recycling: false,
+        num_solver_iterations: 8,
+        contact_softness: SpringCoefficients::new(2000.0, 1.0),
+        static_contact_softness: SpringCoefficients::new(2000.0, 1.0),
+        friction_model: FrictionModel::Coulomb,
+        ..IntegrationParameters::default()
+    }
+}
+
+fn quat_z(yaw_rad: f64) -> Quat {
+    Quat::from_rotation_z(yaw_rad as f32)
+}
+
+fn v3(p: [f64; 3]) -> Vec3 {
+    Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32)
+}
+
+impl World {
+    /// Builds the cell with the scene's pegs placed at random poses (from `seed`) over the
+    /// pick zone's belt, dropped from just above it; call [`World::settle`] next.
+    pub fn new(scene: &Scene, seed: u64) -> Result<World> {
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vec3::new(0.0, 0.0, -GRAVITY_MM_S2);
+        world.integration_parameters = integration_parameters();
+
+        let t = &scene.table;
+        let (tx, ty, tt) = (t.size_mm[0].0, t.size_mm[1].0, t.thickness_mm.0);
+        world.insert_collider(
+            ColliderBuilder::cuboid((tx / 2.0) as f32, (ty / 2.0) as f32, (tt / 2.0) as f32)
+                .translation(Vec3::new(0.0, 0.0, -(tt / 2.0) as f32))
+                .friction(0.6),
+            None,
+        );
+
+        let c = &scene.conveyor;
+        let cz = c.height_mm.0;
+        let total_w = c.belt_width_mm.0 + 2.0 * c.rail_width_mm.0;
+        let centre = Vec3::new(c.centre_mm[0].0 as f32, c.centre_mm[1].0 as f32, 0.0);
+        // The belt and its frame as one box; the rails are a separate, fixed box on top
+        // of nothing, so only the belt region carries parts.
+        let belt = world.insert_collider(
+            ColliderBuilder::cuboid(
+                (c.length_mm.0 / 2.0) as f32,
+                (c.belt_width_mm.0 / 2.0) as f32,
+                (cz / 2.0) as f32,
+            )
+            .translation(centre + Vec3::new(0.0, 0.0, (cz / 2.0) as f32))
+            .friction(c.friction.0 as f32)
+            .active_hooks(ActiveHooks::MODIFY_SOLVER_CONTACTS),
+            None,
+        );
+        for side in [-1.0f64, 1.0] {
+            let y = side * (total_w / 2.0 - c.rail_width_mm.0 / 2.0);
+            world.insert_collider(
+                ColliderBuilder::cuboid(
+                    (c.length_mm.0 / 2.0) as f32,
+                    (c.rail_width_mm.0 / 2.0) as f32,
+                    (cz / 2.0) as f32,
+                )
+                .translation(centre + Vec3::new(0.0, y as f32, (cz / 2.0) as f32))
+                .friction(0.5),
+                None,
+            );
+        }
+
+        let mut blocks = Vec::new();
+        for block in &scene.blocks {
+            let parts = block_parts(scene, block);
+            let pos = Vec3::new(block.centre_xy_mm[0].0 as f32, block.centre_xy_mm[1].0 as f32, 0.0);
+            let rot = quat_z(block.yaw_deg.0.to_radians());
+            let body = world.insert_body(RigidBodyBuilder::fixed().pose(Pose::from_parts(pos, rot)));
+            for piece in &parts.pieces {
+                let pts: Vec<Vec3> = piece.iter().map(|p| v3(*p)).collect();
+                let collider = ColliderBuilder::convex_hull(&pts)
+                    .context("a female-block piece is degenerate")?
+                    .friction(0.3);
+                world.insert_collider(collider, Some(body));
+            }
+            blocks.push(BodyPose {
+                kind: BodyKind::Block { hole: scene.hole_shape(block), chamfer: block.chamfer },
+                position_mm: pos,
+                rotation: rot,
+            });
+        }
+
+        let zone = scene
+            .zones
+            .iter()
+            .find(|z| z.surface == Surface::Conveyor)
+            .context("the scene has no zone on the conveyor to place pegs in")?;
+        let p = &scene.pegs;
+        let length = p.length_mm.0;
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let radii: Vec<f64> = p.items.iter().map(|i| i.shape().bounding_radius_mm()).collect();
+        let max_r = radii.iter().cloned().fold(0.0, f64::max);
+        let half_y = c.belt_width_mm.0 / 2.0 - max_r - 2.0;
+        // Keep the pegs well inside the view: the peg tops are nearer the camera, so the
+        // view at the top plane is narrower than at the belt.
+        let top_dist = scene.camera.mount_height_mm.0 - cz - length;
+        let half_view_x = scene.camera.width_px as f64 / 2.0 / scene.camera.focal_px.0 * top_dist;
+        let half_x = (half_view_x - max_r - 12.0).min(c.length_mm.0 / 2.0 - max_r);
+        if half_y <= 0.0 || half_x <= 0.0 {
+            bail!("the belt or the view is too small for the pegs");
+        }
+        let mut placed: Vec<(f64, f64, f64)> = Vec::new();
+        let mut pegs = Vec::new();
+        for (item, r) in p.items.iter().zip(&radii) {
+            let mut tries = 0;
+            let (x, y) = loop {
+                let x = zone.camera_xy_mm[0].0 + rng.random_range(-half_x..half_x);
+                let y = c.centre_mm[1].0 + rng.random_range(-half_y..half_y);
+                if placed.iter().all(|(px, py, pr)| (x - px).hypot(y - py) > r + pr + 3.0) {
+                    break (x, y);
+                }
+                tries += 1;
+                if tries > 10_000 {
+                    bail!("cannot place {} pegs apart on the belt", p.items.len());
+                }
+            };
+            placed.push((x, y, *r));
+            let yaw = rng.random_range(0.0..std::f64::consts::TAU);
+            let shape = item.shape();
+            let g = shape.centroid_mm();
+            let pos = Vec3::new(x as f32, y as f32, (cz + length / 2.0 + 0.5) as f32);
+            let mass = (p.density_kg_mm3.0 * shape.area_mm2() * length) as f32;
+            let (s, l) = (shape.size_mm as f32, length as f32);
+            // A square prism's inertia stands for all three classes: the difference does
+            // not matter for resting and carrying, and the colliders overlap (see below).
+            let ixx = mass * (s * s + l * l) / 12.0;
+            let body = world.insert_body(
+                RigidBodyBuilder::dynamic()
+                    .pose(Pose::from_parts(pos, quat_z(yaw)))
+                    .additional_mass_properties(MassProperties::new(
+                        Vec3::ZERO,
+                        mass,
+                        Vec3::new(ixx, ixx, mass * s * s / 6.0),
+                    ))
+                    .can_sleep(false)
+                    .linear_damping(1.0)
+                    .angular_damping(2.0),
+            );
+            for collider in peg_colliders(&shape, length) {
+                world.insert_collider(
+                    collider.density(0.0).friction(p.friction.0 as f32),
+                    Some(body),
+                );
+            }
+            pegs.push(Peg { body, shape, length_mm: length });
+        }
+
+        Ok(World {
+            world,
+            hooks: BeltHooks { belt, speed_mm_s: c.speed_mm_s.0 as f32 },
+            pegs,
+            blocks,
+            belt_surface_z_mm: cz as f32,
+            time_s: 0.0,
+        })
+    }
+
+    /// Advances the simulation by one step (1 ms).
+    pub fn step(&mut self) {
+        self.world.step_with_events(&self.hooks, &());
+        self.time_s += f64::from(self.world.integration_parameters.dt);
+    }
+
+    /// The simulated time since the world was built, s.
+    pub fn time_s(&self) -> f64 {
+        self.time_s
+    }
+
+    /// Sets the belt surface speed along +x, mm/s (0 stops the belt).
+    pub fn set_belt_speed_mm_s(&mut self, speed_mm_s: f64) {
+        self.hooks.speed_mm_s = speed_mm_s as f32;
+    }
+
+    /// The belt surface speed along +x, mm/s.
+    pub fn belt_speed_mm_s(&self) -> f64 {
+        f64::from(self.hooks.speed_mm_s)
+    }
+
+    /// The number of pegs.
+    pub fn peg_count(&self) -> usize {
+        self.pegs.len()
+    }
+
+    /// Peg `i`'s pose (origin at its cross-section centroid, half-way up its axis).
+    pub fn peg_pose(&self, i: usize) -> Option<(Vec3, Quat)> {
+        let b = self.world.bodies.get(self.pegs.get(i)?.body)?;
+        Some((b.translation(), *b.rotation()))
+    }
+
+    /// Peg `i`'s linear velocity, mm/s.
+    pub fn peg_velocity_mm_s(&self, i: usize) -> Option<Vec3> {
+        Some(self.world.bodies.get(self.pegs.get(i)?.body)?.linvel())
+    }
+
+    /// Whether every peg moves with the belt surface (within 1 mm/s and 0.02 rad/s).
+    pub fn is_at_rest(&self) -> bool {
+        let belt = Vec3::new(self.hooks.speed_mm_s, 0.0, 0.0);
+        self.pegs.iter().all(|p| {
+            self.world.bodies.get(p.body).is_some_and(|b| {
+                (b.linvel() - belt).length() < 1.0 && b.angvel().length() < 0.02
+            })
+        })
+    }
+
+    /// Steps with the belt stopped until the pegs are at rest (for 20 consecutive steps)
+    /// or `max_time_s` has passed; returns the simulated time it took, s.
+    pub fn settle(&mut self, max_time_s: f64) -> Result<f64> {
+        let speed = self.hooks.speed_mm_s;
+        self.hooks.speed_mm_s = 0.0;
+        let start = self.time_s;
+        let mut calm = 0;
+        while calm < 20 {
+            if self.time_s - start > max_time_s {
+                self.hooks.speed_mm_s = speed;
+                bail!("the pegs did not come to rest within {max_time_s} s");
+            }
+            self.step();
+            calm = if self.is_at_rest() { calm + 1 } else { 0 };
+        }
+        self.hooks.speed_mm_s = speed;
+        Ok(self.time_s - start)
+    }
+
+    /// The deepest penetration among the current contacts, mm (0 when none overlap).
+    pub fn max_penetration_mm(&self) -> f64 {
+        let mut deepest = 0.0f32;
+        for pair in self.world.narrow_phase.contact_pairs() {
+            for m in pair.manifolds() {
+                for p in &m.points {
+                    deepest = deepest.max(-p.dist);
+                }
+            }
+        }
+        f64::from(deepest)
+    }
+
+    /// Height of the belt surface above the table, mm.
+    pub fn belt_surface_z_mm(&self) -> f64 {
+        f64::from(self.belt_surface_z_mm)
+    }
+
+    /// The poses of the pegs and the blocks, for the renderer.
+    pub fn snapshot(&self) -> Snapshot {
+        let mut bodies = Vec::with_capacity(self.pegs.len() + self.blocks.len());
+        for p in &self.pegs {
+            if let Some(b) = self.world.bodies.get(p.body) {
+                bodies.push(BodyPose {
+                    kind: BodyKind::Peg { shape: p.shape, length_mm: p.length_mm },
+                    position_mm: b.translation(),
+                    rotation: *b.rotation(),
+                });
+            }
+        }
+        bodies.extend(self.blocks.iter().copied());
+        Snapshot { time_s: self.time_s, bodies }
+    }
+}

@@ -1,0 +1,598 @@
+//! The wgpu device and pipelines, created once and reused for every frame.
+
+use super::Lighting;
+use super::camera::CameraModel;
+use super::mesh::{MATERIAL_COUNT, Material, Vertex, frame_mesh};
+use crate::scene::Scene;
+use crate::scene::snapshot::Snapshot;
+use anyhow::{Context, Result, anyhow, bail};
+use glam::Vec3;
+use image::GrayImage;
+
+const SHADOW_WGSL: &str = include_str!("../../shaders/shadow.wgsl");
+const LIT_WGSL: &str = include_str!("../../shaders/lit.wgsl");
+const SENSOR_WGSL: &str = include_str!("../../shaders/sensor.wgsl");
+
+const RADIANCE_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+const OUTPUT_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R8Unorm;
+
+/// The hint printed when no adapter exists.
+pub const NO_ADAPTER_HINT: &str = "no Vulkan or GL adapter found; install the software \
+    driver with `apt-get install mesa-vulkan-drivers` (see scripts/install-vulkan.sh)";
+
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct Globals {
+    view_proj: [[f32; 4]; 4],
+    light_view_proj: [[f32; 4]; 4],
+    light_dir: [f32; 4],
+    camera_pos: [f32; 4],
+    lights: [f32; 4],
+    materials: [[f32; 4]; MATERIAL_COUNT],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct SensorUniform {
+    a: [f32; 4],
+    b: [f32; 4],
+    seed: [u32; 4],
+}
+
+/// Size-dependent targets, rebuilt only when the frame size or MSAA changes.
+struct Targets {
+    key: (u32, u32, u32, u32),
+    shadow_view: wgpu::TextureView,
+    msaa_view: Option<wgpu::TextureView>,
+    radiance_view: wgpu::TextureView,
+    depth_view: wgpu::TextureView,
+    output: wgpu::Texture,
+    output_view: wgpu::TextureView,
+    readback: wgpu::Buffer,
+    padded_row: u32,
+    lit_bind: wgpu::BindGroup,
+    sensor_bind: wgpu::BindGroup,
+    lit_pipeline: wgpu::RenderPipeline,
+}
+
+/// A headless renderer: one wgpu device, its pipelines and targets, reused per frame.
+pub struct Renderer {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    info: wgpu::AdapterInfo,
+    msaa_ok: bool,
+    globals: wgpu::Buffer,
+    sensor: wgpu::Buffer,
+    vertices: Option<(wgpu::Buffer, u64)>,
+    shadow_pipeline: wgpu::RenderPipeline,
+    shadow_bind: wgpu::BindGroup,
+    lit_layout: wgpu::BindGroupLayout,
+    lit_pipeline_layout: wgpu::PipelineLayout,
+    lit_module: wgpu::ShaderModule,
+    sensor_layout: wgpu::BindGroupLayout,
+    sensor_pipeline: wgpu::RenderPipeline,
+    compare_sampler: wgpu::Sampler,
+    targets: Option<Targets>,
+}
+
+fn vertex_attributes() -> [wgpu::VertexAttribute; 3] {
+    wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Uint32]
+}
+
+fn request(backends: wgpu::Backends) -> Result<(wgpu::Adapter, wgpu::Device, wgpu::Queue)> {
+    let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
+    desc.backends = backends;
+    let instance = wgpu::Instance::new(desc);
+    let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+        power_preference: wgpu::PowerPreference::HighPerformance,
+        force_fallback_adapter: false,
+        compatible_surface: None,
+        apply_limit_buckets: false,
+    }))
+    .map_err(|e| anyhow!("{e}"))?;
+    let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+        label: Some("twin"),
+        required_features: wgpu::Features::empty(),
+        required_limits: adapter.limits(),
+        ..Default::default()
+    }))
+    .map_err(|e| anyhow!("{e}"))?;
+    Ok((adapter, device, queue))
+}
+
+impl Renderer {
+    /// Creates the device: Vulkan (lavapipe) first, GL as a fallback.
+    /// `TWIN_WGPU_BACKEND=gl` (or `vulkan`) forces one backend.
+    pub fn new() -> Result<Renderer> {
+        let forced = std::env::var("TWIN_WGPU_BACKEND").unwrap_or_default().to_lowercase();
+        let order: Vec<wgpu::Backends> = match forced.as_str() {
+            "gl" => vec![wgpu::Backends::GL],
+            "vulkan" => vec![wgpu::Backends::VULKAN],
+            _ => vec![wgpu::Backends::VULKAN, wgpu::Backends::GL],
+        };
+        let mut errors = Vec::new();
+        let mut found = None;
+        for b in order {
+            match request(b) {
+                Ok(x) => {
+                    found = Some(x);
+                    break;
+                }
+                Err(e) => errors.push(format!("{b:?}: {e}")),
+            }
+        }
+        let Some((adapter, device, queue)) = found else {
+            bail!("{NO_ADAPTER_HINT} ({})", errors.join("; "));
+        };
+        let flags = adapter.get_texture_format_features(RADIANCE_FORMAT).flags;
+        let msaa_ok = flags.contains(wgpu::TextureFormatFeatureFlags::MULTISAMPLE_X4)
+            && flags.contains(wgpu::TextureFormatFeatureFlags::MULTISAMPLE_RESOLVE);
+        Ok(Self::build(device, queue, adapter.get_info(), msaa_ok))
+    }
+
+    /// The adapter in use (name and backend), for reports.
+    pub fn adapter_description(&self) -> String {
+        format!("{} ({:?})", self.info.name, self.info.backend)
+    }
+
+    fn build(device: wgpu::Device, queue: wgpu::Queue, info: wgpu::AdapterInfo, msaa_ok: bool) -> Renderer {
+        let globals = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("globals"),
+            size: std::mem::size_of::<Globals>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let sensor = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("sensor"),
+            size: std::mem::size_of::<SensorUniform>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let uniform_entry = |binding, visibility| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        };
+        let vf = wgpu::ShaderStages::VERTEX_FRAGMENT;
+        let shadow_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("shadow"),
+            entries: &[uniform_entry(0, vf)],
+        });
+        let lit_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("lit"),
+            entries: &[
+                uniform_entry(0, vf),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 1,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Depth,
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 2,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
+                    count: None,
+                },
+            ],
+        });
+        let sensor_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("sensor"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+                uniform_entry(1, wgpu::ShaderStages::FRAGMENT),
+            ],
+        });
+        let shadow_bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("shadow"),
+            layout: &shadow_layout,
+            entries: &[wgpu::BindGroupEntry { binding: 0, resource: globals.as_entire_binding() }],
+        });
+        let module = |label, src: &str| {
+            device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some(label),
+                source: wgpu::ShaderSource::Wgsl(src.into()),
+            })
+        };
+        let shadow_module = module("shadow.wgsl", SHADOW_WGSL);
+        let lit_module = module("lit.wgsl", LIT_WGSL);
+        let sensor_module = module("sensor.wgsl", SENSOR_WGSL);
+        let layout = |label, bgl: &wgpu::BindGroupLayout| {
+            device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some(label),
+                bind_group_layouts: &[Some(bgl)],
+                immediate_size: 0,
+            })
+        };
+        let shadow_attr = [wgpu::VertexAttribute {
+            format: wgpu::VertexFormat::Float32x3,
+            offset: 0,
+            shader_location: 0,
+        }];
+        let shadow_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("shadow"),
+            layout: Some(&layout("shadow", &shadow_layout)),
+            vertex: wgpu::VertexState {
+                module: &shadow_module,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &[Some(wgpu::VertexBufferLayout {
+                    array_stride: std::mem::size_of::<Vertex>() as u64,
+                    step_mode: wgpu::VertexStepMode::Vertex,
+                    attributes: &shadow_attr,
+                })],
+            },
+            primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: DEPTH_FORMAT,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(wgpu::CompareFunction::LessEqual),
+                stencil: Default::default(),
+                bias: wgpu::DepthBiasState { constant: 2, slope_scale: 2.0, clamp: 0.0 },
+            }),
+            multisample: Default::default(),
+            fragment: None,
+            multiview_mask: None,
+            cache: None,
+        });
+        let sensor_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("sensor"),
+            layout: Some(&layout("sensor", &sensor_layout)),
+            vertex: wgpu::VertexState {
+                module: &sensor_module,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &[],
+            },
+            primitive: Default::default(),
+            depth_stencil: None,
+            multisample: Default::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &sensor_module,
+                entry_point: Some("fs_main"),
+                compilation_options: Default::default(),
+                targets: &[Some(OUTPUT_FORMAT.into())],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        let compare_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("shadow"),
+            address_mode_u: wgpu::AddressMode::ClampToEdge,
+            address_mode_v: wgpu::AddressMode::ClampToEdge,
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            compare: Some(wgpu::CompareFunction::LessEqual),
+            ..Default::default()
+        });
+        let lit_pipeline_layout = layout("lit", &lit_layout);
+        Renderer {
+            device,
+            queue,
+            info,
+            msaa_ok,
+            globals,
+            sensor,
+            vertices: None,
+            shadow_pipeline,
+            shadow_bind,
+            lit_layout,
+            lit_pipeline_layout,
+            lit_module,
+            sensor_layout,
+            sensor_pipeline,
+            compare_sampler,
+            targets: None,
+        }
+    }
+
+    fn lit_pipeline(&self, samples: u32) -> wgpu::RenderPipeline {
+        let attrs = vertex_attributes();
+        self.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("lit"),
+            layout: Some(&self.lit_pipeline_layout),
+            vertex: wgpu::VertexState {
+                module: &self.lit_module,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &[Some(wgpu::VertexBufferLayout {
+                    array_stride: std::mem::size_of::<Vertex>() as u64,
+                    step_mode: wgpu::VertexStepMode::Vertex,
+                    attributes: &attrs,
+                })],
+            },
+            primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: DEPTH_FORMAT,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(wgpu::CompareFunction::LessEqual),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample: wgpu::MultisampleState { count: samples, ..Default::default() },
+            fragment: Some(wgpu::FragmentState {
+                module: &self.lit_module,
+                entry_point: Some("fs_main"),
+                compilation_options: Default::default(),
+                targets: &[Some(RADIANCE_FORMAT.into())],
+            }),
+            multiview_mask: None,
+            cache: None,
+        })
+    }
+
+    fn targets(&mut self, w: u32, h: u32, samples: u32, shadow_px: u32) -> &Targets {
+        let key = (w, h, samples, shadow_px);
+        if self.targets.as_ref().is_some_and(|t| t.key == key) {
+            return self.targets.as_ref().unwrap_or_else(|| unreachable!());
+        }
+        let d = &self.device;
+        let tex = |label, w, h, format, samples, usage| {
+            d.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size: wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
+                mip_level_count: 1,
+                sample_count: samples,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage,
+                view_formats: &[],
+            })
+        };
+        use wgpu::TextureUsages as U;
+        let shadow = tex("shadow map", shadow_px, shadow_px, DEPTH_FORMAT, 1, U::RENDER_ATTACHMENT | U::TEXTURE_BINDING);
+        let msaa = (samples > 1).then(|| tex("msaa", w, h, RADIANCE_FORMAT, samples, U::RENDER_ATTACHMENT));
+        let radiance = tex("radiance", w, h, RADIANCE_FORMAT, 1, U::RENDER_ATTACHMENT | U::TEXTURE_BINDING);
+        let depth = tex("depth", w, h, DEPTH_FORMAT, samples, U::RENDER_ATTACHMENT);
+        let output = tex("output", w, h, OUTPUT_FORMAT, 1, U::RENDER_ATTACHMENT | U::COPY_SRC);
+        let view = |t: &wgpu::Texture| t.create_view(&Default::default());
+        let padded_row = w.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let readback = d.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("readback"),
+            size: u64::from(padded_row) * u64::from(h),
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let shadow_view = view(&shadow);
+        let radiance_view = view(&radiance);
+        let lit_bind = d.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("lit"),
+            layout: &self.lit_layout,
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: self.globals.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&shadow_view) },
+                wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(&self.compare_sampler) },
+            ],
+        });
+        let sensor_bind = d.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("sensor"),
+            layout: &self.sensor_layout,
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&radiance_view) },
+                wgpu::BindGroupEntry { binding: 1, resource: self.sensor.as_entire_binding() },
+            ],
+        });
+        let lit_pipeline = self.lit_pipeline(samples);
+        self.targets = Some(Targets {
+            key,
+            shadow_view,
+            msaa_view: msaa.as_ref().map(view),
+            radiance_view,
+            depth_view: view(&depth),
+            output_view: view(&output),
+            output,
+            readback,
+            padded_row,
+            lit_bind,
+            sensor_bind,
+            lit_pipeline,
+        });
+        self.targets.as_ref().unwrap_or_else(|| unreachable!())
+    }
+
+    /// Renders one frame of `zone` (1-based) showing `snapshot` under `lighting`; `seed`
+    /// drives the sensor noise.
+    pub fn render(
+        &mut self,
+        scene: &Scene,
+        zone: usize,
+        snapshot: &Snapshot,
+        lighting: &Lighting,
+        seed: u64,
+    ) -> Result<GrayImage> {
+        let z = scene.zone(zone)?;
+        let cam = CameraModel::at_zone(scene, z);
+        let (w, h) = (cam.width_px, cam.height_px);
+        let samples = if self.msaa_ok { scene.camera.msaa } else { 1 };
+        let shadow_px = scene.lights.key.shadow_map_px;
+
+        // The key light's orthographic view covers the camera's view of the surface.
+        let surface_z = scene.surface_z_mm(z);
+        let reach = (w.max(h) as f64) / cam.px_per_mm_at(surface_z) * 0.75 + 40.0;
+        let target = Vec3::new(cam.position_mm[0] as f32, cam.position_mm[1] as f32, surface_z as f32);
+        let l = lighting.key_direction.normalize();
+        let up = if l.z.abs() > 0.99 { Vec3::Y } else { Vec3::Z };
+        let light_view = glam::camera::rh::view::look_at_mat4(target + l * 600.0, target, up);
+        let half = reach as f32;
+        let light_proj = glam::camera::rh::proj::directx::orthographic(-half, half, -half, half, 1.0, 1200.0);
+
+        let mut materials = [[0.0f32; 4]; MATERIAL_COUNT];
+        let mat = |m: &mut [[f32; 4]; MATERIAL_COUNT], slot: Material, v: [f64; 4]| {
+            m[slot as usize] = v.map(|x| x as f32);
+        };
+        let p = &scene.pegs;
+        let g = &scene.block_geometry;
+        let c = &scene.conveyor;
+        mat(&mut materials, Material::Table, [scene.table.albedo.0, 0.04, 8.0, 0.0]);
+        mat(&mut materials, Material::Belt, [c.belt_albedo.0, 0.02, 4.0, 0.0]);
+        mat(&mut materials, Material::Rail, [c.rail_albedo.0, 0.10, 16.0, 0.0]);
+        mat(&mut materials, Material::Block, [g.albedo.0, 0.20, 24.0, 0.0]);
+        mat(&mut materials, Material::Hole, [g.hole_albedo.0, 0.0, 1.0, 0.0]);
+        mat(&mut materials, Material::Peg, [p.albedo.0, p.specular.0, p.shininess.0, 0.0]);
+        mat(&mut materials, Material::Led, [0.0, 0.0, 1.0, scene.leds.radiance.0]);
+        let globals = Globals {
+            view_proj: cam.view_proj().to_cols_array_2d(),
+            light_view_proj: (light_proj * light_view).to_cols_array_2d(),
+            light_dir: l.extend(0.0).to_array(),
+            camera_pos: [cam.position_mm[0] as f32, cam.position_mm[1] as f32, cam.position_mm[2] as f32, 1.0],
+            lights: [lighting.key_intensity, lighting.ambient_intensity, 1.0 / shadow_px as f32, 0.0],
+            materials,
+        };
+        let s = &scene.sensor;
+        let pp = cam.principal_point_px;
+        let corner = pp[0].max(w as f64 - pp[0]).hypot(pp[1].max(h as f64 - pp[1]));
+        let sensor = SensorUniform {
+            a: [(s.exposure.0 * s.gain.0) as f32, s.gamma.0 as f32, s.vignetting.0 as f32, s.read_noise.0 as f32],
+            b: [s.shot_noise.0 as f32, pp[0] as f32, pp[1] as f32, corner as f32],
+            seed: [seed as u32, (seed >> 32) as u32, 0, 0],
+        };
+        self.queue.write_buffer(&self.globals, 0, bytemuck::bytes_of(&globals));
+        self.queue.write_buffer(&self.sensor, 0, bytemuck::bytes_of(&sensor));
+
+        let mesh = frame_mesh(scene, snapshot);
+        let bytes: &[u8] = bytemuck::cast_slice(&mesh.vertices);
+        let need = (bytes.len() as u64).max(16);
+        if self.vertices.as_ref().is_none_or(|(_, cap)| *cap < need) {
+            let buffer = self.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("vertices"),
+                size: need.next_power_of_two(),
+                usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            self.vertices = Some((buffer, need.next_power_of_two()));
+        }
+        let vbuf = self.vertices.as_ref().map(|(b, _)| b.clone()).context("vertex buffer")?;
+        self.queue.write_buffer(&vbuf, 0, bytes);
+        let count = mesh.vertices.len() as u32;
+
+        self.targets(w, h, samples, shadow_px);
+        let t = self.targets.as_ref().context("render targets")?;
+        let mut enc = self.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("shadow"),
+                color_attachments: &[],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &t.shadow_view,
+                    depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_pipeline(&self.shadow_pipeline);
+            pass.set_bind_group(0, &self.shadow_bind, &[]);
+            pass.set_vertex_buffer(0, vbuf.slice(..));
+            pass.draw(0..count, 0..1);
+        }
+        {
+            let (view, resolve) = match &t.msaa_view {
+                Some(m) => (m, Some(&t.radiance_view)),
+                None => (&t.radiance_view, None),
+            };
+            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("lit"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view,
+                    depth_slice: None,
+                    resolve_target: resolve,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &t.depth_view,
+                    depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_pipeline(&t.lit_pipeline);
+            pass.set_bind_group(0, &t.lit_bind, &[]);
+            pass.set_vertex_buffer(0, vbuf.slice(..));
+            pass.draw(0..count, 0..1);
+        }
+        {
+            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("sensor"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &t.output_view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: None,
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_pipeline(&self.sensor_pipeline);
+            pass.set_bind_group(0, &t.sensor_bind, &[]);
+            pass.draw(0..3, 0..1);
+        }
+        enc.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture: &t.output,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &t.readback,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(t.padded_row),
+                    rows_per_image: Some(h),
+                },
+            },
+            wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
+        );
+        self.queue.submit([enc.finish()]);
+        let slice = t.readback.slice(..);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| anyhow!("waiting for the GPU: {e}"))?;
+        rx.recv()
+            .context("the readback was dropped")?
+            .map_err(|e| anyhow!("mapping the readback buffer: {e}"))?;
+        let mut pixels = Vec::with_capacity((w * h) as usize);
+        {
+            let data = slice.get_mapped_range().map_err(|e| anyhow!("reading back: {e}"))?;
+            for row in data.chunks(t.padded_row as usize).take(h as usize) {
+                pixels.extend_from_slice(&row[..w as usize]);
+            }
+        }
+        t.readback.unmap();
+        GrayImage::from_raw(w, h, pixels).context("readback size mismatch")
+    }
+}

@@ -1,0 +1,238 @@
+//! Triangle meshes of the cell in world coordinates (mm), rebuilt for every frame from
+//! the scene (static parts) and a snapshot (pegs and blocks).
+
+use crate::scene::parts::{Fit, P2, block_parts_of, outline_polygon};
+use crate::scene::snapshot::{BodyKind, BodyPose, Snapshot};
+use crate::scene::{Scene, Surface};
+use glam::{Quat, Vec3};
+
+/// Material slots of the lit shader (indices into its material table).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u32)]
+pub enum Material {
+    /// The table top.
+    Table = 0,
+    /// The moving belt.
+    Belt = 1,
+    /// The fixed side rails of the conveyor.
+    Rail = 2,
+    /// The top and sides of a female block.
+    Block = 3,
+    /// The inside of a hole (walls, chamfer and floor).
+    Hole = 4,
+    /// Brushed aluminium pegs.
+    Peg = 5,
+    /// Calibration LEDs (emissive).
+    Led = 6,
+}
+
+/// Number of material slots.
+pub const MATERIAL_COUNT: usize = 8;
+
+/// One vertex as the shaders read it.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct Vertex {
+    /// World position, mm.
+    pub position: [f32; 3],
+    /// Unit normal (any side: meshes are drawn double-sided).
+    pub normal: [f32; 3],
+    /// Material slot.
+    pub material: u32,
+}
+
+/// Edges per full turn of round pegs and LEDs in the render mesh.
+const RENDER_SECTORS: u32 = 96;
+
+/// A growing triangle list.
+#[derive(Default)]
+pub struct Mesh {
+    /// The triangles, three vertices each.
+    pub vertices: Vec<Vertex>,
+}
+
+impl Mesh {
+    fn tri(&mut self, a: Vec3, b: Vec3, c: Vec3, n: Vec3, m: Material) {
+        for p in [a, b, c] {
+            self.vertices.push(Vertex {
+                position: p.to_array(),
+                normal: n.to_array(),
+                material: m as u32,
+            });
+        }
+    }
+
+    fn quad(&mut self, a: Vec3, b: Vec3, c: Vec3, d: Vec3, m: Material) {
+        let n = (b - a).cross(d - a).normalize_or_zero();
+        self.tri(a, b, c, n, m);
+        self.tri(a, c, d, n, m);
+    }
+
+    /// A convex polygon, fanned from its first vertex.
+    fn fan(&mut self, pts: &[Vec3], n: Vec3, m: Material) {
+        for i in 1..pts.len().saturating_sub(1) {
+            self.tri(pts[0], pts[i], pts[i + 1], n, m);
+        }
+    }
+
+    /// An axis-aligned box (min and max corners), without its bottom face.
+    fn cuboid(&mut self, lo: Vec3, hi: Vec3, top: Material, sides: Material) {
+        let c = |x: f32, y: f32, z: f32| Vec3::new(x, y, z);
+        let (a, b) = (lo, hi);
+        self.fan(
+            &[c(a.x, a.y, b.z), c(b.x, a.y, b.z), c(b.x, b.y, b.z), c(a.x, b.y, b.z)],
+            Vec3::Z,
+            top,
+        );
+        self.quad(c(a.x, a.y, a.z), c(b.x, a.y, a.z), c(b.x, a.y, b.z), c(a.x, a.y, b.z), sides);
+        self.quad(c(b.x, b.y, a.z), c(a.x, b.y, a.z), c(a.x, b.y, b.z), c(b.x, b.y, b.z), sides);
+        self.quad(c(a.x, b.y, a.z), c(a.x, a.y, a.z), c(a.x, a.y, b.z), c(a.x, b.y, b.z), sides);
+        self.quad(c(b.x, a.y, a.z), c(b.x, b.y, a.z), c(b.x, b.y, b.z), c(b.x, a.y, b.z), sides);
+    }
+}
+
+fn lift(p: P2, z: f64) -> Vec3 {
+    Vec3::new(p[0] as f32, p[1] as f32, z as f32)
+}
+
+/// The static scenery: table, conveyor and the LEDs of every zone.
+pub fn static_mesh(scene: &Scene, mesh: &mut Mesh) {
+    let t = &scene.table;
+    let (hx, hy) = ((t.size_mm[0].0 / 2.0) as f32, (t.size_mm[1].0 / 2.0) as f32);
+    mesh.cuboid(
+        Vec3::new(-hx, -hy, -(t.thickness_mm.0 as f32)),
+        Vec3::new(hx, hy, 0.0),
+        Material::Table,
+        Material::Table,
+    );
+    let c = &scene.conveyor;
+    let (cx, cy) = (c.centre_mm[0].0 as f32, c.centre_mm[1].0 as f32);
+    let (hl, hw, rw, z) = (
+        (c.length_mm.0 / 2.0) as f32,
+        (c.belt_width_mm.0 / 2.0) as f32,
+        c.rail_width_mm.0 as f32,
+        c.height_mm.0 as f32,
+    );
+    mesh.cuboid(
+        Vec3::new(cx - hl, cy - hw, 0.0),
+        Vec3::new(cx + hl, cy + hw, z),
+        Material::Belt,
+        Material::Rail,
+    );
+    for (y0, y1) in [(cy - hw - rw, cy - hw), (cy + hw, cy + hw + rw)] {
+        mesh.cuboid(
+            Vec3::new(cx - hl, y0, 0.0),
+            Vec3::new(cx + hl, y1, z),
+            Material::Rail,
+            Material::Rail,
+        );
+    }
+    let r = scene.leds.diameter_mm.0 / 2.0;
+    for zone in &scene.zones {
+        for centre in scene.led_centres_mm(zone) {
+            // A hair above the surface so that depth testing keeps the disc on top.
+            let z = centre[2] + if zone.surface == Surface::Table { 0.05 } else { 0.05 };
+            let n = 48;
+            let pts: Vec<Vec3> = (0..n)
+                .map(|k| {
+                    let a = k as f64 * std::f64::consts::TAU / n as f64;
+                    lift([centre[0] + r * a.cos(), centre[1] + r * a.sin()], z)
+                })
+                .collect();
+            mesh.fan(&pts, Vec3::Z, Material::Led);
+        }
+    }
+}
+
+fn transform(pose: &BodyPose, p: Vec3) -> Vec3 {
+    pose.position_mm + pose.rotation * p
+}
+
+/// A peg: a prism of its outline, in its body frame (origin at the centroid, mid-height).
+fn peg_mesh(pose: &BodyPose, shape: &crate::shape::Shape, length_mm: f64, mesh: &mut Mesh) {
+    let g = shape.centroid_mm();
+    let outline = outline_polygon(shape, RENDER_SECTORS, Fit::Inscribed);
+    let h = length_mm / 2.0;
+    let local: Vec<(Vec3, Vec3)> = outline
+        .iter()
+        .map(|p| {
+            let q = [p[0] - g[0], p[1] - g[1]];
+            (lift(q, -h), lift(q, h))
+        })
+        .collect();
+    let rot: Quat = pose.rotation;
+    let top: Vec<Vec3> = local.iter().map(|(_, t)| transform(pose, *t)).collect();
+    mesh.fan(&top, rot * Vec3::Z, Material::Peg);
+    let n = local.len();
+    for i in 0..n {
+        let (b0, t0) = local[i];
+        let (b1, t1) = local[(i + 1) % n];
+        mesh.quad(
+            transform(pose, b0),
+            transform(pose, b1),
+            transform(pose, t1),
+            transform(pose, t0),
+            Material::Peg,
+        );
+    }
+}
+
+/// A female block with its hole, in its body frame (origin at the bottom-face centre).
+fn block_mesh(scene: &Scene, pose: &BodyPose, hole: &crate::shape::Shape, chamfer: bool, mesh: &mut Mesh) {
+    let parts = block_parts_of(&scene.block_geometry, hole, chamfer);
+    let rot = pose.rotation;
+    let w = |p: Vec3| transform(pose, p);
+    for face in &parts.top_faces {
+        let pts: Vec<Vec3> = face.iter().map(|p| w(lift(*p, parts.top_z_mm))).collect();
+        mesh.fan(&pts, rot * Vec3::Z, Material::Block);
+    }
+    let s = parts.half_side_mm;
+    let corners = [[-s, -s], [s, -s], [s, s], [-s, s]];
+    for i in 0..4 {
+        let (a, b) = (corners[i], corners[(i + 1) % 4]);
+        mesh.quad(
+            w(lift(a, 0.0)),
+            w(lift(b, 0.0)),
+            w(lift(b, parts.top_z_mm)),
+            w(lift(a, parts.top_z_mm)),
+            Material::Block,
+        );
+    }
+    let n = parts.hole.len();
+    for i in 0..n {
+        let j = (i + 1) % n;
+        let (a, b) = (parts.hole[i], parts.hole[j]);
+        mesh.quad(
+            w(lift(a, parts.floor_z_mm)),
+            w(lift(b, parts.floor_z_mm)),
+            w(lift(b, parts.chamfer_z_mm)),
+            w(lift(a, parts.chamfer_z_mm)),
+            Material::Hole,
+        );
+        if chamfer {
+            let (ma, mb) = (parts.mouth[i], parts.mouth[j]);
+            mesh.quad(
+                w(lift(a, parts.chamfer_z_mm)),
+                w(lift(b, parts.chamfer_z_mm)),
+                w(lift(mb, parts.top_z_mm)),
+                w(lift(ma, parts.top_z_mm)),
+                Material::Hole,
+            );
+        }
+    }
+    let floor: Vec<Vec3> = parts.hole.iter().map(|p| w(lift(*p, parts.floor_z_mm))).collect();
+    mesh.fan(&floor, rot * Vec3::Z, Material::Hole);
+}
+
+/// The whole frame's geometry: the static scenery plus the snapshot's bodies.
+pub fn frame_mesh(scene: &Scene, snapshot: &Snapshot) -> Mesh {
+    let mut mesh = Mesh::default();
+    static_mesh(scene, &mut mesh);
+    for body in &snapshot.bodies {
+        match &body.kind {
+            BodyKind::Peg { shape, length_mm } => peg_mesh(body, shape, *length_mm, &mut mesh),
+            BodyKind::Block { hole, chamfer } => block_mesh(scene, body, hole, *chamfer, &mut mesh),
+        }
+    }
+    mesh
+}

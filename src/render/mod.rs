@@ -1,0 +1,142 @@
+//! Headless rendering of camera frames (wgpu, no window or surface) and their ground truth.
+//!
+//! A frame is: a shadow-map depth pass from the key light, a lit pass (diffuse + specular,
+//! emissive LEDs) into a linear radiance target, then the camera sensor model (exposure,
+//! gain, vignetting, gamma, noise, saturation, 8-bit quantisation) on the GPU, then a
+//! readback to an 8-bit greyscale image. Random terms (light variation, noise) all derive
+//! from the frame's seed.
+
+pub mod camera;
+mod gpu;
+pub mod mesh;
+pub mod truth;
+
+pub use camera::CameraModel;
+pub use gpu::Renderer;
+pub use truth::{CameraIntrinsics, GroundTruth, PartKind, PartTruth};
+
+use crate::physics::World;
+use crate::scene::snapshot::{BodyKind, BodyPose, Snapshot};
+use crate::scene::{Scene, Surface};
+use anyhow::{Context, Result};
+use glam::{Quat, Vec3};
+use image::GrayImage;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::sync::{Mutex, OnceLock};
+
+/// The lights of one frame, drawn from the scene's ranges.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Lighting {
+    /// Unit direction towards the key light (world frame).
+    pub key_direction: Vec3,
+    /// Key light irradiance.
+    pub key_intensity: f32,
+    /// Ambient irradiance.
+    pub ambient_intensity: f32,
+}
+
+impl Lighting {
+    /// The nominal lights of the scene, scaled by `light_gain`.
+    pub fn nominal(scene: &Scene, light_gain: f64) -> Lighting {
+        let k = &scene.lights.key;
+        Lighting {
+            key_direction: direction(k.azimuth_deg.0, k.elevation_deg.0),
+            key_intensity: (k.intensity.0 * light_gain) as f32,
+            ambient_intensity: (scene.lights.ambient.intensity.0 * light_gain) as f32,
+        }
+    }
+
+    /// Lights drawn within the scene's randomisation ranges from `seed`, scaled by
+    /// `light_gain` (the experiment's illumination level).
+    pub fn draw(scene: &Scene, seed: u64, light_gain: f64) -> Lighting {
+        // A stream apart from the physics placement's, so that both stay independent.
+        let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x6c69_6768_7473_0001);
+        let k = &scene.lights.key;
+        let a = &scene.lights.ambient;
+        let uniform = |rng: &mut ChaCha8Rng, lo: f64, hi: f64| {
+            if hi > lo { rng.random_range(lo..hi) } else { lo }
+        };
+        let j = k.direction_jitter_deg.0;
+        let az = k.azimuth_deg.0 + uniform(&mut rng, -j, j);
+        let el = (k.elevation_deg.0 + uniform(&mut rng, -j, j)).clamp(5.0, 90.0);
+        let key = uniform(&mut rng, k.intensity_range[0].0, k.intensity_range[1].0);
+        let amb = uniform(&mut rng, a.intensity_range[0].0, a.intensity_range[1].0);
+        Lighting {
+            key_direction: direction(az, el),
+            key_intensity: (key * light_gain) as f32,
+            ambient_intensity: (amb * light_gain) as f32,
+        }
+    }
+}
+
+fn direction(azimuth_deg: f64, elevation_deg: f64) -> Vec3 {
+    let (az, el) = (azimuth_deg.to_radians(), elevation_deg.to_radians());
+    Vec3::new((el.cos() * az.cos()) as f32, (el.cos() * az.sin()) as f32, el.sin() as f32)
+        .normalize()
+}
+
+/// The blocks of the scene at their placed poses (no physics needed: they are fixed).
+pub fn placed_blocks(scene: &Scene) -> Snapshot {
+    let bodies = scene
+        .blocks
+        .iter()
+        .map(|b| BodyPose {
+            kind: BodyKind::Block { hole: scene.hole_shape(b), chamfer: b.chamfer },
+            position_mm: Vec3::new(b.centre_xy_mm[0].0 as f32, b.centre_xy_mm[1].0 as f32, 0.0),
+            rotation: Quat::from_rotation_z(b.yaw_deg.0.to_radians() as f32),
+        })
+        .collect();
+    Snapshot { time_s: 0.0, bodies }
+}
+
+/// The bodies of a frame of `zone` for `seed`: pegs dropped and settled by physics for a
+/// conveyor zone, the placed blocks for a table zone.
+pub fn zone_snapshot(scene: &Scene, zone: usize, seed: u64) -> Result<Snapshot> {
+    let z = scene.zone(zone)?;
+    match z.surface {
+        Surface::Conveyor => {
+            let mut world = World::new(scene, seed).context("building the physics world")?;
+            world.settle(1.0).context("settling the pegs")?;
+            Ok(world.snapshot())
+        }
+        Surface::Table => Ok(placed_blocks(scene)),
+    }
+}
+
+impl Renderer {
+    /// Renders zone `zone` (1-based) for `seed` at illumination level `light_gain`
+    /// (1 = the scene's lights): the frame and its ground truth.
+    pub fn render_zone(
+        &mut self,
+        scene: &Scene,
+        zone: usize,
+        seed: u64,
+        light_gain: f64,
+    ) -> Result<(GrayImage, GroundTruth)> {
+        let snapshot = zone_snapshot(scene, zone, seed)?;
+        let lighting = Lighting::draw(scene, seed, light_gain);
+        let image = self.render(scene, zone, &snapshot, &lighting, seed)?;
+        let z = scene.zone(zone)?;
+        Ok((image, truth::ground_truth(scene, zone, z, &snapshot)))
+    }
+}
+
+static SHARED: OnceLock<Mutex<Option<Renderer>>> = OnceLock::new();
+
+/// Renders zone `zone` (1-based) with a process-wide [`Renderer`] created on first use
+/// (creating a device costs tens of ms, so it is kept).
+pub fn render_zone(
+    scene: &Scene,
+    zone: usize,
+    seed: u64,
+    light_gain: f64,
+) -> Result<(GrayImage, GroundTruth)> {
+    let lock = SHARED.get_or_init(|| Mutex::new(None));
+    let mut guard = lock.lock().map_err(|_| anyhow::anyhow!("the shared renderer was poisoned"))?;
+    if guard.is_none() {
+        *guard = Some(Renderer::new()?);
+    }
+    let renderer = guard.as_mut().context("renderer missing")?;
+    renderer.render_zone(scene, zone, seed, light_gain)
+}

@@ -1,0 +1,173 @@
+//! Ground truth of a frame: where every visible part truly is, in the zone frame of
+//! `shared/spec/frames-and-poses.md` (origin at LED A, +X towards LED B, +Y = +X turned
+//! +90 degrees in image coordinates, lengths in mm on the zone's surface plane).
+
+use super::camera::CameraModel;
+use crate::scene::snapshot::{BodyKind, Snapshot};
+use crate::scene::{Scene, Zone};
+use crate::shape::{Class, Shape};
+use glam::{Quat, Vec3};
+
+/// What kind of part a truth entry describes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PartKind {
+    /// A male peg (its top face).
+    Peg,
+    /// The hole of a female block (its mouth at the block top).
+    Hole,
+}
+
+/// The true pose of one part in one frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PartTruth {
+    /// Peg or hole.
+    pub kind: PartKind,
+    /// Shape class.
+    pub class: Class,
+    /// Size of the silhouette seen from above (peg size; hole mouth size), mm.
+    pub silhouette_size_mm: f64,
+    /// Area centroid of the top silhouette, projected straight down onto the zone's
+    /// surface plane, in the zone frame, mm.
+    pub centroid_mm: [f64; 2],
+    /// Orientation from +X towards +Y, reduced to the class's symmetry; `None` for circles.
+    pub orientation_deg: Option<f64>,
+    /// Where the top silhouette's centroid appears in the image, px.
+    pub centroid_px: [f64; 2],
+    /// Height of the silhouette's plane above the zone's surface plane, mm.
+    pub top_height_mm: f64,
+    /// Whether the silhouette lies entirely inside the image (with a 1 px margin).
+    pub fully_in_view: bool,
+}
+
+/// The camera parameters needed to correct a pose for perspective.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CameraIntrinsics {
+    /// Focal length, px.
+    pub focal_px: f64,
+    /// Principal point, px.
+    pub principal_point_px: [f64; 2],
+    /// Image size, px.
+    pub image_size_px: [u32; 2],
+    /// Distance from the optical centre down to the zone's surface plane, mm.
+    pub surface_distance_mm: f64,
+}
+
+/// Ground truth of one rendered frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GroundTruth {
+    /// Zone number (1-based).
+    pub zone: usize,
+    /// Zone name.
+    pub zone_name: String,
+    /// Pixel centres of LED A and LED B.
+    pub leds_px: [[f64; 2]; 2],
+    /// The scale of the surface plane, |B - A| / LED spacing, px/mm.
+    pub scale_px_per_mm: f64,
+    /// The camera intrinsics and its distance to the surface.
+    pub camera: CameraIntrinsics,
+    /// Every part at least partly in view.
+    pub parts: Vec<PartTruth>,
+}
+
+struct ZoneFrame {
+    a_px: [f64; 2],
+    ex: [f64; 2],
+    ey: [f64; 2],
+    scale: f64,
+}
+
+impl ZoneFrame {
+    fn to_zone_mm(&self, p_px: [f64; 2]) -> [f64; 2] {
+        let d = [p_px[0] - self.a_px[0], p_px[1] - self.a_px[1]];
+        [
+            (d[0] * self.ex[0] + d[1] * self.ex[1]) / self.scale,
+            (d[0] * self.ey[0] + d[1] * self.ey[1]) / self.scale,
+        ]
+    }
+
+    fn angle_deg(&self, d: [f64; 2]) -> f64 {
+        let x = d[0] * self.ex[0] + d[1] * self.ex[1];
+        let y = d[0] * self.ey[0] + d[1] * self.ey[1];
+        y.atan2(x).to_degrees()
+    }
+}
+
+fn arr(v: Vec3) -> [f64; 3] {
+    [v.x as f64, v.y as f64, v.z as f64]
+}
+
+/// Computes the ground truth of `zone` (1-based) for the bodies of `snapshot`.
+pub fn ground_truth(scene: &Scene, zone_no: usize, zone: &Zone, snapshot: &Snapshot) -> GroundTruth {
+    let cam = CameraModel::at_zone(scene, zone);
+    let surface_z = scene.surface_z_mm(zone);
+    let leds = scene.led_centres_mm(zone);
+    let proj = |p: [f64; 3]| cam.project(p).unwrap_or([f64::NAN, f64::NAN]);
+    let (mut a, mut b) = (proj(leds[0]), proj(leds[1]));
+    if b[0] < a[0] {
+        std::mem::swap(&mut a, &mut b);
+    }
+    let d = [b[0] - a[0], b[1] - a[1]];
+    let len = d[0].hypot(d[1]);
+    let ex = [d[0] / len, d[1] / len];
+    let frame = ZoneFrame {
+        a_px: a,
+        ex,
+        ey: [-ex[1], ex[0]],
+        scale: len / scene.leds.spacing_mm.0,
+    };
+    let (w, h) = (cam.width_px as f64, cam.height_px as f64);
+    let mut parts = Vec::new();
+    for body in &snapshot.bodies {
+        // Top-face centroid and the corner direction (shape frame (1, 1)) in the world.
+        let (kind, shape, top, rot): (PartKind, Shape, Vec3, Quat) = match body.kind {
+            BodyKind::Peg { shape, length_mm } => {
+                let top = body.position_mm + body.rotation * Vec3::new(0.0, 0.0, length_mm as f32 / 2.0);
+                (PartKind::Peg, shape, top, body.rotation)
+            }
+            BodyKind::Block { hole, chamfer } => {
+                let g = &scene.block_geometry;
+                let mouth = hole.size_mm + if chamfer { 2.0 * g.chamfer_width_mm.0 } else { 0.0 };
+                let mouth = Shape::new(hole.class, mouth);
+                let c = mouth.centroid_mm();
+                let local = Vec3::new(c[0] as f32, c[1] as f32, g.height_mm.0 as f32);
+                (PartKind::Hole, mouth, body.position_mm + body.rotation * local, body.rotation)
+            }
+        };
+        let top_w = arr(top);
+        let centroid_px = proj(top_w);
+        let ground_px = proj([top_w[0], top_w[1], surface_z]);
+        let corner = arr(top + rot * Vec3::new(1.0, 1.0, 0.0));
+        let corner_px = proj(corner);
+        let dir = [corner_px[0] - centroid_px[0], corner_px[1] - centroid_px[1]];
+        let orientation_deg = shape.class.reduce_orientation_deg(frame.angle_deg(dir) - 45.0);
+        let r_px = shape.bounding_radius_mm() * cam.px_per_mm_at(top_w[2]);
+        let (cx, cy) = (centroid_px[0], centroid_px[1]);
+        if cx + r_px < 0.0 || cy + r_px < 0.0 || cx - r_px > w || cy - r_px > h {
+            continue;
+        }
+        let fully_in_view = cx - r_px > 1.0 && cy - r_px > 1.0 && cx + r_px < w - 1.0 && cy + r_px < h - 1.0;
+        parts.push(PartTruth {
+            kind,
+            class: shape.class,
+            silhouette_size_mm: shape.size_mm,
+            centroid_mm: frame.to_zone_mm(ground_px),
+            orientation_deg,
+            centroid_px,
+            top_height_mm: top_w[2] - surface_z,
+            fully_in_view,
+        });
+    }
+    GroundTruth {
+        zone: zone_no,
+        zone_name: zone.name.clone(),
+        leds_px: [a, b],
+        scale_px_per_mm: frame.scale,
+        camera: CameraIntrinsics {
+            focal_px: cam.focal_px,
+            principal_point_px: cam.principal_point_px,
+            image_size_px: [cam.width_px, cam.height_px],
+            surface_distance_mm: cam.position_mm[2] - surface_z,
+        },
+        parts,
+    }
+}

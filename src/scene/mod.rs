@@ -1,0 +1,647 @@
+//! The cell description: plain data parsed from a TOML file (`scenes/cell.toml` by default).
+//!
+//! Lengths are millimetres, angles degrees, masses kilograms, times seconds. The world
+//! frame has the table top at z = 0 and +z up; the conveyor runs along +x; the camera looks
+//! straight down with image x along world +x and image y along world -y.
+//!
+//! Parsing is strict (`deny_unknown_fields`, range-checked values) so that a typo in a scene
+//! file is an error that names the file, the key and the line, never a silently ignored key.
+
+pub mod parts;
+pub mod snapshot;
+
+use crate::shape::{Class, Shape};
+use serde::Deserialize;
+use std::fmt;
+use std::path::Path;
+
+/// The default cell, exactly the text of `scenes/cell.toml`.
+pub const DEFAULT_SCENE_TOML: &str = include_str!("../../scenes/cell.toml");
+
+/// The file name under which the built-in default scene reports errors.
+pub const DEFAULT_SCENE_NAME: &str = "scenes/cell.toml";
+
+/// A scene file that could not be read, parsed or validated.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneError {
+    /// The file the text came from, as the caller named it.
+    pub file: String,
+    /// The dotted key the error is about (`conveyor.speed_mm_s`), when known.
+    pub key: Option<String>,
+    /// The 1-based line of the offending key or value, when known.
+    pub line: Option<usize>,
+    /// What is wrong.
+    pub message: String,
+}
+
+impl fmt::Display for SceneError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.file)?;
+        if let Some(line) = self.line {
+            write!(f, ":{line}")?;
+        }
+        write!(f, ": ")?;
+        if let Some(key) = &self.key {
+            write!(f, "key `{key}`: ")?;
+        }
+        write!(f, "{}", self.message)
+    }
+}
+
+impl std::error::Error for SceneError {}
+
+/// A number that must be > 0.
+#[derive(Clone, Copy, Debug, PartialEq, PartialOrd, Deserialize)]
+#[serde(try_from = "f64")]
+pub struct Positive(pub f64);
+
+impl TryFrom<f64> for Positive {
+    type Error = String;
+    fn try_from(v: f64) -> Result<Self, String> {
+        if v.is_finite() && v > 0.0 {
+            Ok(Positive(v))
+        } else {
+            Err(format!("expected a finite number > 0, got {v}"))
+        }
+    }
+}
+
+/// A number that must be finite and >= 0.
+#[derive(Clone, Copy, Debug, PartialEq, PartialOrd, Deserialize)]
+#[serde(try_from = "f64")]
+pub struct NonNegative(pub f64);
+
+impl TryFrom<f64> for NonNegative {
+    type Error = String;
+    fn try_from(v: f64) -> Result<Self, String> {
+        if v.is_finite() && v >= 0.0 {
+            Ok(NonNegative(v))
+        } else {
+            Err(format!("expected a finite number >= 0, got {v}"))
+        }
+    }
+}
+
+/// A reflectance in [0, 1].
+#[derive(Clone, Copy, Debug, PartialEq, PartialOrd, Deserialize)]
+#[serde(try_from = "f64")]
+pub struct Albedo(pub f64);
+
+impl TryFrom<f64> for Albedo {
+    type Error = String;
+    fn try_from(v: f64) -> Result<Self, String> {
+        if (0.0..=1.0).contains(&v) {
+            Ok(Albedo(v))
+        } else {
+            Err(format!("expected a reflectance in [0, 1], got {v}"))
+        }
+    }
+}
+
+/// A finite number (rejects NaN and infinities, which TOML allows).
+#[derive(Clone, Copy, Debug, PartialEq, PartialOrd, Deserialize)]
+#[serde(try_from = "f64")]
+pub struct Finite(pub f64);
+
+impl TryFrom<f64> for Finite {
+    type Error = String;
+    fn try_from(v: f64) -> Result<Self, String> {
+        if v.is_finite() {
+            Ok(Finite(v))
+        } else {
+            Err(format!("expected a finite number, got {v}"))
+        }
+    }
+}
+
+/// A 2D point or size in mm.
+pub type Xy = [Finite; 2];
+
+/// The table whose top (z = 0) is the surface of the assembly zone.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Table {
+    /// Length (x) and width (y) of the top, mm, centred on the world origin.
+    pub size_mm: [Positive; 2],
+    /// Thickness below the top, mm.
+    pub thickness_mm: Positive,
+    /// Diffuse reflectance of the top.
+    pub albedo: Albedo,
+}
+
+/// The conveyor of zone 1: a belt between fixed side rails flush with it.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Conveyor {
+    /// Centre of the belt in the table plane, mm.
+    pub centre_mm: Xy,
+    /// Length of the belt along x, mm.
+    pub length_mm: Positive,
+    /// Width of the moving belt along y, mm.
+    pub belt_width_mm: Positive,
+    /// Width of each fixed side rail, mm.
+    pub rail_width_mm: Positive,
+    /// Height of the belt surface above the table top, mm.
+    pub height_mm: Positive,
+    /// Belt surface speed along +x, mm/s (negative runs backwards).
+    pub speed_mm_s: Finite,
+    /// Diffuse reflectance of the belt.
+    pub belt_albedo: Albedo,
+    /// Diffuse reflectance of the side rails.
+    pub rail_albedo: Albedo,
+    /// Coulomb friction coefficient of the belt surface.
+    pub friction: NonNegative,
+}
+
+impl Conveyor {
+    /// Height of the belt surface above the table, mm.
+    pub fn surface_z_mm(&self) -> f64 {
+        self.height_mm.0
+    }
+}
+
+/// The calibration LEDs shared by all zones.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Leds {
+    /// Disc diameter, mm.
+    pub diameter_mm: Positive,
+    /// Centre-to-centre distance of LED A and LED B, mm.
+    pub spacing_mm: Positive,
+    /// Emitted radiance relative to a white diffuser under the nominal key light.
+    pub radiance: Positive,
+}
+
+/// Which surface a zone's parts (and LEDs) lie on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Surface {
+    /// The belt (and its flush side rails).
+    Conveyor,
+    /// The table top.
+    Table,
+}
+
+/// One vision zone: where the positioning system takes the camera, and its LEDs.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Zone {
+    /// Short name (`pick`, `assembly`).
+    pub name: String,
+    /// The surface the zone's parts rest on.
+    pub surface: Surface,
+    /// Camera optical centre over the table plane at this zone, mm.
+    pub camera_xy_mm: Xy,
+    /// Centre of LED A (LED B lies `spacing_mm` further along +x), mm.
+    pub led_a_xy_mm: Xy,
+}
+
+/// One female block with its hole.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Block {
+    /// Cross-section of the hole (the mating peg's class).
+    pub class: Class,
+    /// Centre of the block (and of the hole's bounding square) on the table, mm.
+    pub centre_xy_mm: Xy,
+    /// Rotation about +z (counter-clockwise seen from above), degrees.
+    pub yaw_deg: Finite,
+    /// Whether the hole mouth has the chamfer of `block_geometry`.
+    pub chamfer: bool,
+}
+
+/// Dimensions shared by all female blocks.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BlockGeometry {
+    /// Side of the square block, mm.
+    pub side_mm: Positive,
+    /// Height of the block, mm.
+    pub height_mm: Positive,
+    /// Depth of the hole from the block top, mm.
+    pub hole_depth_mm: Positive,
+    /// Diametral clearance: hole size = peg size + clearance, mm.
+    pub clearance_mm: NonNegative,
+    /// Width of the chamfer at the mouth, mm.
+    pub chamfer_width_mm: Positive,
+    /// Chamfer angle from the vertical, degrees.
+    pub chamfer_angle_deg: Positive,
+    /// Diffuse reflectance of the block.
+    pub albedo: Albedo,
+    /// Diffuse reflectance of the inside of the hole.
+    pub hole_albedo: Albedo,
+    /// Convex sectors per full turn of a round hole or rounded corner.
+    pub round_sectors: u32,
+}
+
+impl BlockGeometry {
+    /// Depth of the chamfer below the block top, mm.
+    pub fn chamfer_depth_mm(&self) -> f64 {
+        self.chamfer_width_mm.0 / self.chamfer_angle_deg.0.to_radians().tan()
+    }
+}
+
+/// One peg to place on the belt.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PegItem {
+    /// Cross-section class.
+    pub class: Class,
+    /// Diameter or side, mm.
+    pub size_mm: Positive,
+}
+
+impl PegItem {
+    /// The cross-section as a [`Shape`].
+    pub fn shape(&self) -> Shape {
+        Shape::new(self.class, self.size_mm.0)
+    }
+}
+
+/// The pegs and their shared material.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Pegs {
+    /// Density, kg/mm^3 (aluminium 2.7e-6).
+    pub density_kg_mm3: Positive,
+    /// Length of every peg along its axis, mm.
+    pub length_mm: Positive,
+    /// Diffuse reflectance.
+    pub albedo: Albedo,
+    /// Specular reflectance of the brushed aluminium.
+    pub specular: Albedo,
+    /// Blinn-Phong exponent of the specular lobe.
+    pub shininess: Positive,
+    /// Coulomb friction coefficient.
+    pub friction: NonNegative,
+    /// The pegs, one entry per peg.
+    pub items: Vec<PegItem>,
+}
+
+/// The shadow-casting key light.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct KeyLight {
+    /// Azimuth of the direction towards the light, from +x towards +y, degrees.
+    pub azimuth_deg: Finite,
+    /// Elevation of the direction towards the light above the table plane, degrees.
+    pub elevation_deg: Positive,
+    /// Nominal irradiance (1 = saturates a white diffuser at unit gain).
+    pub intensity: NonNegative,
+    /// Range of the per-frame random intensity.
+    pub intensity_range: [NonNegative; 2],
+    /// Largest per-frame random tilt of the direction, degrees.
+    pub direction_jitter_deg: NonNegative,
+    /// Side of the square shadow map, texels.
+    pub shadow_map_px: u32,
+}
+
+/// The ambient (sky) light.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AmbientLight {
+    /// Nominal ambient irradiance.
+    pub intensity: NonNegative,
+    /// Range of the per-frame random intensity.
+    pub intensity_range: [NonNegative; 2],
+}
+
+/// The lights of the cell.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Lights {
+    /// Key light (casts shadows).
+    pub key: KeyLight,
+    /// Ambient light.
+    pub ambient: AmbientLight,
+}
+
+/// The camera on the X-Y positioning system, looking straight down.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Camera {
+    /// Image width, px.
+    pub width_px: u32,
+    /// Image height, px.
+    pub height_px: u32,
+    /// Focal length, px (square pixels, principal point at the image centre).
+    pub focal_px: Positive,
+    /// Height of the optical centre above the table top, mm.
+    pub mount_height_mm: Positive,
+    /// Near clipping distance, mm.
+    pub near_mm: Positive,
+    /// Far clipping distance, mm.
+    pub far_mm: Positive,
+    /// Multisample count for anti-aliasing (1 or 4).
+    pub msaa: u32,
+}
+
+/// The camera sensor model applied to the linear radiance.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Sensor {
+    /// Exposure (multiplies the radiance).
+    pub exposure: Positive,
+    /// Analogue gain (multiplies the exposed signal).
+    pub gain: Positive,
+    /// Gamma exponent applied to the normalised signal.
+    pub gamma: Positive,
+    /// Relative fall-off at the image corner.
+    pub vignetting: Albedo,
+    /// Read noise standard deviation, grey levels.
+    pub read_noise: NonNegative,
+    /// Shot noise standard deviation at full scale, grey levels.
+    pub shot_noise: NonNegative,
+}
+
+/// The whole cell.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// The table.
+    pub table: Table,
+    /// The conveyor (zone 1).
+    pub conveyor: Conveyor,
+    /// The calibration LEDs.
+    pub leds: Leds,
+    /// The vision zones; zone n (1-based) is `zones[n - 1]`.
+    pub zones: Vec<Zone>,
+    /// The female blocks of the assembly area.
+    pub blocks: Vec<Block>,
+    /// Dimensions shared by the blocks.
+    pub block_geometry: BlockGeometry,
+    /// The pegs on the belt.
+    pub pegs: Pegs,
+    /// The lights.
+    pub lights: Lights,
+    /// The camera.
+    pub camera: Camera,
+    /// The sensor model.
+    pub sensor: Sensor,
+}
+
+impl Default for Scene {
+    /// The built-in cell of `scenes/cell.toml`.
+    fn default() -> Self {
+        // The text is compiled in and covered by tests, so it always parses.
+        Scene::from_toml_str(DEFAULT_SCENE_TOML, DEFAULT_SCENE_NAME)
+            .unwrap_or_else(|e| unreachable!("built-in scene is invalid: {e}"))
+    }
+}
+
+impl Scene {
+    /// Parses and validates a scene; errors name `file_name`, the key and the line.
+    pub fn from_toml_str(text: &str, file_name: &str) -> Result<Scene, SceneError> {
+        let scene: Scene = toml::from_str(text).map_err(|e| toml_error(text, file_name, &e))?;
+        scene.validate(text, file_name)?;
+        Ok(scene)
+    }
+
+    /// Reads, parses and validates a scene file.
+    pub fn from_file(path: &Path) -> Result<Scene, SceneError> {
+        let name = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| SceneError {
+            file: name.clone(),
+            key: None,
+            line: None,
+            message: format!("cannot read: {e}"),
+        })?;
+        Scene::from_toml_str(&text, &name)
+    }
+
+    /// Zone `n` (1-based, as the cell's protocol numbers them).
+    pub fn zone(&self, n: usize) -> Result<&Zone, SceneError> {
+        n.checked_sub(1)
+            .and_then(|i| self.zones.get(i))
+            .ok_or_else(|| SceneError {
+                file: "scene".into(),
+                key: Some("zones".into()),
+                line: None,
+                message: format!("no zone {n}: the scene has zones 1 to {}", self.zones.len()),
+            })
+    }
+
+    /// Height above the table of the surface the parts of `zone` rest on, mm.
+    pub fn surface_z_mm(&self, zone: &Zone) -> f64 {
+        match zone.surface {
+            Surface::Conveyor => self.conveyor.surface_z_mm(),
+            Surface::Table => 0.0,
+        }
+    }
+
+    /// The world position of both LEDs of `zone` (A then B), mm.
+    pub fn led_centres_mm(&self, zone: &Zone) -> [[f64; 3]; 2] {
+        let z = self.surface_z_mm(zone);
+        let a = [zone.led_a_xy_mm[0].0, zone.led_a_xy_mm[1].0, z];
+        [a, [a[0] + self.leds.spacing_mm.0, a[1], z]]
+    }
+
+    /// The hole cross-section of a block: the peg size plus the diametral clearance.
+    pub fn hole_shape(&self, block: &Block) -> Shape {
+        let peg = self
+            .pegs
+            .items
+            .iter()
+            .find(|p| p.class == block.class)
+            .map(|p| p.size_mm.0)
+            .unwrap_or(25.0);
+        Shape::new(block.class, peg + self.block_geometry.clearance_mm.0)
+    }
+
+    fn validate(&self, text: &str, file: &str) -> Result<(), SceneError> {
+        let err = |table: &str, index: Option<usize>, key: &str, message: String| SceneError {
+            file: file.to_string(),
+            key: Some(match index {
+                Some(i) => format!("{table}[{i}].{key}"),
+                None if table.is_empty() => key.to_string(),
+                None => format!("{table}.{key}"),
+            }),
+            line: locate_key(text, table, index, key),
+            message,
+        };
+        if self.zones.len() < 2 {
+            return Err(err(
+                "",
+                None,
+                "zones",
+                format!("expected at least 2 zones, found {}", self.zones.len()),
+            ));
+        }
+        let c = &self.camera;
+        if c.width_px < 16 || c.height_px < 16 || c.width_px > 8192 || c.height_px > 8192 {
+            return Err(err("camera", None, "width_px", "image size must be 16..8192 px".into()));
+        }
+        if c.msaa != 1 && c.msaa != 4 {
+            return Err(err("camera", None, "msaa", format!("expected 1 or 4, got {}", c.msaa)));
+        }
+        if c.far_mm.0 <= c.near_mm.0 {
+            return Err(err("camera", None, "far_mm", "must exceed near_mm".into()));
+        }
+        let top = self.conveyor.height_mm.0.max(self.block_geometry.height_mm.0)
+            + self.pegs.length_mm.0;
+        if c.mount_height_mm.0 <= top + c.near_mm.0 {
+            return Err(err(
+                "camera",
+                None,
+                "mount_height_mm",
+                format!("must exceed the highest part top ({top} mm) plus near_mm"),
+            ));
+        }
+        let key = &self.lights.key;
+        if !(64..=8192).contains(&key.shadow_map_px) {
+            return Err(err("lights.key", None, "shadow_map_px", "expected 64..8192".into()));
+        }
+        if key.elevation_deg.0 > 90.0 {
+            return Err(err("lights.key", None, "elevation_deg", "must be <= 90".into()));
+        }
+        for (table, range) in [
+            ("lights.key", key.intensity_range),
+            ("lights.ambient", self.lights.ambient.intensity_range),
+        ] {
+            if range[0].0 > range[1].0 {
+                return Err(err(table, None, "intensity_range", "expected [low, high]".into()));
+            }
+        }
+        let g = &self.block_geometry;
+        if g.hole_depth_mm.0 >= g.height_mm.0 {
+            return Err(err("block_geometry", None, "hole_depth_mm", "must be < height_mm".into()));
+        }
+        if g.chamfer_angle_deg.0 >= 90.0 || g.chamfer_depth_mm() >= g.hole_depth_mm.0 {
+            return Err(err(
+                "block_geometry",
+                None,
+                "chamfer_angle_deg",
+                "the chamfer must be shallower than the hole (angle < 90)".into(),
+            ));
+        }
+        if !(8..=256).contains(&g.round_sectors) {
+            return Err(err("block_geometry", None, "round_sectors", "expected 8..256".into()));
+        }
+        for (i, b) in self.blocks.iter().enumerate() {
+            let hole = self.hole_shape(b).size_mm;
+            let mouth = hole + if b.chamfer { 2.0 * g.chamfer_width_mm.0 } else { 0.0 };
+            if mouth + 2.0 >= g.side_mm.0 {
+                return Err(err(
+                    "blocks",
+                    Some(i),
+                    "class",
+                    format!("hole mouth {mouth} mm leaves no wall in a {} mm block", g.side_mm.0),
+                ));
+            }
+        }
+        if self.pegs.items.is_empty() {
+            return Err(err("pegs", None, "items", "expected at least one peg".into()));
+        }
+        if self.pegs.items.len() > 12 {
+            return Err(err("pegs", None, "items", "at most 12 pegs fit the pick zone".into()));
+        }
+        Ok(())
+    }
+}
+
+/// Turns a toml error into a [`SceneError`] with the key and the line.
+fn toml_error(text: &str, file: &str, e: &toml::de::Error) -> SceneError {
+    let message = e.message().trim().to_string();
+    let span = e.span();
+    let line = span.as_ref().map(|s| line_of(text, s.start));
+    let named = ["unknown field `", "missing field `"]
+        .iter()
+        .find_map(|p| message.split(p).nth(1).and_then(|r| r.split('`').next()));
+    let header = span
+        .as_ref()
+        .and_then(|s| header_before(text, s.start))
+        .unwrap_or_default();
+    let key = named
+        .map(str::to_string)
+        .or_else(|| span.as_ref().and_then(|s| key_on_line(text, s.start)))
+        .map(|k| if header.is_empty() { k } else { format!("{header}.{k}") });
+    SceneError { file: file.to_string(), key, line, message }
+}
+
+fn line_of(text: &str, byte: usize) -> usize {
+    text[..byte.min(text.len())].bytes().filter(|&b| b == b'\n').count() + 1
+}
+
+fn line_text(text: &str, byte: usize) -> &str {
+    let byte = byte.min(text.len());
+    let start = text[..byte].rfind('\n').map_or(0, |i| i + 1);
+    let end = text[byte..].find('\n').map_or(text.len(), |i| byte + i);
+    &text[start..end]
+}
+
+/// The key of a `key = value` line (for errors about a value).
+fn key_on_line(text: &str, byte: usize) -> Option<String> {
+    let line = line_text(text, byte);
+    let (k, _) = line.split_once('=')?;
+    let k = k.trim();
+    (!k.is_empty() && !k.starts_with('[')).then(|| k.to_string())
+}
+
+/// The `[table]` header in force at `byte` (empty at the top level).
+fn header_before(text: &str, byte: usize) -> Option<String> {
+    let byte = byte.min(text.len());
+    let here = line_text(text, byte).trim();
+    if here.starts_with('[') {
+        // The span is the header itself (a missing key of that table).
+        return Some(here.trim_matches(|c| c == '[' || c == ']').trim().to_string());
+    }
+    text[..byte]
+        .lines()
+        .rev()
+        .map(str::trim)
+        .find(|l| l.starts_with('['))
+        .map(|l| l.trim_matches(|c| c == '[' || c == ']').trim().to_string())
+}
+
+/// Finds the line of `key` inside `[table]` (or the `index`-th `[[table]]`).
+fn locate_key(text: &str, table: &str, index: Option<usize>, key: &str) -> Option<usize> {
+    let mut current = String::new();
+    let mut seen: Option<usize> = None;
+    let mut header_line = None;
+    for (n, raw) in text.lines().enumerate() {
+        let l = raw.trim();
+        if l.starts_with('[') {
+            let array = l.starts_with("[[");
+            current = l.trim_matches(|c| c == '[' || c == ']').trim().to_string();
+            if current == table {
+                if array {
+                    seen = Some(seen.map_or(0, |s| s + 1));
+                }
+                if index.is_none() || seen == index {
+                    header_line = Some(n + 1);
+                }
+            }
+            continue;
+        }
+        let in_table = current == table && (index.is_none() || seen == index);
+        if in_table {
+            if let Some((k, _)) = l.split_once('=') {
+                if k.trim() == key {
+                    return Some(n + 1);
+                }
+            }
+        }
+    }
+    header_line
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_scene_parses_and_has_two_zones() {
+        let s = Scene::default();
+        assert_eq!(s.zones.len(), 2);
+        assert_eq!(s.pegs.items.len(), 3);
+        assert_eq!(s.blocks.len(), 6);
+    }
+
+    #[test]
+    fn nominal_view_is_about_3_2_px_per_mm_on_the_belt() {
+        let s = Scene::default();
+        let d = s.camera.mount_height_mm.0 - s.conveyor.surface_z_mm();
+        let px_per_mm = s.camera.focal_px.0 / d;
+        assert!((px_per_mm - 3.2).abs() < 0.05, "{px_per_mm}");
+    }
+}

@@ -1,0 +1,50 @@
+//! The poses of the moving and placed bodies at one instant: what the renderer draws.
+//!
+//! Physics fills it and render reads it, so that render never depends on the physics
+//! engine. Static scenery (table, conveyor, LEDs) comes from the [`Scene`](super::Scene).
+
+use crate::shape::Shape;
+use glam::{Quat, Vec3};
+
+/// What a body is, with what the renderer needs to build its mesh.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum BodyKind {
+    /// A peg: a prism of `shape` along its local +z, `length_mm` long.
+    Peg {
+        /// Cross-section.
+        shape: Shape,
+        /// Length along the axis, mm.
+        length_mm: f64,
+    },
+    /// A female block (square outside, `height_mm` tall) with a hole of `hole` shape.
+    Block {
+        /// Cross-section of the hole (clearance included).
+        hole: Shape,
+        /// Whether the mouth is chamfered.
+        chamfer: bool,
+    },
+}
+
+/// One body and its pose in the world frame (mm).
+///
+/// A peg's frame has its origin at the area centroid of the cross-section, half-way up
+/// the axis, and the shape frame's x and y axes; a block's frame has its origin at the
+/// centre of its bottom face, under the centre of the hole's bounding square.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BodyPose {
+    /// What the body is.
+    pub kind: BodyKind,
+    /// Position of the body frame's origin, mm.
+    pub position_mm: Vec3,
+    /// Orientation of the body frame.
+    pub rotation: Quat,
+}
+
+/// The bodies to draw at one instant.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Snapshot {
+    /// Simulated time of the snapshot, s.
+    pub time_s: f64,
+    /// The bodies.
+    pub bodies: Vec<BodyPose>,
+}
