@@ -1,14 +1,17 @@
-//! Guards against the renderer silently producing a wrong-sized, blank or saturated frame,
-//! or failing to find an adapter on the lavapipe CI machine.
+//! Guards against the renderer silently producing a wrong-sized, blank or washed-out
+//! frame, or failing to find an adapter (lavapipe, or GL as the fallback).
 
-use twin::render::render_zone;
+use twin::render::Renderer;
 use twin::scene::Scene;
 
 #[test]
 fn both_zones_render_640x480_with_content() {
     let scene = Scene::default();
+    let mut renderer = Renderer::new().expect("an adapter");
+    eprintln!("adapter: {}", renderer.adapter_description());
+    let seed = std::env::var("TWIN_SEED").ok().and_then(|s| s.parse().ok()).unwrap_or(7);
     for zone in [1, 2] {
-        let (img, truth) = render_zone(&scene, zone, 7, 1.0).expect("render");
+        let (img, truth) = renderer.render_zone(&scene, zone, seed, 1.0).expect("render");
         assert_eq!(img.dimensions(), (640, 480));
         if let Ok(dir) = std::env::var("TWIN_DUMP") {
             img.save(format!("{dir}/zone{zone}.png")).unwrap();
