@@ -9,6 +9,8 @@ struct Globals {
     camera_pos: vec4<f32>,
     lights: vec4<f32>,
     materials: array<vec4<f32>, 8>,
+    // Per material: x, the weight of the brushed (anisotropic) specular lobe.
+    anisotropy: array<vec4<f32>, 8>,
 };
 
 @group(0) @binding(0) var<uniform> globals: Globals;
@@ -19,19 +21,22 @@ struct VsOut {
     @builtin(position) clip: vec4<f32>,
     @location(0) world: vec3<f32>,
     @location(1) normal: vec3<f32>,
-    @location(2) @interpolate(flat) material: u32,
+    @location(2) tangent: vec3<f32>,
+    @location(3) @interpolate(flat) material: u32,
 };
 
 @vertex
 fn vs_main(
     @location(0) position: vec3<f32>,
     @location(1) normal: vec3<f32>,
-    @location(2) material: u32,
+    @location(2) tangent: vec3<f32>,
+    @location(3) material: u32,
 ) -> VsOut {
     var out: VsOut;
     out.clip = globals.view_proj * vec4<f32>(position, 1.0);
     out.world = position;
     out.normal = normal;
+    out.tangent = tangent;
     out.material = material;
     return out;
 }
@@ -69,7 +74,14 @@ fn fs_main(in: VsOut) -> @location(0) vec4<f32> {
     let vis = key_visibility(in.world, n);
     let key = globals.lights.x * vis;
     let h = normalize(l + v);
-    let spec = select(0.0, pow(max(dot(n, h), 0.0), m.z), ndl > 0.0);
+    let iso = pow(max(dot(n, h), 0.0), m.z);
+    // Brushed metal: a Kajiya-Kay lobe around the brushing direction, so that the
+    // highlight of a peg top depends on its orientation relative to the light.
+    let t = normalize(in.tangent - n * dot(n, in.tangent) + vec3<f32>(1e-6, 0.0, 0.0));
+    let th = dot(t, h);
+    let aniso = pow(sqrt(max(1.0 - th * th, 0.0)), 2.0 * m.z);
+    let a = globals.anisotropy[in.material].x;
+    let spec = select(0.0, mix(iso, aniso, a), ndl > 0.0);
     let radiance = m.x * (globals.lights.y + key * ndl) + m.y * key * spec + m.w;
     return vec4<f32>(radiance, radiance, radiance, 1.0);
 }

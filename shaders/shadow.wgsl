@@ -9,6 +9,8 @@ struct Globals {
     lights: vec4<f32>,
     // Per material: albedo, specular, shininess, emitted radiance.
     materials: array<vec4<f32>, 8>,
+    // Per material: x, the weight of the brushed (anisotropic) specular lobe.
+    anisotropy: array<vec4<f32>, 8>,
 };
 
 @group(0) @binding(0) var<uniform> globals: Globals;

@@ -6,8 +6,8 @@
 //! classified by a Fuzzy ARTMAP network, and the poses guide the robot. See
 //! `ARCHITECTURE.md` for the stages and how data flows between them.
 
-pub mod shape;
 pub mod cli;
-pub mod scene;
 pub mod physics;
 pub mod render;
+pub mod scene;
+pub mod shape;

@@ -241,9 +241,15 @@ mod tests {
         for class in Class::ALL {
             let shape = Shape::new(class, 25.0);
             let (area, centroid) = numeric_area_and_centroid(&shape);
-            assert!((area - shape.area_mm2()).abs() / area < 1e-3, "{class} area");
+            assert!(
+                (area - shape.area_mm2()).abs() / area < 1e-3,
+                "{class} area"
+            );
             let g = shape.centroid_mm();
-            assert!((centroid[0] - g[0]).abs() < 0.01, "{class} cx {centroid:?} {g:?}");
+            assert!(
+                (centroid[0] - g[0]).abs() < 0.01,
+                "{class} cx {centroid:?} {g:?}"
+            );
             assert!((centroid[1] - g[1]).abs() < 0.01, "{class} cy");
         }
     }
@@ -274,11 +280,20 @@ mod tests {
     fn orientation_reduction_and_error_follow_the_class_symmetry() {
         assert_eq!(Class::Square.reduce_orientation_deg(95.0), Some(5.0));
         assert_eq!(Class::Square.reduce_orientation_deg(-1.0), Some(89.0));
-        assert_eq!(Class::RadiusedSquare.reduce_orientation_deg(-10.0), Some(350.0));
+        assert_eq!(
+            Class::RadiusedSquare.reduce_orientation_deg(-10.0),
+            Some(350.0)
+        );
         assert_eq!(Class::Circle.reduce_orientation_deg(10.0), None);
         assert_eq!(Class::Square.orientation_error_deg(89.5, 0.5), Some(-1.0));
-        assert_eq!(Class::RadiusedSquare.orientation_error_deg(1.0, 359.0), Some(2.0));
-        assert_eq!(Class::RadiusedSquare.orientation_error_deg(90.0, 0.0), Some(90.0));
+        assert_eq!(
+            Class::RadiusedSquare.orientation_error_deg(1.0, 359.0),
+            Some(2.0)
+        );
+        assert_eq!(
+            Class::RadiusedSquare.orientation_error_deg(90.0, 0.0),
+            Some(90.0)
+        );
     }
 
     #[test]

@@ -13,7 +13,8 @@ const TOLERANCE_GREY: f64 = 2.0;
 fn check(zone: usize) {
     let scene = Scene::default();
     let (img, _) = render_zone(&scene, zone, SEED, 1.0).unwrap();
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("tests/golden/zone{zone}.png"));
+    let path =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("tests/golden/zone{zone}.png"));
     if std::env::var("TWIN_BLESS").is_ok_and(|v| v == "1") {
         img.save(&path).unwrap();
         return;
@@ -30,7 +31,10 @@ fn check(zone: usize) {
         .sum::<f64>()
         / img.as_raw().len() as f64;
     eprintln!("zone {zone}: mean absolute difference to the golden image {mad:.3} grey levels");
-    assert!(mad <= TOLERANCE_GREY, "zone {zone}: mean absolute difference {mad:.3} grey levels");
+    assert!(
+        mad <= TOLERANCE_GREY,
+        "zone {zone}: mean absolute difference {mad:.3} grey levels"
+    );
 }
 
 #[test]

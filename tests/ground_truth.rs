@@ -22,14 +22,20 @@ fn zone_mm(t: &GroundTruth, p: [f64; 2]) -> [f64; 2] {
     let (ex, ey) = axes(t);
     let s2 = t.scale_px_per_mm * t.scale_px_per_mm;
     let d = [p[0] - t.leds_px[0][0], p[1] - t.leds_px[0][1]];
-    [(d[0] * ex[0] + d[1] * ex[1]) / s2, (d[0] * ey[0] + d[1] * ey[1]) / s2]
+    [
+        (d[0] * ex[0] + d[1] * ex[1]) / s2,
+        (d[0] * ey[0] + d[1] * ey[1]) / s2,
+    ]
 }
 
 /// The perspective correction the recognizer can apply with the exposed intrinsics.
 fn corrected_mm(t: &GroundTruth, part: &PartTruth) -> [f64; 2] {
     let pp = t.camera.principal_point_px;
     let k = (t.camera.surface_distance_mm - part.top_height_mm) / t.camera.surface_distance_mm;
-    let ground = [pp[0] + (part.centroid_px[0] - pp[0]) * k, pp[1] + (part.centroid_px[1] - pp[1]) * k];
+    let ground = [
+        pp[0] + (part.centroid_px[0] - pp[0]) * k,
+        pp[1] + (part.centroid_px[1] - pp[1]) * k,
+    ];
     zone_mm(t, ground)
 }
 
@@ -38,11 +44,18 @@ fn leds_and_scale_match_the_image() {
     let scene = Scene::default();
     for (zone, expect_scale) in [(1, 3.2), (2, 1600.0 / 560.0)] {
         let (img, t) = render_zone(&scene, zone, 9, 1.0).unwrap();
-        assert!((t.scale_px_per_mm - expect_scale).abs() < 1e-3, "{}", t.scale_px_per_mm);
+        assert!(
+            (t.scale_px_per_mm - expect_scale).abs() < 1e-3,
+            "{}",
+            t.scale_px_per_mm
+        );
         assert!(t.leds_px[0][0] < t.leds_px[1][0]);
         for led in t.leds_px {
             let (c, n) = blob_centroid(&img, led[0], led[1], 8.0, 245);
-            assert!((c[0] - led[0]).hypot(c[1] - led[1]) < 0.25, "zone {zone}: {c:?} vs {led:?}");
+            assert!(
+                (c[0] - led[0]).hypot(c[1] - led[1]) < 0.25,
+                "zone {zone}: {c:?} vs {led:?}"
+            );
             // The spec's LED test: the perimeter of the disc of equal area, 25-35 px.
             let perimeter = 2.0 * (std::f64::consts::PI * n as f64).sqrt();
             assert!((25.0..=35.0).contains(&perimeter), "perimeter {perimeter}");
@@ -62,11 +75,26 @@ fn peg_tops_and_holes_are_where_the_truth_says() {
             let top = window_mean(&img, p.centroid_px[0], p.centroid_px[1], 2);
             let s_top = scene.camera.focal_px.0 / (t.camera.surface_distance_mm - p.top_height_mm);
             let r = Shape::new(p.class, p.silhouette_size_mm).bounding_radius_mm() * s_top + 2.0;
-            let (c, _) = blob_centroid(&img, p.centroid_px[0], p.centroid_px[1], r, (top * 0.85) as u8);
+            let (c, _) = blob_centroid(
+                &img,
+                p.centroid_px[0],
+                p.centroid_px[1],
+                r,
+                (top * 0.85) as u8,
+            );
             let err = (c[0] - p.centroid_px[0]).hypot(c[1] - p.centroid_px[1]);
-            assert!(err < 0.5, "seed {seed} {}: blob {c:?} vs truth {:?}", p.class, p.centroid_px);
+            assert!(
+                err < 0.5,
+                "seed {seed} {}: blob {c:?} vs truth {:?}",
+                p.class,
+                p.centroid_px
+            );
             let m = corrected_mm(&t, p);
-            assert!((m[0] - p.centroid_mm[0]).hypot(m[1] - p.centroid_mm[1]) < 0.01, "{m:?} vs {:?}", p.centroid_mm);
+            assert!(
+                (m[0] - p.centroid_mm[0]).hypot(m[1] - p.centroid_mm[1]) < 0.01,
+                "{m:?} vs {:?}",
+                p.centroid_mm
+            );
             match p.class {
                 Class::Circle => assert_eq!(p.orientation_deg, None),
                 Class::Square => assert!((0.0..90.0).contains(&p.orientation_deg.unwrap())),
@@ -91,9 +119,15 @@ fn peg_tops_and_holes_are_where_the_truth_says() {
                         ];
                         let v = window_mean(&img, q[0], q[1], 1);
                         if k == 0 {
-                            assert!(v < top * 0.7, "seed {seed}: rounded corner at {q:?} reads {v}");
+                            assert!(
+                                v < top * 0.7,
+                                "seed {seed}: rounded corner at {q:?} reads {v}"
+                            );
                         } else {
-                            assert!(v > top * 0.8, "seed {seed}: sharp corner {k} at {q:?} reads {v}");
+                            assert!(
+                                v > top * 0.8,
+                                "seed {seed}: sharp corner {k} at {q:?} reads {v}"
+                            );
                         }
                     }
                 }
@@ -101,7 +135,11 @@ fn peg_tops_and_holes_are_where_the_truth_says() {
         }
     }
     let (img, t) = render_zone(&scene, 2, 4, 1.0).unwrap();
-    let holes: Vec<_> = t.parts.iter().filter(|p| p.kind == PartKind::Hole).collect();
+    let holes: Vec<_> = t
+        .parts
+        .iter()
+        .filter(|p| p.kind == PartKind::Hole)
+        .collect();
     assert_eq!(holes.len(), scene.blocks.len());
     for (h, block) in holes.iter().zip(&scene.blocks) {
         assert!(h.fully_in_view);
@@ -116,17 +154,30 @@ fn peg_tops_and_holes_are_where_the_truth_says() {
             .flat_map(|y| (0..img.width()).map(move |x| (x, y)))
             .filter(|&(x, y)| {
                 let (px, py) = (x as f64 + 0.5, y as f64 + 0.5);
-                (px - h.centroid_px[0]).hypot(py - h.centroid_px[1]) <= r && img.get_pixel(x, y)[0] < 60
+                (px - h.centroid_px[0]).hypot(py - h.centroid_px[1]) <= r
+                    && img.get_pixel(x, y)[0] < 60
             })
             .map(|(x, y)| [x as f64 + 0.5, y as f64 + 0.5])
             .collect();
         let n = dark.len() as f64;
-        let c = [dark.iter().map(|p| p[0]).sum::<f64>() / n, dark.iter().map(|p| p[1]).sum::<f64>() / n];
+        let c = [
+            dark.iter().map(|p| p[0]).sum::<f64>() / n,
+            dark.iter().map(|p| p[1]).sum::<f64>() / n,
+        ];
         let area_mm2 = n / (s_top * s_top);
         let expect = Shape::new(h.class, h.silhouette_size_mm).area_mm2();
-        assert!((area_mm2 - expect).abs() < 0.05 * expect, "{}: area {area_mm2} vs {expect}", h.class);
+        assert!(
+            (area_mm2 - expect).abs() < 0.05 * expect,
+            "{}: area {area_mm2} vs {expect}",
+            h.class
+        );
         let err = (c[0] - h.centroid_px[0]).hypot(c[1] - h.centroid_px[1]);
-        assert!(err < 0.6, "{}: dark blob {c:?} vs truth {:?}", h.class, h.centroid_px);
+        assert!(
+            err < 0.6,
+            "{}: dark blob {c:?} vs truth {:?}",
+            h.class,
+            h.centroid_px
+        );
     }
 }
 
@@ -143,7 +194,10 @@ fn orientation_follows_the_spec_convention() {
         let snap = Snapshot {
             time_s: 0.0,
             bodies: vec![BodyPose {
-                kind: BodyKind::Peg { shape: Shape::new(Class::RadiusedSquare, 25.0), length_mm: 40.0 },
+                kind: BodyKind::Peg {
+                    shape: Shape::new(Class::RadiusedSquare, 25.0),
+                    length_mm: 40.0,
+                },
                 position_mm: Vec3::new(10.0, -200.0, 80.0),
                 rotation: Quat::from_rotation_z(yaw_deg.to_radians() as f32),
             }],
@@ -151,10 +205,15 @@ fn orientation_follows_the_spec_convention() {
         let t = twin::render::truth::ground_truth(&scene, 1, zone, &snap);
         let phi = t.parts[0].orientation_deg.unwrap();
         let expect = (-yaw_deg - 90.0).rem_euclid(360.0);
-        let err = Class::RadiusedSquare.orientation_error_deg(phi, expect).unwrap();
+        let err = Class::RadiusedSquare
+            .orientation_error_deg(phi, expect)
+            .unwrap();
         assert!(err.abs() < 1e-3, "yaw {yaw_deg}: phi {phi} vs {expect}");
         // Centroid: LED A is at (-25, -262) on the belt plane; zone +Y is world -y.
         let c = t.parts[0].centroid_mm;
-        assert!((c[0] - 35.0).abs() < 1e-3 && (c[1] - -62.0).abs() < 1e-3, "{c:?}");
+        assert!(
+            (c[0] - 35.0).abs() < 1e-3 && (c[1] - -62.0).abs() < 1e-3,
+            "{c:?}"
+        );
     }
 }

@@ -10,7 +10,9 @@ fn pegs_settle_within_one_second_without_penetration() {
     let scene = Scene::default();
     for seed in 0..6 {
         let mut world = World::new(&scene, seed).unwrap();
-        let t = world.settle(1.0).unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+        let t = world
+            .settle(1.0)
+            .unwrap_or_else(|e| panic!("seed {seed}: {e}"));
         assert!(t <= 1.0, "seed {seed}: {t} s");
         // Keep stepping a little: resting must stay resting.
         for _ in 0..100 {
@@ -23,7 +25,11 @@ fn pegs_settle_within_one_second_without_penetration() {
             let axis = q * glam::Vec3::Z;
             assert!(axis.z > 0.999, "seed {seed} peg {i} tipped: {axis:?}");
             let expect_z = world.belt_surface_z_mm() + scene.pegs.length_mm.0 / 2.0;
-            assert!((p.z as f64 - expect_z).abs() < 0.02, "seed {seed} peg {i} z {}", p.z);
+            assert!(
+                (p.z as f64 - expect_z).abs() < 0.02,
+                "seed {seed} peg {i} z {}",
+                p.z
+            );
         }
     }
 }
@@ -39,7 +45,9 @@ fn conveyor_carries_pegs_at_the_belt_speed() {
     for _ in 0..300 {
         world.step();
     }
-    let start: Vec<_> = (0..world.peg_count()).map(|i| world.peg_pose(i).unwrap().0).collect();
+    let start: Vec<_> = (0..world.peg_count())
+        .map(|i| world.peg_pose(i).unwrap().0)
+        .collect();
     let steps = 500;
     for _ in 0..steps {
         world.step();
@@ -48,7 +56,10 @@ fn conveyor_carries_pegs_at_the_belt_speed() {
     for (i, s) in start.iter().enumerate() {
         let p = world.peg_pose(i).unwrap().0;
         let v = (p.x - s.x) as f64 / dt;
-        assert!((v - speed).abs() <= 0.02 * speed, "peg {i}: {v} mm/s vs belt {speed}");
+        assert!(
+            (v - speed).abs() <= 0.02 * speed,
+            "peg {i}: {v} mm/s vs belt {speed}"
+        );
         assert!(((p.y - s.y) as f64).abs() < 0.5, "peg {i} drifted sideways");
     }
 }

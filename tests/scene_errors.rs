@@ -4,14 +4,20 @@
 use twin::scene::{DEFAULT_SCENE_TOML, Scene};
 
 fn line_of(text: &str, needle: &str) -> usize {
-    text.lines().position(|l| l.contains(needle)).expect("needle") + 1
+    text.lines()
+        .position(|l| l.contains(needle))
+        .expect("needle")
+        + 1
 }
 
 #[test]
 fn default_scene_is_the_scene_file() {
     let from_file = Scene::from_file(std::path::Path::new("scenes/cell.toml")).unwrap();
     assert_eq!(from_file, Scene::default());
-    assert_eq!(DEFAULT_SCENE_TOML, std::fs::read_to_string("scenes/cell.toml").unwrap());
+    assert_eq!(
+        DEFAULT_SCENE_TOML,
+        std::fs::read_to_string("scenes/cell.toml").unwrap()
+    );
 }
 
 #[test]
@@ -22,7 +28,10 @@ fn unknown_key_names_file_key_and_line() {
     assert_eq!(e.key.as_deref(), Some("conveyor.colour"), "{e}");
     assert_eq!(e.line, Some(line_of(&text, "colour = 3")), "{e}");
     let msg = e.to_string();
-    assert!(msg.starts_with("my.toml:") && msg.contains("colour"), "{msg}");
+    assert!(
+        msg.starts_with("my.toml:") && msg.contains("colour"),
+        "{msg}"
+    );
 }
 
 #[test]
@@ -38,11 +47,23 @@ fn missing_key_names_file_key_and_line() {
 #[test]
 fn bad_value_names_file_key_and_line() {
     for (from, to, key) in [
-        ("speed_mm_s = 50.0", "speed_mm_s = \"fast\"", "conveyor.speed_mm_s"),
-        ("belt_width_mm = 110.0", "belt_width_mm = -110.0", "conveyor.belt_width_mm"),
+        (
+            "speed_mm_s = 50.0",
+            "speed_mm_s = \"fast\"",
+            "conveyor.speed_mm_s",
+        ),
+        (
+            "belt_width_mm = 110.0",
+            "belt_width_mm = -110.0",
+            "conveyor.belt_width_mm",
+        ),
         ("gamma = 0.8", "gamma = 0.0", "sensor.gamma"),
         ("albedo = 0.60", "albedo = 1.5", "pegs.albedo"),
-        ("surface = \"table\"", "surface = \"floor\"", "zones.surface"),
+        (
+            "surface = \"table\"",
+            "surface = \"floor\"",
+            "zones.surface",
+        ),
     ] {
         let text = DEFAULT_SCENE_TOML.replacen(from, to, 1);
         let e = Scene::from_toml_str(&text, "cell.toml").unwrap_err();
@@ -56,7 +77,11 @@ fn bad_value_names_file_key_and_line() {
 fn inconsistent_values_name_file_key_and_line() {
     let text = DEFAULT_SCENE_TOML.replace("hole_depth_mm = 30.0", "hole_depth_mm = 45.0");
     let e = Scene::from_toml_str(&text, "cell.toml").unwrap_err();
-    assert_eq!(e.key.as_deref(), Some("block_geometry.hole_depth_mm"), "{e}");
+    assert_eq!(
+        e.key.as_deref(),
+        Some("block_geometry.hole_depth_mm"),
+        "{e}"
+    );
     assert_eq!(e.line, Some(line_of(&text, "hole_depth_mm = 45.0")), "{e}");
     let text = DEFAULT_SCENE_TOML.replace("msaa = 4", "msaa = 3");
     let e = Scene::from_toml_str(&text, "cell.toml").unwrap_err();

@@ -45,8 +45,14 @@ fn parts_cast_shadows_away_from_the_key_light() {
                 (truth.leds_px[1][1] - a[1]) / (50.0 * s),
             ];
             let c = part.centroid_mm;
-            let base = [a[0] + s * (c[0] * ex[0] - c[1] * ex[1]), a[1] + s * (c[0] * ex[1] + c[1] * ex[0])];
-            let p = [base[0] + away[0] * reach_mm * s, base[1] + away[1] * reach_mm * s];
+            let base = [
+                a[0] + s * (c[0] * ex[0] - c[1] * ex[1]),
+                a[1] + s * (c[0] * ex[1] + c[1] * ex[0]),
+            ];
+            let p = [
+                base[0] + away[0] * reach_mm * s,
+                base[1] + away[1] * reach_mm * s,
+            ];
             let shade = window_mean(&img, p[0], p[1], 2);
             assert!(
                 shade < free - 10.0,

@@ -4,6 +4,8 @@
 //! `shared/notes/engine-facts.md`: they are the ones that kept 0.1 mm-clearance contacts
 //! from penetrating or stalling; the defaults (tuned for metres) do not.
 
+#![warn(missing_docs)]
+
 use crate::scene::parts::block_parts;
 use crate::scene::snapshot::{BodyKind, BodyPose, Snapshot};
 use crate::scene::{Scene, Surface};
@@ -64,14 +66,14 @@ fn peg_colliders(shape: &Shape, length_mm: f64) -> Vec<ColliderBuilder> {
     let off = Vec3::new(-g[0] as f32, -g[1] as f32, 0.0);
     // parry cylinders run along y: turn them to run along z.
     let upright = Quat::from_rotation_x(std::f32::consts::FRAC_PI_2);
-    let cylinder = |r: f32, at: Vec3| {
-        ColliderBuilder::cylinder(hl, r).position(Pose::from_parts(at, upright))
-    };
+    let cylinder =
+        |r: f32, at: Vec3| ColliderBuilder::cylinder(hl, r).position(Pose::from_parts(at, upright));
     match shape.class {
         Class::Circle => vec![cylinder(h, off)],
         Class::Square => vec![ColliderBuilder::cuboid(h, h, hl).translation(off)],
         Class::RadiusedSquare => vec![
-            ColliderBuilder::cuboid(h, h / 2.0, hl).translation(off + Vec3::new(0.0, -h / 2.0, 0.0)),
+            ColliderBuilder::cuboid(h, h / 2.0, hl)
+                .translation(off + Vec3::new(0.0, -h / 2.0, 0.0)),
             ColliderBuilder::cuboid(h / 2.0, h / 2.0, hl)
                 .translation(off + Vec3::new(-h / 2.0, h / 2.0, 0.0)),
             cylinder(h, off),
@@ -165,9 +167,14 @@ impl World {
         let mut blocks = Vec::new();
         for block in &scene.blocks {
             let parts = block_parts(scene, block);
-            let pos = Vec3::new(block.centre_xy_mm[0].0 as f32, block.centre_xy_mm[1].0 as f32, 0.0);
+            let pos = Vec3::new(
+                block.centre_xy_mm[0].0 as f32,
+                block.centre_xy_mm[1].0 as f32,
+                0.0,
+            );
             let rot = quat_z(block.yaw_deg.0.to_radians());
-            let body = world.insert_body(RigidBodyBuilder::fixed().pose(Pose::from_parts(pos, rot)));
+            let body =
+                world.insert_body(RigidBodyBuilder::fixed().pose(Pose::from_parts(pos, rot)));
             for piece in &parts.pieces {
                 let pts: Vec<Vec3> = piece.iter().map(|p| v3(*p)).collect();
                 let collider = ColliderBuilder::convex_hull(&pts)
@@ -176,7 +183,10 @@ impl World {
                 world.insert_collider(collider, Some(body));
             }
             blocks.push(BodyPose {
-                kind: BodyKind::Block { hole: scene.hole_shape(block), chamfer: block.chamfer },
+                kind: BodyKind::Block {
+                    hole: scene.hole_shape(block),
+                    chamfer: block.chamfer,
+                },
                 position_mm: pos,
                 rotation: rot,
             });
@@ -190,7 +200,11 @@ impl World {
         let p = &scene.pegs;
         let length = p.length_mm.0;
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let radii: Vec<f64> = p.items.iter().map(|i| i.shape().bounding_radius_mm()).collect();
+        let radii: Vec<f64> = p
+            .items
+            .iter()
+            .map(|i| i.shape().bounding_radius_mm())
+            .collect();
         let max_r = radii.iter().cloned().fold(0.0, f64::max);
         let half_y = c.belt_width_mm.0 / 2.0 - max_r - 2.0;
         // Keep the pegs well inside the view: the peg tops are nearer the camera, so the
@@ -208,7 +222,10 @@ impl World {
             let (x, y) = loop {
                 let x = zone.camera_xy_mm[0].0 + rng.random_range(-half_x..half_x);
                 let y = c.centre_mm[1].0 + rng.random_range(-half_y..half_y);
-                if placed.iter().all(|(px, py, pr)| (x - px).hypot(y - py) > r + pr + 3.0) {
+                if placed
+                    .iter()
+                    .all(|(px, py, pr)| (x - px).hypot(y - py) > r + pr + 3.0)
+                {
                     break (x, y);
                 }
                 tries += 1;
@@ -219,7 +236,6 @@ impl World {
             placed.push((x, y, *r));
             let yaw = rng.random_range(0.0..std::f64::consts::TAU);
             let shape = item.shape();
-            let g = shape.centroid_mm();
             let pos = Vec3::new(x as f32, y as f32, (cz + length / 2.0 + 0.5) as f32);
             let mass = (p.density_kg_mm3.0 * shape.area_mm2() * length) as f32;
             let (s, l) = (shape.size_mm as f32, length as f32);
@@ -244,12 +260,19 @@ impl World {
                     Some(body),
                 );
             }
-            pegs.push(Peg { body, shape, length_mm: length });
+            pegs.push(Peg {
+                body,
+                shape,
+                length_mm: length,
+            });
         }
 
         Ok(World {
             world,
-            hooks: BeltHooks { belt, speed_mm_s: c.speed_mm_s.0 as f32 },
+            hooks: BeltHooks {
+                belt,
+                speed_mm_s: c.speed_mm_s.0 as f32,
+            },
             pegs,
             blocks,
             belt_surface_z_mm: cz as f32,
@@ -298,9 +321,10 @@ impl World {
     pub fn is_at_rest(&self) -> bool {
         let belt = Vec3::new(self.hooks.speed_mm_s, 0.0, 0.0);
         self.pegs.iter().all(|p| {
-            self.world.bodies.get(p.body).is_some_and(|b| {
-                (b.linvel() - belt).length() < 1.0 && b.angvel().length() < 0.02
-            })
+            self.world
+                .bodies
+                .get(p.body)
+                .is_some_and(|b| (b.linvel() - belt).length() < 1.0 && b.angvel().length() < 0.02)
         })
     }
 
@@ -347,13 +371,19 @@ impl World {
         for p in &self.pegs {
             if let Some(b) = self.world.bodies.get(p.body) {
                 bodies.push(BodyPose {
-                    kind: BodyKind::Peg { shape: p.shape, length_mm: p.length_mm },
+                    kind: BodyKind::Peg {
+                        shape: p.shape,
+                        length_mm: p.length_mm,
+                    },
                     position_mm: b.translation(),
                     rotation: *b.rotation(),
                 });
             }
         }
         bodies.extend(self.blocks.iter().copied());
-        Snapshot { time_s: self.time_s, bodies }
+        Snapshot {
+            time_s: self.time_s,
+            bodies,
+        }
     }
 }

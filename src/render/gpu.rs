@@ -30,6 +30,7 @@ struct Globals {
     camera_pos: [f32; 4],
     lights: [f32; 4],
     materials: [[f32; 4]; MATERIAL_COUNT],
+    anisotropy: [[f32; 4]; MATERIAL_COUNT],
 }
 
 #[repr(C)]
@@ -76,8 +77,8 @@ pub struct Renderer {
     targets: Option<Targets>,
 }
 
-fn vertex_attributes() -> [wgpu::VertexAttribute; 3] {
-    wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Uint32]
+fn vertex_attributes() -> [wgpu::VertexAttribute; 4] {
+    wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x3, 3 => Uint32]
 }
 
 fn request(backends: wgpu::Backends) -> Result<(wgpu::Adapter, wgpu::Device, wgpu::Queue)> {
@@ -105,7 +106,9 @@ impl Renderer {
     /// Creates the device: Vulkan (lavapipe) first, GL as a fallback.
     /// `TWIN_WGPU_BACKEND=gl` (or `vulkan`) forces one backend.
     pub fn new() -> Result<Renderer> {
-        let forced = std::env::var("TWIN_WGPU_BACKEND").unwrap_or_default().to_lowercase();
+        let forced = std::env::var("TWIN_WGPU_BACKEND")
+            .unwrap_or_default()
+            .to_lowercase();
         let order: Vec<wgpu::Backends> = match forced.as_str() {
             "gl" => vec![wgpu::Backends::GL],
             "vulkan" => vec![wgpu::Backends::VULKAN],
@@ -136,7 +139,12 @@ impl Renderer {
         format!("{} ({:?})", self.info.name, self.info.backend)
     }
 
-    fn build(device: wgpu::Device, queue: wgpu::Queue, info: wgpu::AdapterInfo, msaa_ok: bool) -> Renderer {
+    fn build(
+        device: wgpu::Device,
+        queue: wgpu::Queue,
+        info: wgpu::AdapterInfo,
+        msaa_ok: bool,
+    ) -> Renderer {
         let globals = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("globals"),
             size: std::mem::size_of::<Globals>() as u64,
@@ -205,7 +213,10 @@ impl Renderer {
         let shadow_bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("shadow"),
             layout: &shadow_layout,
-            entries: &[wgpu::BindGroupEntry { binding: 0, resource: globals.as_entire_binding() }],
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: globals.as_entire_binding(),
+            }],
         });
         let module = |label, src: &str| {
             device.create_shader_module(wgpu::ShaderModuleDescriptor {
@@ -241,13 +252,20 @@ impl Renderer {
                     attributes: &shadow_attr,
                 })],
             },
-            primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
+            primitive: wgpu::PrimitiveState {
+                cull_mode: None,
+                ..Default::default()
+            },
             depth_stencil: Some(wgpu::DepthStencilState {
                 format: DEPTH_FORMAT,
                 depth_write_enabled: Some(true),
                 depth_compare: Some(wgpu::CompareFunction::LessEqual),
                 stencil: Default::default(),
-                bias: wgpu::DepthBiasState { constant: 2, slope_scale: 2.0, clamp: 0.0 },
+                bias: wgpu::DepthBiasState {
+                    constant: 2,
+                    slope_scale: 2.0,
+                    clamp: 0.0,
+                },
             }),
             multisample: Default::default(),
             fragment: None,
@@ -307,37 +325,44 @@ impl Renderer {
 
     fn lit_pipeline(&self, samples: u32) -> wgpu::RenderPipeline {
         let attrs = vertex_attributes();
-        self.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("lit"),
-            layout: Some(&self.lit_pipeline_layout),
-            vertex: wgpu::VertexState {
-                module: &self.lit_module,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &[Some(wgpu::VertexBufferLayout {
-                    array_stride: std::mem::size_of::<Vertex>() as u64,
-                    step_mode: wgpu::VertexStepMode::Vertex,
-                    attributes: &attrs,
-                })],
-            },
-            primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: DEPTH_FORMAT,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::LessEqual),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
-            multisample: wgpu::MultisampleState { count: samples, ..Default::default() },
-            fragment: Some(wgpu::FragmentState {
-                module: &self.lit_module,
-                entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
-                targets: &[Some(RADIANCE_FORMAT.into())],
-            }),
-            multiview_mask: None,
-            cache: None,
-        })
+        self.device
+            .create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some("lit"),
+                layout: Some(&self.lit_pipeline_layout),
+                vertex: wgpu::VertexState {
+                    module: &self.lit_module,
+                    entry_point: Some("vs_main"),
+                    compilation_options: Default::default(),
+                    buffers: &[Some(wgpu::VertexBufferLayout {
+                        array_stride: std::mem::size_of::<Vertex>() as u64,
+                        step_mode: wgpu::VertexStepMode::Vertex,
+                        attributes: &attrs,
+                    })],
+                },
+                primitive: wgpu::PrimitiveState {
+                    cull_mode: None,
+                    ..Default::default()
+                },
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: DEPTH_FORMAT,
+                    depth_write_enabled: Some(true),
+                    depth_compare: Some(wgpu::CompareFunction::LessEqual),
+                    stencil: Default::default(),
+                    bias: Default::default(),
+                }),
+                multisample: wgpu::MultisampleState {
+                    count: samples,
+                    ..Default::default()
+                },
+                fragment: Some(wgpu::FragmentState {
+                    module: &self.lit_module,
+                    entry_point: Some("fs_main"),
+                    compilation_options: Default::default(),
+                    targets: &[Some(RADIANCE_FORMAT.into())],
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
     }
 
     fn targets(&mut self, w: u32, h: u32, samples: u32, shadow_px: u32) -> &Targets {
@@ -349,7 +374,11 @@ impl Renderer {
         let tex = |label, w, h, format, samples, usage| {
             d.create_texture(&wgpu::TextureDescriptor {
                 label: Some(label),
-                size: wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
+                size: wgpu::Extent3d {
+                    width: w,
+                    height: h,
+                    depth_or_array_layers: 1,
+                },
                 mip_level_count: 1,
                 sample_count: samples,
                 dimension: wgpu::TextureDimension::D2,
@@ -359,13 +388,36 @@ impl Renderer {
             })
         };
         use wgpu::TextureUsages as U;
-        let shadow = tex("shadow map", shadow_px, shadow_px, DEPTH_FORMAT, 1, U::RENDER_ATTACHMENT | U::TEXTURE_BINDING);
-        let msaa = (samples > 1).then(|| tex("msaa", w, h, RADIANCE_FORMAT, samples, U::RENDER_ATTACHMENT));
-        let radiance = tex("radiance", w, h, RADIANCE_FORMAT, 1, U::RENDER_ATTACHMENT | U::TEXTURE_BINDING);
+        let shadow = tex(
+            "shadow map",
+            shadow_px,
+            shadow_px,
+            DEPTH_FORMAT,
+            1,
+            U::RENDER_ATTACHMENT | U::TEXTURE_BINDING,
+        );
+        let msaa = (samples > 1)
+            .then(|| tex("msaa", w, h, RADIANCE_FORMAT, samples, U::RENDER_ATTACHMENT));
+        let radiance = tex(
+            "radiance",
+            w,
+            h,
+            RADIANCE_FORMAT,
+            1,
+            U::RENDER_ATTACHMENT | U::TEXTURE_BINDING,
+        );
         let depth = tex("depth", w, h, DEPTH_FORMAT, samples, U::RENDER_ATTACHMENT);
-        let output = tex("output", w, h, OUTPUT_FORMAT, 1, U::RENDER_ATTACHMENT | U::COPY_SRC);
+        let output = tex(
+            "output",
+            w,
+            h,
+            OUTPUT_FORMAT,
+            1,
+            U::RENDER_ATTACHMENT | U::COPY_SRC,
+        );
         let view = |t: &wgpu::Texture| t.create_view(&Default::default());
-        let padded_row = w.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let padded_row =
+            w.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
         let readback = d.create_buffer(&wgpu::BufferDescriptor {
             label: Some("readback"),
             size: u64::from(padded_row) * u64::from(h),
@@ -378,17 +430,32 @@ impl Renderer {
             label: Some("lit"),
             layout: &self.lit_layout,
             entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: self.globals.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&shadow_view) },
-                wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(&self.compare_sampler) },
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: self.globals.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::TextureView(&shadow_view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: wgpu::BindingResource::Sampler(&self.compare_sampler),
+                },
             ],
         });
         let sensor_bind = d.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("sensor"),
             layout: &self.sensor_layout,
             entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&radiance_view) },
-                wgpu::BindGroupEntry { binding: 1, resource: self.sensor.as_entire_binding() },
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::TextureView(&radiance_view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: self.sensor.as_entire_binding(),
+                },
             ],
         });
         let lit_pipeline = self.lit_pipeline(samples);
@@ -428,12 +495,17 @@ impl Renderer {
         // The key light's orthographic view covers the camera's view of the surface.
         let surface_z = scene.surface_z_mm(z);
         let reach = (w.max(h) as f64) / cam.px_per_mm_at(surface_z) * 0.75 + 40.0;
-        let target = Vec3::new(cam.position_mm[0] as f32, cam.position_mm[1] as f32, surface_z as f32);
+        let target = Vec3::new(
+            cam.position_mm[0] as f32,
+            cam.position_mm[1] as f32,
+            surface_z as f32,
+        );
         let l = lighting.key_direction.normalize();
         let up = if l.z.abs() > 0.99 { Vec3::Y } else { Vec3::Z };
         let light_view = glam::camera::rh::view::look_at_mat4(target + l * 600.0, target, up);
         let half = reach as f32;
-        let light_proj = glam::camera::rh::proj::directx::orthographic(-half, half, -half, half, 1.0, 1200.0);
+        let light_proj =
+            glam::camera::rh::proj::directx::orthographic(-half, half, -half, half, 1.0, 1200.0);
 
         let mut materials = [[0.0f32; 4]; MATERIAL_COUNT];
         let mat = |m: &mut [[f32; 4]; MATERIAL_COUNT], slot: Material, v: [f64; 4]| {
@@ -442,31 +514,86 @@ impl Renderer {
         let p = &scene.pegs;
         let g = &scene.block_geometry;
         let c = &scene.conveyor;
-        mat(&mut materials, Material::Table, [scene.table.albedo.0, 0.04, 8.0, 0.0]);
-        mat(&mut materials, Material::Belt, [c.belt_albedo.0, 0.02, 4.0, 0.0]);
-        mat(&mut materials, Material::Rail, [c.rail_albedo.0, 0.10, 16.0, 0.0]);
-        mat(&mut materials, Material::Block, [g.albedo.0, 0.20, 24.0, 0.0]);
-        mat(&mut materials, Material::Hole, [g.hole_albedo.0, 0.0, 1.0, 0.0]);
-        mat(&mut materials, Material::Peg, [p.albedo.0, p.specular.0, p.shininess.0, 0.0]);
-        mat(&mut materials, Material::Led, [0.0, 0.0, 1.0, scene.leds.radiance.0]);
+        mat(
+            &mut materials,
+            Material::Table,
+            [scene.table.albedo.0, 0.04, 8.0, 0.0],
+        );
+        mat(
+            &mut materials,
+            Material::Belt,
+            [c.belt_albedo.0, 0.02, 4.0, 0.0],
+        );
+        mat(
+            &mut materials,
+            Material::Rail,
+            [c.rail_albedo.0, 0.10, 16.0, 0.0],
+        );
+        mat(
+            &mut materials,
+            Material::Block,
+            [g.albedo.0, 0.20, 24.0, 0.0],
+        );
+        mat(
+            &mut materials,
+            Material::Hole,
+            [g.hole_albedo.0, 0.0, 1.0, 0.0],
+        );
+        mat(
+            &mut materials,
+            Material::Peg,
+            [p.albedo.0, p.specular.0, p.shininess.0, 0.0],
+        );
+        mat(
+            &mut materials,
+            Material::Led,
+            [0.0, 0.0, 1.0, scene.leds.radiance.0],
+        );
+        let mut anisotropy = [[0.0f32; 4]; MATERIAL_COUNT];
+        anisotropy[Material::Peg as usize][0] = p.brushed_anisotropy.0 as f32;
         let globals = Globals {
             view_proj: cam.view_proj().to_cols_array_2d(),
             light_view_proj: (light_proj * light_view).to_cols_array_2d(),
             light_dir: l.extend(0.0).to_array(),
-            camera_pos: [cam.position_mm[0] as f32, cam.position_mm[1] as f32, cam.position_mm[2] as f32, 1.0],
-            lights: [lighting.key_intensity, lighting.ambient_intensity, 1.0 / shadow_px as f32, 0.0],
+            camera_pos: [
+                cam.position_mm[0] as f32,
+                cam.position_mm[1] as f32,
+                cam.position_mm[2] as f32,
+                1.0,
+            ],
+            lights: [
+                lighting.key_intensity,
+                lighting.ambient_intensity,
+                1.0 / shadow_px as f32,
+                0.0,
+            ],
             materials,
+            anisotropy,
         };
         let s = &scene.sensor;
         let pp = cam.principal_point_px;
-        let corner = pp[0].max(w as f64 - pp[0]).hypot(pp[1].max(h as f64 - pp[1]));
+        let corner = pp[0]
+            .max(w as f64 - pp[0])
+            .hypot(pp[1].max(h as f64 - pp[1]));
         let sensor = SensorUniform {
-            a: [(s.exposure.0 * s.gain.0) as f32, s.gamma.0 as f32, s.vignetting.0 as f32, s.read_noise.0 as f32],
-            b: [s.shot_noise.0 as f32, pp[0] as f32, pp[1] as f32, corner as f32],
+            a: [
+                (s.exposure.0 * s.gain.0) as f32,
+                s.gamma.0 as f32,
+                s.vignetting.0 as f32,
+                s.read_noise.0 as f32,
+            ],
+            b: [
+                s.shot_noise.0 as f32,
+                pp[0] as f32,
+                pp[1] as f32,
+                corner as f32,
+            ],
             seed: [seed as u32, (seed >> 32) as u32, 0, 0],
         };
-        self.queue.write_buffer(&self.globals, 0, bytemuck::bytes_of(&globals));
-        self.queue.write_buffer(&self.sensor, 0, bytemuck::bytes_of(&sensor));
+        self.queue
+            .write_buffer(&self.globals, 0, bytemuck::bytes_of(&globals));
+        self.queue
+            .write_buffer(&self.sensor, 0, bytemuck::bytes_of(&sensor));
 
         let mesh = frame_mesh(scene, snapshot);
         let bytes: &[u8] = bytemuck::cast_slice(&mesh.vertices);
@@ -480,7 +607,11 @@ impl Renderer {
             });
             self.vertices = Some((buffer, need.next_power_of_two()));
         }
-        let vbuf = self.vertices.as_ref().map(|(b, _)| b.clone()).context("vertex buffer")?;
+        let vbuf = self
+            .vertices
+            .as_ref()
+            .map(|(b, _)| b.clone())
+            .context("vertex buffer")?;
         self.queue.write_buffer(&vbuf, 0, bytes);
         let count = mesh.vertices.len() as u32;
 
@@ -493,7 +624,10 @@ impl Renderer {
                 color_attachments: &[],
                 depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                     view: &t.shadow_view,
-                    depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Store,
+                    }),
                     stencil_ops: None,
                 }),
                 timestamp_writes: None,
@@ -523,7 +657,10 @@ impl Renderer {
                 })],
                 depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                     view: &t.depth_view,
-                    depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Discard,
+                    }),
                     stencil_ops: None,
                 }),
                 timestamp_writes: None,
@@ -571,7 +708,11 @@ impl Renderer {
                     rows_per_image: Some(h),
                 },
             },
-            wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
+            wgpu::Extent3d {
+                width: w,
+                height: h,
+                depth_or_array_layers: 1,
+            },
         );
         self.queue.submit([enc.finish()]);
         let slice = t.readback.slice(..);
@@ -587,7 +728,9 @@ impl Renderer {
             .map_err(|e| anyhow!("mapping the readback buffer: {e}"))?;
         let mut pixels = Vec::with_capacity((w * h) as usize);
         {
-            let data = slice.get_mapped_range().map_err(|e| anyhow!("reading back: {e}"))?;
+            let data = slice
+                .get_mapped_range()
+                .map_err(|e| anyhow!("reading back: {e}"))?;
             for row in data.chunks(t.padded_row as usize).take(h as usize) {
                 pixels.extend_from_slice(&row[..w as usize]);
             }

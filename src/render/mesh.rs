@@ -1,9 +1,9 @@
 //! Triangle meshes of the cell in world coordinates (mm), rebuilt for every frame from
 //! the scene (static parts) and a snapshot (pegs and blocks).
 
+use crate::scene::Scene;
 use crate::scene::parts::{Fit, P2, block_parts_of, outline_polygon};
 use crate::scene::snapshot::{BodyKind, BodyPose, Snapshot};
-use crate::scene::{Scene, Surface};
 use glam::{Quat, Vec3};
 
 /// Material slots of the lit shader (indices into its material table).
@@ -37,6 +37,8 @@ pub struct Vertex {
     pub position: [f32; 3],
     /// Unit normal (any side: meshes are drawn double-sided).
     pub normal: [f32; 3],
+    /// Brushing direction of an anisotropic surface, in its plane.
+    pub tangent: [f32; 3],
     /// Material slot.
     pub material: u32,
 }
@@ -52,14 +54,26 @@ pub struct Mesh {
 }
 
 impl Mesh {
-    fn tri(&mut self, a: Vec3, b: Vec3, c: Vec3, n: Vec3, m: Material) {
-        for p in [a, b, c] {
+    fn tri_brushed(&mut self, p: [Vec3; 3], n: Vec3, t: Vec3, m: Material) {
+        for q in p {
             self.vertices.push(Vertex {
-                position: p.to_array(),
+                position: q.to_array(),
                 normal: n.to_array(),
+                tangent: t.to_array(),
                 material: m as u32,
             });
         }
+    }
+
+    fn tri(&mut self, a: Vec3, b: Vec3, c: Vec3, n: Vec3, m: Material) {
+        self.tri_brushed([a, b, c], n, n.any_orthonormal_vector(), m);
+    }
+
+    fn quad_brushed(&mut self, q: [Vec3; 4], t: Vec3, m: Material) {
+        let [a, b, c, d] = q;
+        let n = (b - a).cross(d - a).normalize_or_zero();
+        self.tri_brushed([a, b, c], n, t, m);
+        self.tri_brushed([a, c, d], n, t, m);
     }
 
     fn quad(&mut self, a: Vec3, b: Vec3, c: Vec3, d: Vec3, m: Material) {
@@ -68,11 +82,16 @@ impl Mesh {
         self.tri(a, c, d, n, m);
     }
 
+    /// A convex polygon, fanned from its first vertex, brushed along `t`.
+    fn fan_brushed(&mut self, pts: &[Vec3], n: Vec3, t: Vec3, m: Material) {
+        for i in 1..pts.len().saturating_sub(1) {
+            self.tri_brushed([pts[0], pts[i], pts[i + 1]], n, t, m);
+        }
+    }
+
     /// A convex polygon, fanned from its first vertex.
     fn fan(&mut self, pts: &[Vec3], n: Vec3, m: Material) {
-        for i in 1..pts.len().saturating_sub(1) {
-            self.tri(pts[0], pts[i], pts[i + 1], n, m);
-        }
+        self.fan_brushed(pts, n, n.any_orthonormal_vector(), m);
     }
 
     /// An axis-aligned box (min and max corners), without its bottom face.
@@ -80,14 +99,43 @@ impl Mesh {
         let c = |x: f32, y: f32, z: f32| Vec3::new(x, y, z);
         let (a, b) = (lo, hi);
         self.fan(
-            &[c(a.x, a.y, b.z), c(b.x, a.y, b.z), c(b.x, b.y, b.z), c(a.x, b.y, b.z)],
+            &[
+                c(a.x, a.y, b.z),
+                c(b.x, a.y, b.z),
+                c(b.x, b.y, b.z),
+                c(a.x, b.y, b.z),
+            ],
             Vec3::Z,
             top,
         );
-        self.quad(c(a.x, a.y, a.z), c(b.x, a.y, a.z), c(b.x, a.y, b.z), c(a.x, a.y, b.z), sides);
-        self.quad(c(b.x, b.y, a.z), c(a.x, b.y, a.z), c(a.x, b.y, b.z), c(b.x, b.y, b.z), sides);
-        self.quad(c(a.x, b.y, a.z), c(a.x, a.y, a.z), c(a.x, a.y, b.z), c(a.x, b.y, b.z), sides);
-        self.quad(c(b.x, a.y, a.z), c(b.x, b.y, a.z), c(b.x, b.y, b.z), c(b.x, a.y, b.z), sides);
+        self.quad(
+            c(a.x, a.y, a.z),
+            c(b.x, a.y, a.z),
+            c(b.x, a.y, b.z),
+            c(a.x, a.y, b.z),
+            sides,
+        );
+        self.quad(
+            c(b.x, b.y, a.z),
+            c(a.x, b.y, a.z),
+            c(a.x, b.y, b.z),
+            c(b.x, b.y, b.z),
+            sides,
+        );
+        self.quad(
+            c(a.x, b.y, a.z),
+            c(a.x, a.y, a.z),
+            c(a.x, a.y, b.z),
+            c(a.x, b.y, b.z),
+            sides,
+        );
+        self.quad(
+            c(b.x, a.y, a.z),
+            c(b.x, b.y, a.z),
+            c(b.x, b.y, b.z),
+            c(b.x, a.y, b.z),
+            sides,
+        );
     }
 }
 
@@ -131,7 +179,7 @@ pub fn static_mesh(scene: &Scene, mesh: &mut Mesh) {
     for zone in &scene.zones {
         for centre in scene.led_centres_mm(zone) {
             // A hair above the surface so that depth testing keeps the disc on top.
-            let z = centre[2] + if zone.surface == Surface::Table { 0.05 } else { 0.05 };
+            let z = centre[2] + 0.05;
             let n = 48;
             let pts: Vec<Vec3> = (0..n)
                 .map(|k| {
@@ -162,23 +210,33 @@ fn peg_mesh(pose: &BodyPose, shape: &crate::shape::Shape, length_mm: f64, mesh: 
         .collect();
     let rot: Quat = pose.rotation;
     let top: Vec<Vec3> = local.iter().map(|(_, t)| transform(pose, *t)).collect();
-    mesh.fan(&top, rot * Vec3::Z, Material::Peg);
+    // End faces are brushed along the body x axis, the sides along the axis.
+    mesh.fan_brushed(&top, rot * Vec3::Z, rot * Vec3::X, Material::Peg);
     let n = local.len();
     for i in 0..n {
         let (b0, t0) = local[i];
         let (b1, t1) = local[(i + 1) % n];
-        mesh.quad(
-            transform(pose, b0),
-            transform(pose, b1),
-            transform(pose, t1),
-            transform(pose, t0),
+        mesh.quad_brushed(
+            [
+                transform(pose, b0),
+                transform(pose, b1),
+                transform(pose, t1),
+                transform(pose, t0),
+            ],
+            rot * Vec3::Z,
             Material::Peg,
         );
     }
 }
 
 /// A female block with its hole, in its body frame (origin at the bottom-face centre).
-fn block_mesh(scene: &Scene, pose: &BodyPose, hole: &crate::shape::Shape, chamfer: bool, mesh: &mut Mesh) {
+fn block_mesh(
+    scene: &Scene,
+    pose: &BodyPose,
+    hole: &crate::shape::Shape,
+    chamfer: bool,
+    mesh: &mut Mesh,
+) {
     let parts = block_parts_of(&scene.block_geometry, hole, chamfer);
     let rot = pose.rotation;
     let w = |p: Vec3| transform(pose, p);
@@ -220,7 +278,11 @@ fn block_mesh(scene: &Scene, pose: &BodyPose, hole: &crate::shape::Shape, chamfe
             );
         }
     }
-    let floor: Vec<Vec3> = parts.hole.iter().map(|p| w(lift(*p, parts.floor_z_mm))).collect();
+    let floor: Vec<Vec3> = parts
+        .hole
+        .iter()
+        .map(|p| w(lift(*p, parts.floor_z_mm)))
+        .collect();
     mesh.fan(&floor, rot * Vec3::Z, Material::Hole);
 }
 

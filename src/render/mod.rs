@@ -6,6 +6,8 @@
 //! readback to an 8-bit greyscale image. Random terms (light variation, noise) all derive
 //! from the frame's seed.
 
+#![warn(missing_docs)]
+
 pub mod camera;
 mod gpu;
 pub mod mesh;
@@ -55,7 +57,11 @@ impl Lighting {
         let k = &scene.lights.key;
         let a = &scene.lights.ambient;
         let uniform = |rng: &mut ChaCha8Rng, lo: f64, hi: f64| {
-            if hi > lo { rng.random_range(lo..hi) } else { lo }
+            if hi > lo {
+                rng.random_range(lo..hi)
+            } else {
+                lo
+            }
         };
         let j = k.direction_jitter_deg.0;
         let az = k.azimuth_deg.0 + uniform(&mut rng, -j, j);
@@ -72,8 +78,12 @@ impl Lighting {
 
 fn direction(azimuth_deg: f64, elevation_deg: f64) -> Vec3 {
     let (az, el) = (azimuth_deg.to_radians(), elevation_deg.to_radians());
-    Vec3::new((el.cos() * az.cos()) as f32, (el.cos() * az.sin()) as f32, el.sin() as f32)
-        .normalize()
+    Vec3::new(
+        (el.cos() * az.cos()) as f32,
+        (el.cos() * az.sin()) as f32,
+        el.sin() as f32,
+    )
+    .normalize()
 }
 
 /// The blocks of the scene at their placed poses (no physics needed: they are fixed).
@@ -82,12 +92,18 @@ pub fn placed_blocks(scene: &Scene) -> Snapshot {
         .blocks
         .iter()
         .map(|b| BodyPose {
-            kind: BodyKind::Block { hole: scene.hole_shape(b), chamfer: b.chamfer },
+            kind: BodyKind::Block {
+                hole: scene.hole_shape(b),
+                chamfer: b.chamfer,
+            },
             position_mm: Vec3::new(b.centre_xy_mm[0].0 as f32, b.centre_xy_mm[1].0 as f32, 0.0),
             rotation: Quat::from_rotation_z(b.yaw_deg.0.to_radians() as f32),
         })
         .collect();
-    Snapshot { time_s: 0.0, bodies }
+    Snapshot {
+        time_s: 0.0,
+        bodies,
+    }
 }
 
 /// The bodies of a frame of `zone` for `seed`: pegs dropped and settled by physics for a
@@ -133,7 +149,9 @@ pub fn render_zone(
     light_gain: f64,
 ) -> Result<(GrayImage, GroundTruth)> {
     let lock = SHARED.get_or_init(|| Mutex::new(None));
-    let mut guard = lock.lock().map_err(|_| anyhow::anyhow!("the shared renderer was poisoned"))?;
+    let mut guard = lock
+        .lock()
+        .map_err(|_| anyhow::anyhow!("the shared renderer was poisoned"))?;
     if guard.is_none() {
         *guard = Some(Renderer::new()?);
     }

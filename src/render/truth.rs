@@ -97,7 +97,12 @@ fn arr(v: Vec3) -> [f64; 3] {
 }
 
 /// Computes the ground truth of `zone` (1-based) for the bodies of `snapshot`.
-pub fn ground_truth(scene: &Scene, zone_no: usize, zone: &Zone, snapshot: &Snapshot) -> GroundTruth {
+pub fn ground_truth(
+    scene: &Scene,
+    zone_no: usize,
+    zone: &Zone,
+    snapshot: &Snapshot,
+) -> GroundTruth {
     let cam = CameraModel::at_zone(scene, zone);
     let surface_z = scene.surface_z_mm(zone);
     let leds = scene.led_centres_mm(zone);
@@ -121,16 +126,27 @@ pub fn ground_truth(scene: &Scene, zone_no: usize, zone: &Zone, snapshot: &Snaps
         // Top-face centroid and the corner direction (shape frame (1, 1)) in the world.
         let (kind, shape, top, rot): (PartKind, Shape, Vec3, Quat) = match body.kind {
             BodyKind::Peg { shape, length_mm } => {
-                let top = body.position_mm + body.rotation * Vec3::new(0.0, 0.0, length_mm as f32 / 2.0);
+                let top =
+                    body.position_mm + body.rotation * Vec3::new(0.0, 0.0, length_mm as f32 / 2.0);
                 (PartKind::Peg, shape, top, body.rotation)
             }
             BodyKind::Block { hole, chamfer } => {
                 let g = &scene.block_geometry;
-                let mouth = hole.size_mm + if chamfer { 2.0 * g.chamfer_width_mm.0 } else { 0.0 };
+                let mouth = hole.size_mm
+                    + if chamfer {
+                        2.0 * g.chamfer_width_mm.0
+                    } else {
+                        0.0
+                    };
                 let mouth = Shape::new(hole.class, mouth);
                 let c = mouth.centroid_mm();
                 let local = Vec3::new(c[0] as f32, c[1] as f32, g.height_mm.0 as f32);
-                (PartKind::Hole, mouth, body.position_mm + body.rotation * local, body.rotation)
+                (
+                    PartKind::Hole,
+                    mouth,
+                    body.position_mm + body.rotation * local,
+                    body.rotation,
+                )
             }
         };
         let top_w = arr(top);
@@ -139,13 +155,16 @@ pub fn ground_truth(scene: &Scene, zone_no: usize, zone: &Zone, snapshot: &Snaps
         let corner = arr(top + rot * Vec3::new(1.0, 1.0, 0.0));
         let corner_px = proj(corner);
         let dir = [corner_px[0] - centroid_px[0], corner_px[1] - centroid_px[1]];
-        let orientation_deg = shape.class.reduce_orientation_deg(frame.angle_deg(dir) - 45.0);
+        let orientation_deg = shape
+            .class
+            .reduce_orientation_deg(frame.angle_deg(dir) - 45.0);
         let r_px = shape.bounding_radius_mm() * cam.px_per_mm_at(top_w[2]);
         let (cx, cy) = (centroid_px[0], centroid_px[1]);
         if cx + r_px < 0.0 || cy + r_px < 0.0 || cx - r_px > w || cy - r_px > h {
             continue;
         }
-        let fully_in_view = cx - r_px > 1.0 && cy - r_px > 1.0 && cx + r_px < w - 1.0 && cy + r_px < h - 1.0;
+        let fully_in_view =
+            cx - r_px > 1.0 && cy - r_px > 1.0 && cx + r_px < w - 1.0 && cy + r_px < h - 1.0;
         parts.push(PartTruth {
             kind,
             class: shape.class,

@@ -7,6 +7,8 @@
 //! Parsing is strict (`deny_unknown_fields`, range-checked values) so that a typo in a scene
 //! file is an error that names the file, the key and the line, never a silently ignored key.
 
+#![warn(missing_docs)]
+
 pub mod parts;
 pub mod snapshot;
 
@@ -272,6 +274,8 @@ pub struct Pegs {
     pub specular: Albedo,
     /// Blinn-Phong exponent of the specular lobe.
     pub shininess: Positive,
+    /// Weight (0-1) of the anisotropic lobe of the brushing, against the isotropic one.
+    pub brushed_anisotropy: Albedo,
     /// Coulomb friction coefficient.
     pub friction: NonNegative,
     /// The pegs, one entry per peg.
@@ -469,15 +473,29 @@ impl Scene {
         }
         let c = &self.camera;
         if c.width_px < 16 || c.height_px < 16 || c.width_px > 8192 || c.height_px > 8192 {
-            return Err(err("camera", None, "width_px", "image size must be 16..8192 px".into()));
+            return Err(err(
+                "camera",
+                None,
+                "width_px",
+                "image size must be 16..8192 px".into(),
+            ));
         }
         if c.msaa != 1 && c.msaa != 4 {
-            return Err(err("camera", None, "msaa", format!("expected 1 or 4, got {}", c.msaa)));
+            return Err(err(
+                "camera",
+                None,
+                "msaa",
+                format!("expected 1 or 4, got {}", c.msaa),
+            ));
         }
         if c.far_mm.0 <= c.near_mm.0 {
             return Err(err("camera", None, "far_mm", "must exceed near_mm".into()));
         }
-        let top = self.conveyor.height_mm.0.max(self.block_geometry.height_mm.0)
+        let top = self
+            .conveyor
+            .height_mm
+            .0
+            .max(self.block_geometry.height_mm.0)
             + self.pegs.length_mm.0;
         if c.mount_height_mm.0 <= top + c.near_mm.0 {
             return Err(err(
@@ -489,22 +507,42 @@ impl Scene {
         }
         let key = &self.lights.key;
         if !(64..=8192).contains(&key.shadow_map_px) {
-            return Err(err("lights.key", None, "shadow_map_px", "expected 64..8192".into()));
+            return Err(err(
+                "lights.key",
+                None,
+                "shadow_map_px",
+                "expected 64..8192".into(),
+            ));
         }
         if key.elevation_deg.0 > 90.0 {
-            return Err(err("lights.key", None, "elevation_deg", "must be <= 90".into()));
+            return Err(err(
+                "lights.key",
+                None,
+                "elevation_deg",
+                "must be <= 90".into(),
+            ));
         }
         for (table, range) in [
             ("lights.key", key.intensity_range),
             ("lights.ambient", self.lights.ambient.intensity_range),
         ] {
             if range[0].0 > range[1].0 {
-                return Err(err(table, None, "intensity_range", "expected [low, high]".into()));
+                return Err(err(
+                    table,
+                    None,
+                    "intensity_range",
+                    "expected [low, high]".into(),
+                ));
             }
         }
         let g = &self.block_geometry;
         if g.hole_depth_mm.0 >= g.height_mm.0 {
-            return Err(err("block_geometry", None, "hole_depth_mm", "must be < height_mm".into()));
+            return Err(err(
+                "block_geometry",
+                None,
+                "hole_depth_mm",
+                "must be < height_mm".into(),
+            ));
         }
         if g.chamfer_angle_deg.0 >= 90.0 || g.chamfer_depth_mm() >= g.hole_depth_mm.0 {
             return Err(err(
@@ -515,25 +553,48 @@ impl Scene {
             ));
         }
         if !(8..=256).contains(&g.round_sectors) {
-            return Err(err("block_geometry", None, "round_sectors", "expected 8..256".into()));
+            return Err(err(
+                "block_geometry",
+                None,
+                "round_sectors",
+                "expected 8..256".into(),
+            ));
         }
         for (i, b) in self.blocks.iter().enumerate() {
             let hole = self.hole_shape(b).size_mm;
-            let mouth = hole + if b.chamfer { 2.0 * g.chamfer_width_mm.0 } else { 0.0 };
+            let mouth = hole
+                + if b.chamfer {
+                    2.0 * g.chamfer_width_mm.0
+                } else {
+                    0.0
+                };
             if mouth + 2.0 >= g.side_mm.0 {
                 return Err(err(
                     "blocks",
                     Some(i),
                     "class",
-                    format!("hole mouth {mouth} mm leaves no wall in a {} mm block", g.side_mm.0),
+                    format!(
+                        "hole mouth {mouth} mm leaves no wall in a {} mm block",
+                        g.side_mm.0
+                    ),
                 ));
             }
         }
         if self.pegs.items.is_empty() {
-            return Err(err("pegs", None, "items", "expected at least one peg".into()));
+            return Err(err(
+                "pegs",
+                None,
+                "items",
+                "expected at least one peg".into(),
+            ));
         }
         if self.pegs.items.len() > 12 {
-            return Err(err("pegs", None, "items", "at most 12 pegs fit the pick zone".into()));
+            return Err(err(
+                "pegs",
+                None,
+                "items",
+                "at most 12 pegs fit the pick zone".into(),
+            ));
         }
         Ok(())
     }
@@ -554,12 +615,27 @@ fn toml_error(text: &str, file: &str, e: &toml::de::Error) -> SceneError {
     let key = named
         .map(str::to_string)
         .or_else(|| span.as_ref().and_then(|s| key_on_line(text, s.start)))
-        .map(|k| if header.is_empty() { k } else { format!("{header}.{k}") });
-    SceneError { file: file.to_string(), key, line, message }
+        .map(|k| {
+            if header.is_empty() {
+                k
+            } else {
+                format!("{header}.{k}")
+            }
+        });
+    SceneError {
+        file: file.to_string(),
+        key,
+        line,
+        message,
+    }
 }
 
 fn line_of(text: &str, byte: usize) -> usize {
-    text[..byte.min(text.len())].bytes().filter(|&b| b == b'\n').count() + 1
+    text[..byte.min(text.len())]
+        .bytes()
+        .filter(|&b| b == b'\n')
+        .count()
+        + 1
 }
 
 fn line_text(text: &str, byte: usize) -> &str {
@@ -583,7 +659,11 @@ fn header_before(text: &str, byte: usize) -> Option<String> {
     let here = line_text(text, byte).trim();
     if here.starts_with('[') {
         // The span is the header itself (a missing key of that table).
-        return Some(here.trim_matches(|c| c == '[' || c == ']').trim().to_string());
+        return Some(
+            here.trim_matches(|c| c == '[' || c == ']')
+                .trim()
+                .to_string(),
+        );
     }
     text[..byte]
         .lines()
@@ -614,12 +694,8 @@ fn locate_key(text: &str, table: &str, index: Option<usize>, key: &str) -> Optio
             continue;
         }
         let in_table = current == table && (index.is_none() || seen == index);
-        if in_table {
-            if let Some((k, _)) = l.split_once('=') {
-                if k.trim() == key {
-                    return Some(n + 1);
-                }
-            }
+        if in_table && l.split_once('=').is_some_and(|(k, _)| k.trim() == key) {
+            return Some(n + 1);
         }
     }
     header_line

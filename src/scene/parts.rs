@@ -167,7 +167,11 @@ pub struct BlockParts {
 
 /// The convex decomposition and outlines of `block` in `scene`.
 pub fn block_parts(scene: &Scene, block: &Block) -> BlockParts {
-    block_parts_of(&scene.block_geometry, &scene.hole_shape(block), block.chamfer)
+    block_parts_of(
+        &scene.block_geometry,
+        &scene.hole_shape(block),
+        block.chamfer,
+    )
 }
 
 /// The convex decomposition and outlines of a block of geometry `g` with a hole of
@@ -177,7 +181,10 @@ pub fn block_parts_of(g: &BlockGeometry, hole_shape: &Shape, chamfer: bool) -> B
     let top = g.height_mm.0;
     let floor = top - g.hole_depth_mm.0;
     let (chamfer_z, mouth) = if chamfer {
-        (top - g.chamfer_depth_mm(), offset_polygon(&hole, g.chamfer_width_mm.0))
+        (
+            top - g.chamfer_depth_mm(),
+            offset_polygon(&hole, g.chamfer_width_mm.0),
+        )
     } else {
         (top, hole.clone())
     };
@@ -246,7 +253,10 @@ mod tests {
     use super::*;
 
     fn area(poly: &[P2]) -> f64 {
-        (0..poly.len()).map(|i| cross(poly[i], poly[(i + 1) % poly.len()])).sum::<f64>() / 2.0
+        (0..poly.len())
+            .map(|i| cross(poly[i], poly[(i + 1) % poly.len()]))
+            .sum::<f64>()
+            / 2.0
     }
 
     #[test]
@@ -281,6 +291,9 @@ mod tests {
         let s = Shape::new(Class::RadiusedSquare, 25.0);
         let c = polygon_centroid(&outline_polygon(&s, 256, Fit::Inscribed));
         let g = s.centroid_mm();
-        assert!((c[0] - g[0]).abs() < 0.01 && (c[1] - g[1]).abs() < 0.01, "{c:?} {g:?}");
+        assert!(
+            (c[0] - g[0]).abs() < 0.01 && (c[1] - g[1]).abs() < 0.01,
+            "{c:?} {g:?}"
+        );
     }
 }

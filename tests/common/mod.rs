@@ -19,13 +19,20 @@ pub fn window_mean(img: &GrayImage, x: f64, y: f64, r: i64) -> f64 {
 
 /// Centroid (pixel centres at i + 0.5) and count of the pixels above `threshold` within
 /// `radius` px of (x, y).
-pub fn blob_centroid(img: &GrayImage, x: f64, y: f64, radius: f64, threshold: u8) -> ([f64; 2], usize) {
+pub fn blob_centroid(
+    img: &GrayImage,
+    x: f64,
+    y: f64,
+    radius: f64,
+    threshold: u8,
+) -> ([f64; 2], usize) {
     let (mut sx, mut sy, mut n) = (0.0, 0.0, 0usize);
     let r = radius.ceil() as i64;
     for j in (y as i64 - r).max(0)..=(y as i64 + r).min(img.height() as i64 - 1) {
         for i in (x as i64 - r).max(0)..=(x as i64 + r).min(img.width() as i64 - 1) {
             let (px, py) = (i as f64 + 0.5, j as f64 + 0.5);
-            if (px - x).hypot(py - y) <= radius && img.get_pixel(i as u32, j as u32)[0] > threshold {
+            if (px - x).hypot(py - y) <= radius && img.get_pixel(i as u32, j as u32)[0] > threshold
+            {
                 sx += px;
                 sy += py;
                 n += 1;
