@@ -312,6 +312,25 @@ impl World {
         Some((b.translation(), *b.rotation()))
     }
 
+    /// Moves peg `i` to a pose (origin at its centroid, mid-height), at rest.
+    pub fn place_peg(&mut self, i: usize, position_mm: Vec3, rotation: Quat) -> Result<()> {
+        let handle = self.pegs.get(i).context("no such peg")?.body;
+        let body = self
+            .world
+            .bodies
+            .get_mut(handle)
+            .context("peg body missing")?;
+        body.set_position(Pose::from_parts(position_mm, rotation), true);
+        body.set_linvel(Vec3::ZERO, true);
+        body.set_angvel(Vec3::ZERO, true);
+        Ok(())
+    }
+
+    /// The class of peg `i`.
+    pub fn peg_shape(&self, i: usize) -> Option<Shape> {
+        self.pegs.get(i).map(|p| p.shape)
+    }
+
     /// Peg `i`'s linear velocity, mm/s.
     pub fn peg_velocity_mm_s(&self, i: usize) -> Option<Vec3> {
         Some(self.world.bodies.get(self.pegs.get(i)?.body)?.linvel())
