@@ -69,5 +69,85 @@ fn physics(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, render, physics);
+/// The same frame with cheaper settings, to show where the time goes.
+fn render_variants(c: &mut Criterion) {
+    let Ok(mut renderer) = Renderer::new() else {
+        return;
+    };
+    let text = twin::scene::DEFAULT_SCENE_TOML;
+    for (name, from, to) in [
+        ("msaa4", "msaa = 1", "msaa = 4"),
+        ("shadow2048", "shadow_map_px = 1024", "shadow_map_px = 2048"),
+    ] {
+        let scene = Scene::from_toml_str(&text.replace(from, to), name).expect("variant");
+        let snapshot = zone_snapshot(&scene, 1, 1).expect("snapshot");
+        let lighting = Lighting::draw(&scene, 1, 1.0);
+        renderer
+            .render(&scene, 1, &snapshot, &lighting, 1)
+            .expect("render");
+        c.bench_function(
+            &format!("render_readback_640x480_shadows_zone1_{name}"),
+            |b| {
+                b.iter(|| {
+                    black_box(
+                        renderer
+                            .render(&scene, 1, &snapshot, &lighting, 1)
+                            .expect("render"),
+                    )
+                })
+            },
+        );
+    }
+}
+
+/// With `TWIN_TIMING_MIN=1`: the minimum over 40 frames of each variant, which is less
+/// sensitive than the median to other processes competing for the two cores.
+fn render_min_times(_c: &mut Criterion) {
+    if std::env::var("TWIN_TIMING_MIN").is_err() {
+        return;
+    }
+    let Ok(mut renderer) = Renderer::new() else {
+        return;
+    };
+    let text = twin::scene::DEFAULT_SCENE_TOML;
+    for (name, edits) in [
+        ("default", vec![]),
+        ("msaa4", vec![("msaa = 1", "msaa = 4")]),
+        (
+            "shadow2048",
+            vec![("shadow_map_px = 1024", "shadow_map_px = 2048")],
+        ),
+        (
+            "shadow64",
+            vec![("shadow_map_px = 1024", "shadow_map_px = 64")],
+        ),
+    ] {
+        let mut s = text.to_string();
+        for (from, to) in edits {
+            s = s.replace(from, to);
+        }
+        let scene = Scene::from_toml_str(&s, name).expect("variant");
+        let snapshot = zone_snapshot(&scene, 1, 1).expect("snapshot");
+        let lighting = Lighting::draw(&scene, 1, 1.0);
+        renderer
+            .render(&scene, 1, &snapshot, &lighting, 1)
+            .expect("render");
+        let mut best = Duration::MAX;
+        for _ in 0..40 {
+            let t = Instant::now();
+            black_box(
+                renderer
+                    .render(&scene, 1, &snapshot, &lighting, 1)
+                    .expect("render"),
+            );
+            best = best.min(t.elapsed());
+        }
+        eprintln!(
+            "min render+readback zone 1 {name}: {:.2} ms",
+            best.as_secs_f64() * 1e3
+        );
+    }
+}
+
+criterion_group!(benches, render, physics, render_variants, render_min_times);
 criterion_main!(benches);

@@ -41,23 +41,21 @@ fn vs_main(
     return out;
 }
 
-// Fraction of the key light reaching `world` (3x3 PCF over hardware 2x2 comparisons).
+// Fraction of the key light reaching `world`: four bilinear comparisons at +/-0.5 texel
+// cover a 3x3-texel footprint with tent weights (percentage-closer filtering).
 fn key_visibility(world: vec3<f32>, n: vec3<f32>) -> f32 {
     // A normal offset keeps flat surfaces from shadowing themselves (acne).
     let p = globals.light_view_proj * vec4<f32>(world + n * 0.3, 1.0);
     let ndc = p.xyz / p.w;
     let uv = vec2<f32>(ndc.x * 0.5 + 0.5, 0.5 - ndc.y * 0.5);
     let depth = ndc.z - 0.0005;
-    let texel = globals.lights.z;
-    var lit = 0.0;
-    for (var i = -1; i <= 1; i = i + 1) {
-        for (var j = -1; j <= 1; j = j + 1) {
-            let o = vec2<f32>(f32(i), f32(j)) * texel;
-            lit = lit + textureSampleCompareLevel(shadow_map, shadow_sampler, uv + o, depth);
-        }
-    }
+    let h = 0.5 * globals.lights.z;
+    var lit = textureSampleCompareLevel(shadow_map, shadow_sampler, uv + vec2<f32>(-h, -h), depth);
+    lit = lit + textureSampleCompareLevel(shadow_map, shadow_sampler, uv + vec2<f32>(h, -h), depth);
+    lit = lit + textureSampleCompareLevel(shadow_map, shadow_sampler, uv + vec2<f32>(-h, h), depth);
+    lit = lit + textureSampleCompareLevel(shadow_map, shadow_sampler, uv + vec2<f32>(h, h), depth);
     let outside = uv.x < 0.0 || uv.x > 1.0 || uv.y < 0.0 || uv.y > 1.0;
-    return select(lit / 9.0, 1.0, outside);
+    return select(lit * 0.25, 1.0, outside);
 }
 
 @fragment
@@ -71,7 +69,11 @@ fn fs_main(in: VsOut) -> @location(0) vec4<f32> {
     }
     let l = normalize(globals.light_dir.xyz);
     let ndl = max(dot(n, l), 0.0);
-    let vis = key_visibility(in.world, n);
+    // Surfaces turned away from the key light need no shadow lookup.
+    var vis = 0.0;
+    if ndl > 0.0 {
+        vis = key_visibility(in.world, n);
+    }
     let key = globals.lights.x * vis;
     let h = normalize(l + v);
     let iso = pow(max(dot(n, h), 0.0), m.z);

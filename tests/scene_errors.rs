@@ -83,7 +83,7 @@ fn inconsistent_values_name_file_key_and_line() {
         "{e}"
     );
     assert_eq!(e.line, Some(line_of(&text, "hole_depth_mm = 45.0")), "{e}");
-    let text = DEFAULT_SCENE_TOML.replace("msaa = 4", "msaa = 3");
+    let text = DEFAULT_SCENE_TOML.replace("msaa = 1", "msaa = 3");
     let e = Scene::from_toml_str(&text, "cell.toml").unwrap_err();
     assert_eq!(e.key.as_deref(), Some("camera.msaa"), "{e}");
     assert_eq!(e.line, Some(line_of(&text, "msaa = 3")), "{e}");

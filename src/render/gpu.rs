@@ -13,7 +13,7 @@ const SHADOW_WGSL: &str = include_str!("../../shaders/shadow.wgsl");
 const LIT_WGSL: &str = include_str!("../../shaders/lit.wgsl");
 const SENSOR_WGSL: &str = include_str!("../../shaders/sensor.wgsl");
 
-const RADIANCE_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+const RADIANCE_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R16Float;
 const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 const OUTPUT_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R8Unorm;
 
@@ -494,7 +494,8 @@ impl Renderer {
 
         // The key light's orthographic view covers the camera's view of the surface.
         let surface_z = scene.surface_z_mm(z);
-        let reach = (w.max(h) as f64) / cam.px_per_mm_at(surface_z) * 0.75 + 40.0;
+        // Half the view's diagonal on the surface, plus the reach of shadows cast into it.
+        let reach = (w as f64).hypot(h as f64) / 2.0 / cam.px_per_mm_at(surface_z) + 35.0;
         let target = Vec3::new(
             cam.position_mm[0] as f32,
             cam.position_mm[1] as f32,
@@ -595,7 +596,14 @@ impl Renderer {
         self.queue
             .write_buffer(&self.sensor, 0, bytemuck::bytes_of(&sensor));
 
-        let mesh = frame_mesh(scene, snapshot);
+        // The view at the table (the widest), plus room for shadows cast into it.
+        let view_mm = |px: u32| px as f64 / 2.0 / cam.px_per_mm_at(0.0) + 100.0;
+        let mesh = frame_mesh(
+            scene,
+            snapshot,
+            [cam.position_mm[0], cam.position_mm[1]],
+            [view_mm(w), view_mm(h)],
+        );
         let bytes: &[u8] = bytemuck::cast_slice(&mesh.vertices);
         let need = (bytes.len() as u64).max(16);
         if self.vertices.as_ref().is_none_or(|(_, cap)| *cap < need) {
@@ -614,6 +622,7 @@ impl Renderer {
             .context("vertex buffer")?;
         self.queue.write_buffer(&vbuf, 0, bytes);
         let count = mesh.vertices.len() as u32;
+        let casters = (mesh.shadow_start as u32).min(count)..count;
 
         self.targets(w, h, samples, shadow_px);
         let t = self.targets.as_ref().context("render targets")?;
@@ -637,7 +646,7 @@ impl Renderer {
             pass.set_pipeline(&self.shadow_pipeline);
             pass.set_bind_group(0, &self.shadow_bind, &[]);
             pass.set_vertex_buffer(0, vbuf.slice(..));
-            pass.draw(0..count, 0..1);
+            pass.draw(casters.clone(), 0..1);
         }
         {
             let (view, resolve) = match &t.msaa_view {
@@ -670,7 +679,10 @@ impl Renderer {
             pass.set_pipeline(&t.lit_pipeline);
             pass.set_bind_group(0, &t.lit_bind, &[]);
             pass.set_vertex_buffer(0, vbuf.slice(..));
-            pass.draw(0..count, 0..1);
+            // Nearest first (bodies, then the scenery), so that early depth tests spare
+            // the shading of hidden surfaces.
+            pass.draw(casters.clone(), 0..1);
+            pass.draw(0..casters.start, 0..1);
         }
         {
             let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {

@@ -51,6 +51,10 @@ const RENDER_SECTORS: u32 = 96;
 pub struct Mesh {
     /// The triangles, three vertices each.
     pub vertices: Vec<Vertex>,
+    /// The first vertex that casts shadows: the flat tops of the table, belt and rails
+    /// before it only receive them, and leaving them out of the shadow pass saves
+    /// rasterising the whole shadow map (the dominant cost on a CPU rasteriser).
+    pub shadow_start: usize,
 }
 
 impl Mesh {
@@ -95,7 +99,8 @@ impl Mesh {
     }
 
     /// An axis-aligned box (min and max corners), without its bottom face.
-    fn cuboid(&mut self, lo: Vec3, hi: Vec3, top: Material, sides: Material) {
+    /// The top face of an axis-aligned box (min and max corners).
+    fn cuboid_top(&mut self, lo: Vec3, hi: Vec3, top: Material) {
         let c = |x: f32, y: f32, z: f32| Vec3::new(x, y, z);
         let (a, b) = (lo, hi);
         self.fan(
@@ -108,6 +113,12 @@ impl Mesh {
             Vec3::Z,
             top,
         );
+    }
+
+    /// The four side faces of an axis-aligned box.
+    fn cuboid_sides(&mut self, lo: Vec3, hi: Vec3, sides: Material) {
+        let c = |x: f32, y: f32, z: f32| Vec3::new(x, y, z);
+        let (a, b) = (lo, hi);
         self.quad(
             c(a.x, a.y, a.z),
             c(b.x, a.y, a.z),
@@ -147,12 +158,6 @@ fn lift(p: P2, z: f64) -> Vec3 {
 pub fn static_mesh(scene: &Scene, mesh: &mut Mesh) {
     let t = &scene.table;
     let (hx, hy) = ((t.size_mm[0].0 / 2.0) as f32, (t.size_mm[1].0 / 2.0) as f32);
-    mesh.cuboid(
-        Vec3::new(-hx, -hy, -(t.thickness_mm.0 as f32)),
-        Vec3::new(hx, hy, 0.0),
-        Material::Table,
-        Material::Table,
-    );
     let c = &scene.conveyor;
     let (cx, cy) = (c.centre_mm[0].0 as f32, c.centre_mm[1].0 as f32);
     let (hl, hw, rw, z) = (
@@ -161,19 +166,35 @@ pub fn static_mesh(scene: &Scene, mesh: &mut Mesh) {
         c.rail_width_mm.0 as f32,
         c.height_mm.0 as f32,
     );
-    mesh.cuboid(
-        Vec3::new(cx - hl, cy - hw, 0.0),
-        Vec3::new(cx + hl, cy + hw, z),
-        Material::Belt,
-        Material::Rail,
-    );
-    for (y0, y1) in [(cy - hw - rw, cy - hw), (cy + hw, cy + hw + rw)] {
-        mesh.cuboid(
-            Vec3::new(cx - hl, y0, 0.0),
-            Vec3::new(cx + hl, y1, z),
+    let boxes = [
+        (
+            Vec3::new(-hx, -hy, -(t.thickness_mm.0 as f32)),
+            Vec3::new(hx, hy, 0.0),
+            Material::Table,
+            Material::Table,
+        ),
+        (
+            Vec3::new(cx - hl, cy - hw, 0.0),
+            Vec3::new(cx + hl, cy + hw, z),
+            Material::Belt,
+            Material::Rail,
+        ),
+        (
+            Vec3::new(cx - hl, cy - hw - rw, 0.0),
+            Vec3::new(cx + hl, cy - hw, z),
             Material::Rail,
             Material::Rail,
-        );
+        ),
+        (
+            Vec3::new(cx - hl, cy + hw, 0.0),
+            Vec3::new(cx + hl, cy + hw + rw, z),
+            Material::Rail,
+            Material::Rail,
+        ),
+    ];
+    // The table, lowest, last: drawn after the belt it is mostly hidden by.
+    for (lo, hi, top, _) in boxes.iter().rev() {
+        mesh.cuboid_top(*lo, *hi, *top);
     }
     let r = scene.leds.diameter_mm.0 / 2.0;
     for zone in &scene.zones {
@@ -189,6 +210,10 @@ pub fn static_mesh(scene: &Scene, mesh: &mut Mesh) {
                 .collect();
             mesh.fan(&pts, Vec3::Z, Material::Led);
         }
+    }
+    mesh.shadow_start = mesh.vertices.len();
+    for (lo, hi, _, sides) in boxes {
+        mesh.cuboid_sides(lo, hi, sides);
     }
 }
 
@@ -287,10 +312,30 @@ fn block_mesh(
 }
 
 /// The whole frame's geometry: the static scenery plus the snapshot's bodies.
-pub fn frame_mesh(scene: &Scene, snapshot: &Snapshot) -> Mesh {
+///
+/// Bodies farther than `keep_within_mm` (per axis, in x and y) from `centre_xy_mm` are
+/// left out: the zone's view plus the reach of shadows into it.
+pub fn frame_mesh(
+    scene: &Scene,
+    snapshot: &Snapshot,
+    centre_xy_mm: [f64; 2],
+    keep_within_mm: [f64; 2],
+) -> Mesh {
     let mut mesh = Mesh::default();
     static_mesh(scene, &mut mesh);
     for body in &snapshot.bodies {
+        let reach = match &body.kind {
+            BodyKind::Peg { shape, length_mm } => shape.bounding_radius_mm() + length_mm,
+            BodyKind::Block { .. } => {
+                scene.block_geometry.side_mm.0 * std::f64::consts::FRAC_1_SQRT_2
+            }
+        };
+        let p = body.position_mm;
+        if (p.x as f64 - centre_xy_mm[0]).abs() > keep_within_mm[0] + reach
+            || (p.y as f64 - centre_xy_mm[1]).abs() > keep_within_mm[1] + reach
+        {
+            continue;
+        }
         match &body.kind {
             BodyKind::Peg { shape, length_mm } => peg_mesh(body, shape, *length_mm, &mut mesh),
             BodyKind::Block { hole, chamfer } => block_mesh(scene, body, hole, *chamfer, &mut mesh),
