@@ -132,6 +132,27 @@ fn render_min_times(_c: &mut Criterion) {
         renderer
             .render(&scene, 1, &snapshot, &lighting, 1)
             .expect("render");
+        if name == "default" {
+            for zone in [1usize, 2] {
+                let mut best = Duration::MAX;
+                for seed in 0..10 {
+                    let t = Instant::now();
+                    black_box(
+                        renderer
+                            .render_zone(&scene, zone, seed, 1.0)
+                            .expect("render"),
+                    );
+                    best = best.min(t.elapsed());
+                }
+                eprintln!(
+                    "min render_zone (physics + render + truth) zone {zone}: {:.2} ms",
+                    best.as_secs_f64() * 1e3
+                );
+            }
+            let t = Instant::now();
+            black_box(World::new(&scene, 0).expect("world"));
+            eprintln!("World::new: {:.2} ms", t.elapsed().as_secs_f64() * 1e3);
+        }
         let mut best = Duration::MAX;
         for _ in 0..40 {
             let t = Instant::now();
