@@ -14,7 +14,7 @@ pub mod mesh;
 pub mod truth;
 
 pub use camera::CameraModel;
-pub use gpu::Renderer;
+pub use gpu::{NO_ADAPTER_HINT, Renderer};
 pub use truth::{CameraIntrinsics, GroundTruth, PartKind, PartTruth};
 
 use crate::physics::World;
