@@ -1,0 +1,174 @@
+//! Benchmarks of the two per-frame costs of the twin: rendering one 640x480 frame with
+//! shadows and reading it back (target: median <= 10 ms on lavapipe), and one physics step
+//! of the cell with three pegs riding the belt (target: median <= 0.5 ms).
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use std::hint::black_box;
+use std::time::{Duration, Instant};
+use twin::physics::World;
+use twin::render::{Lighting, Renderer, zone_snapshot};
+use twin::scene::Scene;
+
+fn render(c: &mut Criterion) {
+    let scene = Scene::default();
+    let mut renderer = match Renderer::new() {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("skipping the render benchmark: {e}");
+            return;
+        }
+    };
+    eprintln!("adapter: {}", renderer.adapter_description());
+    for zone in [1usize, 2] {
+        let snapshot = zone_snapshot(&scene, zone, 1).expect("snapshot");
+        let lighting = Lighting::draw(&scene, 1, 1.0);
+        // The first frame compiles the pipelines: keep it out of the measurement.
+        renderer
+            .render(&scene, zone, &snapshot, &lighting, 1)
+            .expect("render");
+        let mut seed = 0u64;
+        c.bench_function(
+            &format!("render_readback_640x480_shadows_zone{zone}"),
+            |b| {
+                b.iter(|| {
+                    seed += 1;
+                    black_box(
+                        renderer
+                            .render(&scene, zone, &snapshot, &lighting, seed)
+                            .expect("render"),
+                    )
+                })
+            },
+        );
+    }
+}
+
+fn physics(c: &mut Criterion) {
+    let scene = Scene::default();
+    c.bench_function("physics_step_three_pegs_on_belt", |b| {
+        b.iter_custom(|iters| {
+            let mut total = Duration::ZERO;
+            let mut left = iters;
+            while left > 0 {
+                // A fresh, settled world every 2000 steps keeps the pegs on the belt.
+                let mut world = World::new(&scene, 3).expect("world");
+                world.settle(1.0).expect("settle");
+                for _ in 0..200 {
+                    world.step();
+                }
+                let n = left.min(2000);
+                let t = Instant::now();
+                for _ in 0..n {
+                    world.step();
+                }
+                total += t.elapsed();
+                left -= n;
+            }
+            total
+        })
+    });
+}
+
+/// The same frame with cheaper settings, to show where the time goes.
+fn render_variants(c: &mut Criterion) {
+    let Ok(mut renderer) = Renderer::new() else {
+        return;
+    };
+    let text = twin::scene::DEFAULT_SCENE_TOML;
+    for (name, from, to) in [
+        ("msaa4", "msaa = 1", "msaa = 4"),
+        ("shadow2048", "shadow_map_px = 1024", "shadow_map_px = 2048"),
+    ] {
+        let scene = Scene::from_toml_str(&text.replace(from, to), name).expect("variant");
+        let snapshot = zone_snapshot(&scene, 1, 1).expect("snapshot");
+        let lighting = Lighting::draw(&scene, 1, 1.0);
+        renderer
+            .render(&scene, 1, &snapshot, &lighting, 1)
+            .expect("render");
+        c.bench_function(
+            &format!("render_readback_640x480_shadows_zone1_{name}"),
+            |b| {
+                b.iter(|| {
+                    black_box(
+                        renderer
+                            .render(&scene, 1, &snapshot, &lighting, 1)
+                            .expect("render"),
+                    )
+                })
+            },
+        );
+    }
+}
+
+/// With `TWIN_TIMING_MIN=1`: the minimum over 40 frames of each variant, which is less
+/// sensitive than the median to other processes competing for the two cores.
+fn render_min_times(_c: &mut Criterion) {
+    if std::env::var("TWIN_TIMING_MIN").is_err() {
+        return;
+    }
+    let Ok(mut renderer) = Renderer::new() else {
+        return;
+    };
+    let text = twin::scene::DEFAULT_SCENE_TOML;
+    for (name, edits) in [
+        ("default", vec![]),
+        ("msaa4", vec![("msaa = 1", "msaa = 4")]),
+        (
+            "shadow2048",
+            vec![("shadow_map_px = 1024", "shadow_map_px = 2048")],
+        ),
+        (
+            "shadow64",
+            vec![("shadow_map_px = 1024", "shadow_map_px = 64")],
+        ),
+    ] {
+        let mut s = text.to_string();
+        for (from, to) in edits {
+            s = s.replace(from, to);
+        }
+        let scene = Scene::from_toml_str(&s, name).expect("variant");
+        let snapshot = zone_snapshot(&scene, 1, 1).expect("snapshot");
+        let lighting = Lighting::draw(&scene, 1, 1.0);
+        renderer
+            .render(&scene, 1, &snapshot, &lighting, 1)
+            .expect("render");
+        if name == "default" {
+            for zone in [1usize, 2] {
+                let mut best = Duration::MAX;
+                for seed in 0..10 {
+                    let t = Instant::now();
+                    black_box(
+                        renderer
+                            .render_zone(&scene, zone, seed, 1.0)
+                            .expect("render"),
+                    );
+                    best = best.min(t.elapsed());
+                }
+                eprintln!(
+                    "min render_zone (physics + render + truth) zone {zone}: {:.2} ms",
+                    best.as_secs_f64() * 1e3
+                );
+            }
+            let t = Instant::now();
+            black_box(World::new(&scene, 0).expect("world"));
+            eprintln!("World::new: {:.2} ms", t.elapsed().as_secs_f64() * 1e3);
+        }
+        let mut best = Duration::MAX;
+        for _ in 0..40 {
+            let t = Instant::now();
+            black_box(
+                renderer
+                    .render(&scene, 1, &snapshot, &lighting, 1)
+                    .expect("render"),
+            );
+            best = best.min(t.elapsed());
+        }
+        eprintln!(
+            "min render+readback zone 1 {name}: {:.2} ms",
+            best.as_secs_f64() * 1e3
+        );
+    }
+}
+
+criterion_group!(benches, render, physics, render_variants, render_min_times);
+criterion_main!(benches);
