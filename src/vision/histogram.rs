@@ -117,6 +117,44 @@ pub fn two_peak_threshold(hist: &Histogram) -> Option<Threshold> {
     })
 }
 
+/// The threshold below the brightest mode: the valley between the brightest peak that
+/// holds at least 1% of the pixels and the next such peak below it. In zone 2 that
+/// separates the female blocks' tops from everything else (table, shadows, holes), so
+/// that the holes are what the tops enclose, however the table and the shadows fall.
+pub fn brightest_mode_threshold(hist: &Histogram) -> Option<Threshold> {
+    const NEAR: usize = 8;
+    let h = hist.smoothed();
+    let total: f64 = h.iter().sum();
+    if total <= 0.0 {
+        return None;
+    }
+    let mass_near =
+        |g: usize| -> f64 { h[g.saturating_sub(NEAR)..=(g + NEAR).min(255)].iter().sum() };
+    let is_peak = |g: usize| {
+        let lo = g.saturating_sub(NEAR);
+        let hi = (g + NEAR).min(255);
+        h[g] > 0.0 && (lo..=hi).all(|k| h[k] < h[g] || (h[k] == h[g] && k >= g))
+    };
+    let peaks: Vec<usize> = (0..256)
+        .filter(|&g| is_peak(g) && mass_near(g) >= 0.01 * total)
+        .collect();
+    let (&hi, rest) = peaks.split_last()?;
+    let &lo = rest.last()?;
+    let deepest = (lo..=hi).map(|g| h[g]).fold(f64::INFINITY, f64::min);
+    let lower_peak = h[lo].min(h[hi]);
+    if deepest > 0.5 * lower_peak {
+        return None;
+    }
+    let floor = deepest + 0.02 * (lower_peak - deepest);
+    let first = (lo..=hi).find(|&g| h[g] <= floor)?;
+    let last = (lo..=hi).rev().find(|&g| h[g] <= floor)?;
+    Some(Threshold {
+        level: ((first + last) / 2) as u8,
+        background: lo as u8,
+        foreground: hi as u8,
+    })
+}
+
 fn argmax(values: impl Iterator<Item = f64>) -> Option<usize> {
     let mut best: Option<(usize, f64)> = None;
     for (i, v) in values.enumerate() {

@@ -196,7 +196,10 @@ pub fn recognize_with(
     let led_search = zone::pair_leds(&leds, calibration);
     let zone = led_search.frame();
     let hist = histogram::Histogram::of(frame, calibration.histogram_stride_px);
-    let threshold = histogram::two_peak_threshold(&hist);
+    let threshold = match calibration.polarity {
+        Polarity::BrightPieces => histogram::two_peak_threshold(&hist),
+        Polarity::DarkHoles => histogram::brightest_mode_threshold(&hist),
+    };
     let mut pieces = Vec::new();
     let mut rejected = Vec::new();
     let Some(threshold) = threshold else {
@@ -219,6 +222,8 @@ pub fn recognize_with(
         // The level itself is background on both sides: pieces are strictly darker.
         Polarity::DarkHoles => search::Foreground::Darker(threshold.level.saturating_add(1)),
     };
+    let sees_walls = calibration.camera.is_some() && calibration.part_height_mm > 0.0;
+    let mut holes: Vec<search::Filled> = Vec::new();
     for blob in search::find_blobs_of(frame, foreground) {
         if leds.iter().any(|led| led.is_blob(&blob)) {
             continue;
@@ -246,6 +251,31 @@ pub fn recognize_with(
             });
             continue;
         }
+        let blob = match calibration.polarity {
+            // Side walls show only in perspective, around parts that stand up: there the
+            // piece's own level keeps them out (`search::refine_bright`). In an
+            // orthographic view the frame's valley is the better edge.
+            Polarity::BrightPieces if sees_walls => {
+                search::refine_bright(frame, &blob, threshold.level).unwrap_or(blob)
+            }
+            Polarity::BrightPieces => blob,
+            Polarity::DarkHoles => {
+                let [fx, fy] = [blob.boundary[0][0], blob.boundary[0][1]];
+                // A dark piece inside a hole already found is part of that hole.
+                if holes.iter().any(|h: &search::Filled| h.contains(fx, fy)) {
+                    continue;
+                }
+                let filled = search::fill(frame, &blob, foreground);
+                let blob = search::Blob {
+                    area_px: filled.area_px,
+                    sum_x: filled.sum_x,
+                    sum_y: filled.sum_y,
+                    ..blob
+                };
+                holes.push(filled);
+                blob
+            }
+        };
         pieces.push(describe(&blob, zone.as_ref(), calibration, classifier));
     }
     Recognition {

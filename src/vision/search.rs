@@ -317,3 +317,154 @@ mod tests {
         assert_eq!(blobs[1].boundary, vec![[4, 4]]);
     }
 }
+
+/// Re-segments a bright blob at a level of its own, halfway between the frame's threshold
+/// and the blob's top level (the median of its grey levels, which the top face
+/// dominates), and returns the largest piece found there; `None` when nothing is left.
+///
+/// Beyond the chapter: seen in perspective, the lit side walls of a peg facing the
+/// optical axis lie between the belt and the top in grey level, so the frame's valley
+/// takes them in and pulls the centroid towards the axis. With the cell's key light at
+/// least 60 degrees up they stay below about 0.6 of the top's level, while the piece's
+/// own level sits near 0.8 of it whatever the light; a dim top keeps 2.5 noise sigmas
+/// above it.
+pub fn refine_bright(frame: &GrayImage, blob: &Blob, level: u8) -> Option<Blob> {
+    let [x0, y0, x1, y1] = blob.bbox_px;
+    let mut hist = [0u32; 256];
+    let mut n = 0u32;
+    for y in y0..y1 {
+        for x in x0..x1 {
+            let p = frame.get_pixel(x, y).0[0];
+            if p > level {
+                hist[p as usize] += 1;
+                n += 1;
+            }
+        }
+    }
+    let mut seen = 0u32;
+    let top = (0..256usize).find(|&g| {
+        seen += hist[g];
+        seen * 2 >= n
+    })? as u8;
+    let own = level + (top.saturating_sub(level)) / 2;
+    if own <= level {
+        return None;
+    }
+    // The blob's box grown by one pixel, so that the piece never touches the crop's edge.
+    let (w, h) = frame.dimensions();
+    let (cx0, cy0) = (x0.saturating_sub(1), y0.saturating_sub(1));
+    let (cx1, cy1) = ((x1 + 1).min(w), (y1 + 1).min(h));
+    let crop = image::imageops::crop_imm(frame, cx0, cy0, cx1 - cx0, cy1 - cy0).to_image();
+    let best = find_blobs(&crop, own)
+        .into_iter()
+        .max_by_key(|b| b.area_px)?;
+    Some(Blob {
+        boundary: best
+            .boundary
+            .iter()
+            .map(|&[x, y]| [x + cx0, y + cy0])
+            .collect(),
+        bbox_px: [
+            best.bbox_px[0] + cx0,
+            best.bbox_px[1] + cy0,
+            best.bbox_px[2] + cx0,
+            best.bbox_px[3] + cy0,
+        ],
+        area_px: best.area_px,
+        sum_x: best.sum_x + cx0 as u64 * best.area_px,
+        sum_y: best.sum_y + cy0 as u64 * best.area_px,
+    })
+}
+
+/// The region a blob's outer boundary encloses, as a mask over the blob's box (row-major,
+/// `true` inside), with its area and pixel sums: the blob with everything nested in it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Filled {
+    /// The box the mask covers, `[x0, y0, x1, y1)`, px.
+    pub bbox_px: [u32; 4],
+    /// Inside the outer boundary, per pixel of the box.
+    pub mask: Vec<bool>,
+    /// Pixels inside.
+    pub area_px: u64,
+    /// Sum of the inside pixels' column indices.
+    pub sum_x: u64,
+    /// Sum of the inside pixels' row indices.
+    pub sum_y: u64,
+}
+
+impl Filled {
+    /// Whether pixel (x, y) lies inside.
+    pub fn contains(&self, x: u32, y: u32) -> bool {
+        let [x0, y0, x1, y1] = self.bbox_px;
+        x >= x0
+            && y >= y0
+            && x < x1
+            && y < y1
+            && self.mask[((y - y0) * (x1 - x0) + (x - x0)) as usize]
+    }
+}
+
+/// Fills a blob: its own pixels (8-connected from its first boundary pixel), and every
+/// pixel of its box that the outside cannot reach without crossing them (4-connected).
+///
+/// Beyond the chapter: a hole of a female block seen from above is dark, but its lit
+/// inner walls and floor break the dark region; what encloses them all is the mouth.
+pub fn fill(frame: &GrayImage, blob: &Blob, fg: Foreground) -> Filled {
+    let [x0, y0, x1, y1] = blob.bbox_px;
+    let (bw, bh) = ((x1 - x0) as usize, (y1 - y0) as usize);
+    let px = |x: usize, y: usize| frame.get_pixel(x as u32 + x0, y as u32 + y0).0[0];
+    // 0 = not yet known, 1 = the blob's own pixel, 2 = outside.
+    let mut state = vec![0u8; bw * bh];
+    let mut stack = Vec::new();
+    if let Some(&[sx, sy]) = blob.boundary.first() {
+        stack.push(((sx - x0) as usize, (sy - y0) as usize));
+    }
+    while let Some((x, y)) = stack.pop() {
+        let i = y * bw + x;
+        if state[i] != 0 || !fg.has(px(x, y)) {
+            continue;
+        }
+        state[i] = 1;
+        for (dx, dy) in NEIGHBOURS {
+            let (nx, ny) = (x as i64 + dx as i64, y as i64 + dy as i64);
+            if nx >= 0 && ny >= 0 && (nx as usize) < bw && (ny as usize) < bh {
+                stack.push((nx as usize, ny as usize));
+            }
+        }
+    }
+    for x in 0..bw {
+        stack.push((x, 0));
+        stack.push((x, bh - 1));
+    }
+    for y in 0..bh {
+        stack.push((0, y));
+        stack.push((bw - 1, y));
+    }
+    while let Some((x, y)) = stack.pop() {
+        let i = y * bw + x;
+        if state[i] != 0 {
+            continue;
+        }
+        state[i] = 2;
+        for (dx, dy) in [(-1i64, 0i64), (1, 0), (0, -1), (0, 1)] {
+            let (nx, ny) = (x as i64 + dx, y as i64 + dy);
+            if nx >= 0 && ny >= 0 && (nx as usize) < bw && (ny as usize) < bh {
+                stack.push((nx as usize, ny as usize));
+            }
+        }
+    }
+    let mask: Vec<bool> = state.iter().map(|&s| s != 2).collect();
+    let (mut area_px, mut sum_x, mut sum_y) = (0u64, 0u64, 0u64);
+    for (i, _) in mask.iter().enumerate().filter(|(_, m)| **m) {
+        area_px += 1;
+        sum_x += (i % bw) as u64 + x0 as u64;
+        sum_y += (i / bw) as u64 + y0 as u64;
+    }
+    Filled {
+        bbox_px: blob.bbox_px,
+        mask,
+        area_px,
+        sum_x,
+        sum_y,
+    }
+}

@@ -142,7 +142,7 @@ pub fn find_leds(frame: &GrayImage, calibration: &Calibration) -> Vec<Led> {
     super::search::find_blobs(frame, gl)
         .into_iter()
         .filter(|b| b.area_px <= max_core_px)
-        .filter_map(|b| refine_led(frame, &b))
+        .filter_map(|b| refine_led(frame, &b, gl))
         .filter(|led| led.perimeter_px >= pmin && led.perimeter_px <= pmax)
         .collect()
 }
@@ -153,9 +153,10 @@ const MIN_LED_CONTRAST: f64 = 64.0;
 /// The least share of its bounding box that an LED's saturated core fills.
 const MIN_CORE_FILL: f64 = 0.55;
 
-/// Measures an LED-like core with sub-pixel coverage: c = (I - bg) / (255 - bg) over the
-/// core's box grown by 2 px, bg the median of that box's outer ring.
-fn refine_led(frame: &GrayImage, core: &Blob) -> Option<Led> {
+/// Measures an LED-like core with sub-pixel coverage: the core's pixels count whole, the
+/// pixels touching it by c = (I - bg) / (255 - bg), bg the median of the ring around the
+/// core's box grown by 2 px.
+fn refine_led(frame: &GrayImage, core: &Blob, gl: u8) -> Option<Led> {
     const GROW: u32 = 2;
     let (w, h) = frame.dimensions();
     let [cx0, cy0, cx1, cy1] = core.bbox_px;
@@ -185,18 +186,29 @@ fn refine_led(frame: &GrayImage, core: &Blob) -> Option<Led> {
     if (core.area_px as f64) < MIN_CORE_FILL * box_px {
         return None;
     }
-    let (mut area, mut sx, mut sy, mut sw) = (0.0, 0.0, 0.0, 0.0);
+    // The saturated core counts whole; the band of pixels touching it counts by its
+    // coverage. Farther pixels are surround, whatever they hold (a shadow, a part edge).
+    let in_core = |x: u32, y: u32| {
+        x >= cx0 && y >= cy0 && x < cx1 && y < cy1 && frame.get_pixel(x, y).0[0] > gl
+    };
+    let (mut area, mut sx, mut sy) = (0.0, 0.0, 0.0);
     for y in (y0 + 1)..(y1 - 1) {
         for x in (x0 + 1)..(x1 - 1) {
-            // Unclamped below, so that background noise averages out of the area.
-            let c = ((frame.get_pixel(x, y).0[0] as f64 - bg) / span).min(1.0);
+            let c = if in_core(x, y) {
+                1.0
+            } else if (y.saturating_sub(1)..=y + 1)
+                .any(|ny| (x.saturating_sub(1)..=x + 1).any(|nx| in_core(nx, ny)))
+            {
+                ((frame.get_pixel(x, y).0[0] as f64 - bg) / span).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
             area += c;
-            let wgt = c.max(0.0);
-            sx += wgt * (x as f64 + 0.5);
-            sy += wgt * (y as f64 + 0.5);
-            sw += wgt;
+            sx += c * (x as f64 + 0.5);
+            sy += c * (y as f64 + 0.5);
         }
     }
+    let sw = area;
     if area <= 0.0 || sw <= 0.0 {
         return None;
     }
