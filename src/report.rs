@@ -1,6 +1,7 @@
 //! The JSON of `../shared/spec/frames-and-poses.md`: what `twin recognize --json` prints,
 //! and the ground truth of drawn (and later rendered) frames in the same schema.
 
+use crate::render::truth::GroundTruth;
 use crate::synthetic::{FrameTruth, TruthPart};
 use crate::vision::classify::prototype_bof;
 use crate::vision::{CfdPose, Recognition};
@@ -171,6 +172,57 @@ impl FrameReport {
             image: ImageSize { width, height },
             leds_px: t.leds_px.map(|l| [round2(l[0], 3), round2(l[1], 3)]),
             scale_px_per_mm: t.leds_px.map(|_| round(t.scale_px_per_mm, 5)),
+            pieces,
+            rejected,
+            timing_us: None,
+        }
+    }
+
+    /// The ground truth of a rendered frame, in the same schema: every part fully in view
+    /// (pegs in zone 1, hole mouths in zone 2) with its exact pose, confidence 1 and the
+    /// prototype BOF; parts cut by the border under `rejected`; no timing.
+    pub fn of_render_truth(t: &GroundTruth) -> Self {
+        let mut pieces = Vec::new();
+        let mut rejected = Vec::new();
+        let mut parts: Vec<_> = t.parts.iter().collect();
+        // Scan order: top to bottom, then left to right, of each part's first pixel.
+        parts.sort_by_key(|p| (p.bbox_px[1], p.bbox_px[0]));
+        for p in parts {
+            let area_px = p.area_px.round() as u64;
+            if !p.fully_in_view {
+                rejected.push(RejectedReport {
+                    reason: "touches_border".into(),
+                    bbox_px: p.bbox_px,
+                    area_px,
+                });
+                continue;
+            }
+            let d = CfdPose::new(
+                prototype_bof(p.class),
+                Some(p.centroid_mm),
+                p.orientation_deg.unwrap_or(0.0),
+                p.top_height_mm,
+                Some(p.class),
+            );
+            pieces.push(PieceReport {
+                class: p.class.name().to_string(),
+                confidence: 1.0,
+                centroid_px: round2(p.centroid_px, 3),
+                centroid_mm: Some(round2(p.centroid_mm, 3)),
+                orientation_deg: p.orientation_deg.map(|a| round(a, 3)),
+                bbox_px: p.bbox_px,
+                area_px,
+                descriptor: descriptor_values(&d),
+            });
+        }
+        let [w, h] = t.camera.image_size_px;
+        FrameReport {
+            image: ImageSize {
+                width: w,
+                height: h,
+            },
+            leds_px: Some([round2(t.leds_px[0], 3), round2(t.leds_px[1], 3)]),
+            scale_px_per_mm: Some(round(t.scale_px_per_mm, 5)),
             pieces,
             rejected,
             timing_us: None,

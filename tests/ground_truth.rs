@@ -2,11 +2,11 @@
 //! px/mm scale, peg-top and hole centroids, the radiused square's orientation convention
 //! (frames-and-poses.md) and the perspective correction from image to surface plane.
 
-mod common;
-use common::{blob_centroid, window_mean};
+mod util;
 use twin::render::{GroundTruth, PartKind, PartTruth, render_zone};
 use twin::scene::Scene;
 use twin::shape::{Class, Shape};
+use util::{blob_centroid, window_mean};
 
 /// Zone-frame unit vectors in the image (per mm) from the LEDs.
 fn axes(t: &GroundTruth) -> ([f64; 2], [f64; 2]) {

@@ -2,10 +2,10 @@
 //! saturate (> 245) and the aluminium peg tops stay brighter than the belt, whether the
 //! cell is dim, nominal or bright.
 
-mod common;
-use common::window_mean;
+mod util;
 use twin::render::{PartKind, render_zone};
 use twin::scene::Scene;
+use util::window_mean;
 
 #[test]
 fn leds_saturate_and_peg_tops_beat_the_belt_at_three_light_levels() {

@@ -2,10 +2,10 @@
 //! per pixel from the seed) and vignetting that darkens the corners, so that a change to
 //! the sensor pass cannot silently give noiseless or flat-field frames.
 
-mod common;
-use common::window_mean;
+mod util;
 use twin::render::render_zone;
 use twin::scene::Scene;
+use util::window_mean;
 
 fn window_std(img: &image::GrayImage, x0: u32, y0: u32, n: u32) -> f64 {
     let v: Vec<f64> = (y0..y0 + n)

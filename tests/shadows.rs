@@ -2,10 +2,10 @@
 //! light, the frame must be darker than the free surface (a broken shadow pass, a light
 //! matrix pointing the wrong way or acne all fail it).
 
-mod common;
-use common::window_mean;
+mod util;
 use twin::render::{PartKind, render_zone};
 use twin::scene::Scene;
+use util::window_mean;
 
 #[test]
 fn parts_cast_shadows_away_from_the_key_light() {

@@ -2,6 +2,7 @@
 
 mod learn;
 mod recognize;
+mod render;
 
 use clap::{Parser, Subcommand};
 
@@ -27,6 +28,10 @@ pub enum Command {
     /// ../shared/spec/frames-and-poses.md defines it. A frame that cannot be read is
     /// reported on stderr and gives exit code 2; the other frames are still recognised.
     Recognize(recognize::Args),
+    /// Render a frame of the cell (headless, Vulkan or GL) and write its ground truth.
+    ///
+    /// Writes the PNG and, beside it, a .json in the schema of `twin recognize --json`.
+    Render(render::Args),
     /// Generate a CFD&POSE training set (CSV) from drawn frames of the three shapes.
     Dataset(learn::DatasetArgs),
     /// Train a Fuzzy ARTMAP network on a CSV training set and save the model (JSON).
@@ -50,6 +55,7 @@ pub fn main() -> i32 {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Recognize(args) => recognize::run(&args),
+        Command::Render(args) => render::run(&args),
         Command::Dataset(args) => learn::run_dataset(&args),
         Command::Train(args) => learn::run_train(&args),
         Command::Classify(args) => learn::run_classify(&args),

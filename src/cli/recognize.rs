@@ -28,9 +28,14 @@ pub struct Args {
     /// the female blocks, whose holes (dark pieces) are what is found.
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u8).range(1..=2))]
     pub zone: u8,
-    /// The parts' height Z (mm) that goes into the CFD&POSE vector.
-    #[arg(long, value_name = "MM", default_value_t = 0.0)]
-    pub height_mm: f64,
+    /// The parts' height Z (mm) that goes into the CFD&POSE vector (default: from
+    /// --scene, else 0).
+    #[arg(long, value_name = "MM")]
+    pub height_mm: Option<f64>,
+    /// The cell the frames come from (TOML): its camera intrinsics and part heights
+    /// correct the poses for perspective; without it the view is taken as orthographic.
+    #[arg(long, value_name = "FILE")]
+    pub scene: Option<PathBuf>,
 }
 
 /// The classifiers `twin recognize` can use.
@@ -44,8 +49,28 @@ pub enum ClassifierKind {
 
 /// Recognises every frame; returns exit code 2 if any could not be read.
 pub fn run(args: &Args) -> anyhow::Result<i32> {
+    let (camera, scene_height_mm) = match &args.scene {
+        None => (None, 0.0),
+        Some(path) => {
+            let scene = super::render::load_scene(Some(path))?;
+            let zone = scene
+                .zone(args.zone as usize)
+                .map_err(|e| super::InputError(anyhow::anyhow!("{e}")))?;
+            let cam = crate::render::camera::CameraModel::at_zone(&scene, zone);
+            let height = match zone.surface {
+                crate::scene::Surface::Conveyor => scene.pegs.length_mm.0,
+                crate::scene::Surface::Table => scene.block_geometry.height_mm.0,
+            };
+            let model = vision::perspective::CameraModel {
+                focal_px: cam.focal_px,
+                principal_px: cam.principal_point_px,
+            };
+            (Some(model), height)
+        }
+    };
     let calibration = Calibration {
-        part_height_mm: args.height_mm,
+        camera,
+        part_height_mm: args.height_mm.unwrap_or(scene_height_mm),
         polarity: if args.zone == 2 {
             vision::Polarity::DarkHoles
         } else {

@@ -37,6 +37,11 @@ pub struct PartTruth {
     pub top_height_mm: f64,
     /// Whether the silhouette lies entirely inside the image (with a 1 px margin).
     pub fully_in_view: bool,
+    /// Bounding box of the projected top silhouette, `[x0, y0, x1, y1)` in px, clipped
+    /// to the image.
+    pub bbox_px: [u32; 4],
+    /// Area of the projected top silhouette, px (the top is parallel to the image).
+    pub area_px: f64,
 }
 
 /// The camera parameters needed to correct a pose for perspective.
@@ -165,6 +170,25 @@ pub fn ground_truth(
         }
         let fully_in_view =
             cx - r_px > 1.0 && cy - r_px > 1.0 && cx + r_px < w - 1.0 && cy + r_px < h - 1.0;
+        // The top outline, sampled round the centroid, projected.
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for k in 0..256 {
+            let a = k as f64 * std::f64::consts::TAU / 256.0;
+            let r = shape.radius_at_mm(a);
+            let local = Vec3::new((r * a.cos()) as f32, (r * a.sin()) as f32, 0.0);
+            let q = proj(arr(top + rot * local));
+            for i in 0..2 {
+                lo[i] = lo[i].min(q[i]);
+                hi[i] = hi[i].max(q[i]);
+            }
+        }
+        let clip = |v: f64, max: f64| v.clamp(0.0, max) as u32;
+        let bbox_px = [
+            clip(lo[0].floor(), w),
+            clip(lo[1].floor(), h),
+            clip(hi[0].ceil(), w),
+            clip(hi[1].ceil(), h),
+        ];
         parts.push(PartTruth {
             kind,
             class: shape.class,
@@ -174,6 +198,8 @@ pub fn ground_truth(
             centroid_px,
             top_height_mm: top_w[2] - surface_z,
             fully_in_view,
+            bbox_px,
+            area_px: shape.area_mm2() * cam.px_per_mm_at(top_w[2]).powi(2),
         });
     }
     GroundTruth {

@@ -1,0 +1,66 @@
+//! `twin render`: a frame of the cell and its ground truth.
+
+use super::InputError;
+use crate::output::{write_atomic, write_png_atomic};
+use crate::report::FrameReport;
+use crate::scene::Scene;
+use anyhow::Context;
+use std::path::{Path, PathBuf};
+
+/// Arguments of `twin render`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// The cell (TOML); the built-in default cell (scenes/cell.toml) without it.
+    #[arg(long, value_name = "FILE")]
+    pub scene: Option<PathBuf>,
+    /// The vision zone to look at: 1, the conveyor (pegs), or 2, the female blocks.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u8).range(1..=2))]
+    pub zone: u8,
+    /// Seed of every random choice of the frame (peg poses, light, sensor noise).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Overall light level (1 = the scene's lights).
+    #[arg(long, default_value_t = 1.0)]
+    pub light_gain: f64,
+    /// The frame to write (PNG); its ground truth goes beside it as .json.
+    #[arg(long, value_name = "FILE")]
+    pub out: PathBuf,
+}
+
+/// Loads the scene a command names, or the built-in default.
+pub(super) fn load_scene(path: Option<&Path>) -> anyhow::Result<Scene> {
+    match path {
+        None => Ok(Scene::default()),
+        Some(p) => Scene::from_file(p).map_err(|e| InputError(anyhow::anyhow!("{e}")).into()),
+    }
+}
+
+/// Renders one frame and writes it with its ground truth.
+pub fn run(args: &Args) -> anyhow::Result<i32> {
+    if !(args.light_gain.is_finite() && args.light_gain > 0.0) {
+        anyhow::bail!(
+            "--light-gain must be a positive number, not {}",
+            args.light_gain
+        );
+    }
+    let scene = load_scene(args.scene.as_deref())?;
+    let (frame, truth) =
+        crate::render::render_zone(&scene, args.zone as usize, args.seed, args.light_gain)?;
+    let report = FrameReport::of_render_truth(&truth);
+    let json_path = args.out.with_extension("json");
+    write_png_atomic(&args.out, &frame)
+        .with_context(|| format!("cannot write {}", args.out.display()))?;
+    let text = serde_json::to_string_pretty(&report)? + "\n";
+    write_atomic(&json_path, text.as_bytes())
+        .with_context(|| format!("cannot write {}", json_path.display()))?;
+    println!(
+        "wrote {} ({}x{}, zone {}, {} parts in view) and {}",
+        args.out.display(),
+        frame.width(),
+        frame.height(),
+        args.zone,
+        report.pieces.len(),
+        json_path.display()
+    );
+    Ok(0)
+}
