@@ -67,21 +67,33 @@ pub enum Foreground {
 }
 
 impl Foreground {
-    #[inline]
     fn has(self, p: u8) -> bool {
         match self {
             Foreground::Brighter(level) => p > level,
             Foreground::Darker(level) => p < level,
         }
     }
+}
+
+/// The foreground test, resolved at compile time so that the scan's inner loops stay
+/// branch-free and vectorised (`DARK`: pixels darker than the level).
+#[derive(Clone, Copy)]
+struct Test<const DARK: bool>(u8);
+
+impl<const DARK: bool> Test<DARK> {
+    #[inline(always)]
+    fn has(self, p: u8) -> bool {
+        if DARK { p < self.0 } else { p > self.0 }
+    }
 
     /// Whether a chunk holds no foreground pixel; a fixed-size min or max compiles to
     /// vector instructions.
-    #[inline]
-    fn none_in(self, chunk: &[u8]) -> bool {
-        match self {
-            Foreground::Brighter(level) => chunk.iter().fold(0, |m, &p| m.max(p)) <= level,
-            Foreground::Darker(level) => chunk.iter().fold(255, |m, &p| m.min(p)) >= level,
+    #[inline(always)]
+    fn none_in(self, chunk: &[u8; SKIP]) -> bool {
+        if DARK {
+            chunk.iter().fold(255, |m, &p| m.min(p)) >= self.0
+        } else {
+            chunk.iter().fold(0, |m, &p| m.max(p)) <= self.0
         }
     }
 }
@@ -98,6 +110,13 @@ pub fn find_blobs(frame: &GrayImage, level: u8) -> Vec<Blob> {
 /// Finds every 8-connected blob of foreground pixels, in scan order of each blob's first
 /// pixel.
 pub fn find_blobs_of(frame: &GrayImage, fg: Foreground) -> Vec<Blob> {
+    match fg {
+        Foreground::Brighter(level) => scan(frame, Test::<false>(level)),
+        Foreground::Darker(level) => scan(frame, Test::<true>(level)),
+    }
+}
+
+fn scan<const DARK: bool>(frame: &GrayImage, fg: Test<DARK>) -> Vec<Blob> {
     let (w, h) = (frame.width() as usize, frame.height() as usize);
     let px = frame.as_raw();
     let mut visited = vec![false; w * h];
@@ -108,7 +127,11 @@ pub fn find_blobs_of(frame: &GrayImage, fg: Foreground) -> Vec<Blob> {
         let mut x = 0;
         while x < w {
             // Skip background runs a chunk at a time (the common case by far).
-            if x + SKIP <= w && fg.none_in(&row[x..x + SKIP]) {
+            if let Some(chunk) = row
+                .get(x..x + SKIP)
+                .and_then(|c| <&[u8; SKIP]>::try_from(c).ok())
+                && fg.none_in(chunk)
+            {
                 x += SKIP;
                 continue;
             }
@@ -133,11 +156,11 @@ pub fn find_blobs_of(frame: &GrayImage, fg: Foreground) -> Vec<Blob> {
 /// Moore-neighbour tracing from the first pixel of a blob (its west neighbour is
 /// background), clockwise on screen, until the trace re-enters its start the way it
 /// first left it.
-fn trace_boundary(
+fn trace_boundary<const DARK: bool>(
     px: &[u8],
     w: usize,
     h: usize,
-    fg: Foreground,
+    fg: Test<DARK>,
     x: usize,
     y: usize,
 ) -> Vec<[u32; 2]> {
@@ -204,11 +227,11 @@ fn bounding_box(boundary: &[[u32; 2]]) -> [u32; 4] {
 /// foreground pixels to its left and right, paint them visited, and carry on from the
 /// rows above and below the run (8-connected) until no new pixel is found.
 #[allow(clippy::too_many_arguments)]
-fn accumulate(
+fn accumulate<const DARK: bool>(
     px: &[u8],
     w: usize,
     h: usize,
-    fg: Foreground,
+    fg: Test<DARK>,
     visited: &mut [bool],
     stack: &mut Vec<(usize, usize)>,
     x: usize,
