@@ -9,5 +9,6 @@
 pub mod cli;
 pub mod physics;
 pub mod render;
+pub mod robot;
 pub mod scene;
 pub mod shape;

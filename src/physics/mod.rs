@@ -59,7 +59,7 @@ impl PhysicsHooks for BeltHooks {
 /// radiused square is the union of an L of two boxes and a cylinder of radius h at the
 /// bounding-square centre (exact, since its rounded corner has radius h = side / 2); the
 /// pieces overlap, so the colliders carry no mass and the body gets it explicitly.
-fn peg_colliders(shape: &Shape, length_mm: f64) -> Vec<ColliderBuilder> {
+pub fn peg_colliders(shape: &Shape, length_mm: f64) -> Vec<ColliderBuilder> {
     let g = shape.centroid_mm();
     let h = (shape.size_mm / 2.0) as f32;
     let hl = (length_mm / 2.0) as f32;

@@ -1,0 +1,261 @@
+//! The physics of one assembly: a female block on the table, a peg, and the gripper that
+//! holds it through the compliant wrist.
+//!
+//! Only the block being assembled and the table take part (the other blocks and the
+//! conveyor are far from the peg and would only cost broad-phase time). The block and peg
+//! colliders and the integration parameters are the cell's (`crate::physics`).
+//!
+//! The wrist is a remote-centre compliance: a kinematic gripper body joined to the peg by
+//! a 6-axis joint whose axes are all force-based position motors (springs and dampers),
+//! with the compliance centre at the peg tip. Springs at the tip let a lateral contact
+//! force shift the peg without turning it, and a wall's moment turn it about its tip,
+//! which is what makes a chamfer guide the peg in.
+
+use crate::physics::{GRAVITY_MM_S2, integration_parameters, peg_colliders};
+use crate::scene::parts::block_parts;
+use crate::scene::{Block, Scene};
+use crate::shape::Shape;
+use anyhow::{Context, Result};
+use glam::{Quat, Vec3};
+use rapier3d::prelude::*;
+
+/// Lateral stiffness of the wrist at the compliance centre, N/mm.
+pub const LATERAL_STIFFNESS_N_MM: f32 = 2.0;
+/// Axial stiffness of the wrist, N/mm.
+pub const AXIAL_STIFFNESS_N_MM: f32 = 5.0;
+/// Bending and twisting stiffness of the wrist about the compliance centre, N mm/rad.
+pub const ANGULAR_STIFFNESS_NMM_RAD: f32 = 2000.0;
+
+/// Friction of the block surfaces (the cell's value, `crate::physics`).
+const BLOCK_FRICTION: f32 = 0.3;
+
+/// The frame of a hole: origin on the hole's area centroid in the plane of the block
+/// top, z up, x and y along the block sides.
+#[derive(Clone, Copy, Debug)]
+pub struct HoleFrame {
+    /// Origin, mm (world).
+    pub origin_mm: Vec3,
+    /// Orientation (a turn about z by the block's yaw).
+    pub rotation: Quat,
+    /// Depth of the hole below the top, mm.
+    pub depth_mm: f64,
+    /// Depth of the chamfer below the top (0 without one), mm.
+    pub chamfer_depth_mm: f64,
+    /// Width of the chamfer at the mouth (0 without one), mm.
+    pub chamfer_width_mm: f64,
+}
+
+impl HoleFrame {
+    /// A world point in the hole frame, mm.
+    pub fn to_local(&self, p: Vec3) -> Vec3 {
+        self.rotation.inverse() * (p - self.origin_mm)
+    }
+
+    /// A hole-frame point in the world, mm.
+    pub fn to_world(&self, p: Vec3) -> Vec3 {
+        self.origin_mm + self.rotation * p
+    }
+}
+
+/// The assembly world.
+pub struct AssemblyCell {
+    /// The rapier world.
+    pub world: PhysicsWorld,
+    /// The peg body.
+    pub peg: RigidBodyHandle,
+    /// The kinematic gripper body (its pose is the commanded compliance-centre pose).
+    pub gripper: RigidBodyHandle,
+    /// The wrist joint.
+    pub wrist: ImpulseJointHandle,
+    /// The hole.
+    pub hole: HoleFrame,
+    /// The peg's cross-section.
+    pub peg_shape: Shape,
+    /// The peg's length, mm.
+    pub peg_length_mm: f64,
+    /// The peg's mass, kg.
+    pub peg_mass_kg: f64,
+}
+
+impl AssemblyCell {
+    /// Builds the table, `block` and a peg of `peg_shape` held by the gripper at
+    /// `gripper_pose` (the compliance centre), the peg sitting in the fingers turned by
+    /// `grasp_error` (a rotation about the tip in the gripper frame).
+    pub fn new(
+        scene: &Scene,
+        block: &Block,
+        peg_shape: Shape,
+        gripper_pose: Pose,
+        grasp_error: Quat,
+    ) -> Result<AssemblyCell> {
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vec3::new(0.0, 0.0, -GRAVITY_MM_S2);
+        world.integration_parameters = integration_parameters();
+
+        // A table patch under the block (the table's friction); large enough for a peg that
+        // misses the block to land on.
+        world.insert_collider(
+            ColliderBuilder::cuboid(150.0, 150.0, 15.0)
+                .translation(Vec3::new(
+                    block.centre_xy_mm[0].0 as f32,
+                    block.centre_xy_mm[1].0 as f32,
+                    -15.0,
+                ))
+                .friction(0.6),
+            None,
+        );
+
+        let parts = block_parts(scene, block);
+        let centre = Vec3::new(
+            block.centre_xy_mm[0].0 as f32,
+            block.centre_xy_mm[1].0 as f32,
+            0.0,
+        );
+        let rot = Quat::from_rotation_z(block.yaw_deg.0.to_radians() as f32);
+        let body = world.insert_body(RigidBodyBuilder::fixed().pose(Pose::from_parts(centre, rot)));
+        for piece in &parts.pieces {
+            let pts: Vec<Vec3> = piece
+                .iter()
+                .map(|p| Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32))
+                .collect();
+            let collider = ColliderBuilder::convex_hull(&pts)
+                .context("a female-block piece is degenerate")?
+                .friction(BLOCK_FRICTION);
+            world.insert_collider(collider, Some(body));
+        }
+        // The exact centroid: the circumscribed polygon's differs by far less than the
+        // clearance.
+        let g_hole = scene.hole_shape(block).centroid_mm();
+        let origin = centre
+            + rot * Vec3::new(g_hole[0] as f32, g_hole[1] as f32, parts.top_z_mm as f32);
+        let hole = HoleFrame {
+            origin_mm: origin,
+            rotation: rot,
+            depth_mm: parts.top_z_mm - parts.floor_z_mm,
+            chamfer_depth_mm: parts.top_z_mm - parts.chamfer_z_mm,
+            chamfer_width_mm: if block.chamfer {
+                scene.block_geometry.chamfer_width_mm.0
+            } else {
+                0.0
+            },
+        };
+
+        let length = scene.pegs.length_mm.0;
+        let mass = (scene.pegs.density_kg_mm3.0 * peg_shape.area_mm2() * length) as f32;
+        let (s, l) = (peg_shape.size_mm as f32, length as f32);
+        let ixx = mass * (s * s + l * l) / 12.0;
+        let tip_local = Vec3::new(0.0, 0.0, -l / 2.0);
+        // Joint rest: gripper * frame1 = peg * frame2, with frame1 the identity.
+        let frame2 = Pose::from_parts(tip_local, grasp_error.inverse());
+        let peg_pose = gripper_pose * frame2.inverse();
+        let peg = world.insert_body(
+            RigidBodyBuilder::dynamic()
+                .pose(peg_pose)
+                .additional_mass_properties(MassProperties::new(
+                    Vec3::ZERO,
+                    mass,
+                    Vec3::new(ixx, ixx, mass * s * s / 6.0),
+                ))
+                .can_sleep(false),
+        );
+        for c in peg_colliders(&peg_shape, length) {
+            world.insert_collider(
+                c.density(0.0).friction(scene.pegs.friction.0 as f32),
+                Some(peg),
+            );
+        }
+        let gripper = world.insert_body(
+            RigidBodyBuilder::kinematic_position_based()
+                .pose(gripper_pose)
+                .can_sleep(false),
+        );
+
+        // Critically damped springs (in mN, mN mm): c = 2 sqrt(k m) with the peg's mass
+        // and its inertia about the tip.
+        let i_tip = ixx + mass * (l / 2.0) * (l / 2.0);
+        let k_lat = LATERAL_STIFFNESS_N_MM * 1e3;
+        let k_ax = AXIAL_STIFFNESS_N_MM * 1e3;
+        let k_ang = ANGULAR_STIFFNESS_NMM_RAD * 1e3;
+        let c = |k: f32, m: f32| 2.0 * (k * m).sqrt();
+        let mut joint = GenericJointBuilder::new(JointAxesMask::empty())
+            .local_frame1(Pose::IDENTITY)
+            .local_frame2(frame2)
+            .contacts_enabled(false);
+        for (axis, k, m) in [
+            (JointAxis::LinX, k_lat, mass),
+            (JointAxis::LinY, k_lat, mass),
+            (JointAxis::LinZ, k_ax, mass),
+            (JointAxis::AngX, k_ang, i_tip),
+            (JointAxis::AngY, k_ang, i_tip),
+            (JointAxis::AngZ, k_ang, ixx),
+        ] {
+            joint = joint
+                .motor_model(axis, MotorModel::ForceBased)
+                .set_motor(axis, 0.0, 0.0, k, c(k, m));
+        }
+        let wrist = world.insert_impulse_joint(gripper, peg, joint.build());
+
+        Ok(AssemblyCell {
+            world,
+            peg,
+            gripper,
+            wrist,
+            hole,
+            peg_shape,
+            peg_length_mm: length,
+            peg_mass_kg: f64::from(mass),
+        })
+    }
+
+    /// Opens the gripper: the wrist no longer holds the peg.
+    pub fn release(&mut self) {
+        if let Some(j) = self.world.impulse_joints.get_mut(self.wrist, true) {
+            j.data.set_enabled(false);
+        }
+    }
+
+    /// Advances one physics step (1 ms) with the gripper moving to `next` by its end.
+    pub fn step(&mut self, next: Pose) {
+        if let Some(g) = self.world.bodies.get_mut(self.gripper) {
+            g.set_next_kinematic_position(next);
+        }
+        self.world.step();
+    }
+
+    /// The peg's pose.
+    pub fn peg_pose(&self) -> Pose {
+        self.world
+            .bodies
+            .get(self.peg)
+            .map(|b| *b.position())
+            .unwrap_or(Pose::IDENTITY)
+    }
+
+    /// The peg tip (centre of its bottom face), world, mm.
+    pub fn peg_tip_mm(&self) -> Vec3 {
+        self.peg_pose()
+            .transform_point(Vec3::new(0.0, 0.0, -(self.peg_length_mm / 2.0) as f32))
+    }
+
+    /// The peg's linear and angular velocity (mm/s, rad/s).
+    pub fn peg_velocity(&self) -> (Vec3, Vec3) {
+        self.world
+            .bodies
+            .get(self.peg)
+            .map(|b| (b.linvel(), b.angvel()))
+            .unwrap_or((Vec3::ZERO, Vec3::ZERO))
+    }
+
+    /// The deepest penetration among the current contacts, mm.
+    pub fn max_penetration_mm(&self) -> f64 {
+        let mut deepest = 0.0f32;
+        for pair in self.world.narrow_phase.contact_pairs() {
+            for m in pair.manifolds() {
+                for p in &m.points {
+                    deepest = deepest.max(-p.dist);
+                }
+            }
+        }
+        f64::from(deepest)
+    }
+}
