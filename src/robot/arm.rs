@@ -53,9 +53,10 @@ pub const RAMP_S: f64 = 0.25;
 /// Flange to tool centre point (the middle of the gripper fingers), mm along the flange z.
 pub const TOOL_LENGTH_MM: f64 = 180.0;
 
-/// The robot base origin in the cell frame, mm: beside the table, on a pedestal that puts
-/// the base at the height of the table top.
-pub const BASE_MM: [f64; 3] = [-800.0, 0.0, 0.0];
+/// The robot base origin in the cell frame, mm: beside the table, 250 mm below its top.
+/// Low enough that the forearm leans over the parts instead of hanging straight down,
+/// which would put A5 at its singularity (0) with the tool pointing down.
+pub const BASE_MM: [f64; 3] = [-850.0, 0.0, -250.0];
 
 /// Joint angles, radians.
 pub type Joints = [f64; JOINTS];

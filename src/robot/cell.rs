@@ -246,15 +246,44 @@ impl AssemblyCell {
             .unwrap_or((Vec3::ZERO, Vec3::ZERO))
     }
 
-    /// The deepest penetration among the current contacts, mm.
+    /// The deepest overlap of any two touching shapes, mm.
+    ///
+    /// Manifold points deeper than 0.02 mm are measured again with an exact contact
+    /// query on the shapes at their current poses: a manifold point can be stale or
+    /// mis-clipped (one reported 23 mm on the outer face of a wall piece 10 mm from the
+    /// peg, for one step), which is no overlap of the bodies.
     pub fn max_penetration_mm(&self) -> f64 {
         let mut deepest = 0.0f32;
         for pair in self.world.narrow_phase.contact_pairs() {
-            for m in pair.manifolds() {
-                for p in &m.points {
-                    deepest = deepest.max(-p.dist);
-                }
+            let reported = pair
+                .manifolds()
+                .iter()
+                .flat_map(|m| m.points.iter())
+                .fold(0.0f32, |d, p| d.max(-p.dist));
+            if reported <= 0.02 {
+                deepest = deepest.max(reported);
+                continue;
             }
+            let (Some(c1), Some(c2)) = (
+                self.world.colliders.get(pair.collider1),
+                self.world.colliders.get(pair.collider2),
+            ) else {
+                continue;
+            };
+            let exact = rapier3d::parry::query::contact(
+                c1.position(),
+                c1.shape(),
+                c2.position(),
+                c2.shape(),
+                0.0,
+            );
+            let overlap = match exact {
+                Ok(Some(c)) => (-c.dist).max(0.0),
+                Ok(None) => 0.0,
+                // No exact query for this pair of shapes: keep the reported depth.
+                Err(_) => reported,
+            };
+            deepest = deepest.max(overlap);
         }
         f64::from(deepest)
     }

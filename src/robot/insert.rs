@@ -54,7 +54,9 @@ pub const CAPTURE_RADIUS_MM: f64 = 2.0;
 /// Pitch of the search spiral, mm per turn.
 pub const SPIRAL_PITCH_MM: f64 = 0.3;
 /// Speed along the search spiral, mm/s.
-pub const SPIRAL_SPEED_MM_S: f64 = 8.0;
+pub const SPIRAL_SPEED_MM_S: f64 = 4.0;
+/// Spiral searches before the controller gives up on a peg stalled above the mouth.
+pub const MAX_SEARCHES: usize = 2;
 /// Jams the controller recovers from before it gives up.
 pub const MAX_JAMS: usize = 3;
 /// Simulated time after which the controller gives up, s.
@@ -92,8 +94,12 @@ enum Phase {
     Tare { cycles: usize },
     /// Compliant descent (guarded before the first contact).
     Insert,
-    /// Spiral search about `centre`, `theta` rad along.
-    Search { centre: [f64; 2], theta: f64 },
+    /// Spiral search about `centre`, `theta` rad along, started at `base_depth_mm`.
+    Search {
+        centre: [f64; 2],
+        theta: f64,
+        base_depth_mm: f64,
+    },
     /// The peg dipped into the hole's edge during the search, tilted towards the hole:
     /// move along `dir` (hole frame) with a light press until it drops in upright.
     Centre { dir: [f64; 2], moved_mm: f64 },
@@ -210,8 +216,7 @@ pub fn run(scene: &Scene, req: &InsertRequest) -> Result<InsertReport> {
     let mut steps = 0usize;
     let mut depth_log: Vec<f64> = Vec::new();
     let mut jams = 0usize;
-    let mut mouth_stalls = 0usize;
-    let mut searched = false;
+    let mut searches = 0usize;
     let mut t_s = 0.0f64;
     let mut v_prev = cell.peg_velocity().0;
     let mut accel = Vec3::ZERO;
@@ -255,16 +260,6 @@ pub fn run(scene: &Scene, req: &InsertRequest) -> Result<InsertReport> {
             torque_nmm: [f64::from(t_h.x), f64::from(t_h.y), f64::from(t_h.z)],
         });
         let fz = f64::from(f_h.z);
-        if std::env::var("TWIN_DEBUG").is_ok() && trace.len() % 4 == 0 {
-            let axis = hole_rot.inverse() * (cell.peg_pose().rotation * Vec3::Z);
-            let gaxis = hole_rot.inverse() * (cmd.rotation * Vec3::Z);
-            let c = hole.to_local(cmd.translation);
-            eprintln!(
-                "t {t_s:.3} {phase:?} tip {local_tip:.3} cmd {c:.3} axis {:.2} {:.2} cmdaxis {:.2} {:.2} f {f_h:.2} t {t_h:.1}",
-                axis.x.atan2(axis.z).to_degrees(), axis.y.atan2(axis.z).to_degrees(),
-                gaxis.x.atan2(gaxis.z).to_degrees(), gaxis.y.atan2(gaxis.z).to_degrees(),
-            );
-        }
         let f_lat = [f64::from(f_h.x), f64::from(f_h.y)];
 
         // --- decide ---
@@ -307,7 +302,7 @@ pub fn run(scene: &Scene, req: &InsertRequest) -> Result<InsertReport> {
                 // Turning to the sensed torque straightens a peg against the walls, but
                 // near the mouth the torque comes from an edge under the peg's face and
                 // would tilt it further: hold the orientation there.
-                let turn = depth > mouth_depth + 1.0;
+                let turn = hole.chamfer_width_mm > 0.0 || depth > mouth_depth + 1.0;
                 comply(&mut next, f_lat, if turn { t_h } else { Vec3::ZERO }, hole_rot);
                 if fz < PRESS_FORCE_N {
                     down = step_mm;
@@ -317,30 +312,19 @@ pub fn run(scene: &Scene, req: &InsertRequest) -> Result<InsertReport> {
                 depth_log.push(depth);
                 if stalled(&depth_log, fz) {
                     depth_log.clear();
-                    if depth < 0.3 {
-                        if searched {
-                            break Err(format!(
-                                "no hole found: the peg rests on the block top (depth \
-                                 {depth:.2} mm, {fz:.1} N) after a spiral search"
-                            ));
+                    if depth < mouth_depth {
+                        // On the top face, or with the face resting on the edge where the
+                        // chamfer meets the wall (no lateral force left to follow): search.
+                        searches += 1;
+                        if searches > MAX_SEARCHES {
+                            break Err(stall_reason(depth, fz, f_lat));
                         }
-                        searched = true;
                         let p = next.translation;
                         phase = Phase::Search {
                             centre: [f64::from(p.x), f64::from(p.y)],
                             theta: 0.0,
+                            base_depth_mm: depth.max(0.0),
                         };
-                    } else if depth < mouth_depth {
-                        mouth_stalls += 1;
-                        if mouth_stalls >= 2 {
-                            break Err(format!(
-                                "refused: the peg stalls at the hole mouth (depth {depth:.2} \
-                                 mm, {fz:.1} N axial, {:.1} N lateral) twice; its shape or \
-                                 orientation does not match the hole",
-                                f_lat[0].hypot(f_lat[1])
-                            ));
-                        }
-                        phase = Phase::Retract { left_mm: 2.0 };
                     } else {
                         jams += 1;
                         if jams > MAX_JAMS {
@@ -353,8 +337,16 @@ pub fn run(scene: &Scene, req: &InsertRequest) -> Result<InsertReport> {
                     }
                 }
             }
-            Phase::Search { centre, theta } => {
-                if depth > 0.3 {
+            Phase::Search {
+                centre,
+                theta,
+                base_depth_mm,
+            } => {
+                if depth > base_depth_mm + 0.3 && base_depth_mm >= 0.3 {
+                    // Slipped past the edge at the bottom of the chamfer: the walls guide it.
+                    phase = Phase::Insert;
+                    depth_log.clear();
+                } else if depth > base_depth_mm + 0.3 {
                     // The side that dropped is where the peg's top leans (wrist deflection).
                     let lean = hole_rot.inverse()
                         * (cell.peg_pose().rotation * Vec3::Z - next.rotation * Vec3::Z);
@@ -367,10 +359,14 @@ pub fn run(scene: &Scene, req: &InsertRequest) -> Result<InsertReport> {
                 } else {
                     let r = SPIRAL_PITCH_MM * theta / std::f64::consts::TAU;
                     if r > CAPTURE_RADIUS_MM {
-                        break Err(format!(
-                            "no hole found within the {CAPTURE_RADIUS_MM} mm search radius \
-                             (spiral, {SPIRAL_PITCH_MM} mm pitch)"
-                        ));
+                        break Err(if base_depth_mm < 0.3 {
+                            format!(
+                                "no hole found within the {CAPTURE_RADIUS_MM} mm search \
+                                 radius (spiral, {SPIRAL_PITCH_MM} mm pitch)"
+                            )
+                        } else {
+                            stall_reason(depth, fz, f_lat)
+                        });
                     }
                     let ds = SPIRAL_SPEED_MM_S * CONTROL_PERIOD_S;
                     let theta = theta + ds / r.max(0.3);
@@ -382,7 +378,11 @@ pub fn run(scene: &Scene, req: &InsertRequest) -> Result<InsertReport> {
                     } else if fz > SEARCH_FORCE_N + 2.0 {
                         down = -0.05;
                     }
-                    phase = Phase::Search { centre, theta };
+                    phase = Phase::Search {
+                        centre,
+                        theta,
+                        base_depth_mm,
+                    };
                 }
             }
             Phase::Centre { dir, moved_mm } => {
@@ -482,7 +482,7 @@ pub fn run(scene: &Scene, req: &InsertRequest) -> Result<InsertReport> {
         final_depth_mm: depth,
         final_lateral_error_mm: lateral,
         jams,
-        searched,
+        searched: searches > 0,
         peak_joint_speed_ratio: stats.peak_joint_speed_ratio,
         trace,
     })
@@ -514,6 +514,23 @@ fn comply(next: &mut Pose, f_lat: [f64; 2], torque: Vec3, hole_rot: Quat) {
             .collect();
         let axis = hole_rot * Vec3::new(w[0] as f32, w[1] as f32, w[2] as f32);
         next.rotation = (Quat::from_scaled_axis(axis) * next.rotation).normalize();
+    }
+}
+
+/// Why the controller gives up on a peg that does not get past the mouth.
+fn stall_reason(depth: f64, fz: f64, f_lat: [f64; 2]) -> String {
+    if depth < 0.3 {
+        format!(
+            "no hole found: the peg rests on the block top (depth {depth:.2} mm, {fz:.1} N) \
+             after {MAX_SEARCHES} spiral searches"
+        )
+    } else {
+        format!(
+            "refused: the peg does not pass the hole mouth (stalled at depth {depth:.2} mm, \
+             {fz:.1} N axial, {:.1} N lateral, after a search); its shape or orientation \
+             does not match the hole",
+            f_lat[0].hypot(f_lat[1])
+        )
     }
 }
 
