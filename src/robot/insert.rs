@@ -45,12 +45,15 @@ pub const NOMINAL_STEPS: usize = 140;
 pub const CONTACT_FORCE_N: f64 = 1.0;
 /// Axial press force while inserting, N.
 pub const PRESS_FORCE_N: f64 = 5.0;
-/// Axial press force while searching, N (within the 5-8 N that worked in trials).
-pub const SEARCH_FORCE_N: f64 = 6.0;
+/// Axial press force while searching, N (lighter than the 5-8 N of the trials: an edge
+/// resting on the rim under 6 N sinks 0.05 mm into the soft contact).
+pub const SEARCH_FORCE_N: f64 = 4.0;
 /// The controller backs off above this axial force, N.
 pub const MAX_FORCE_N: f64 = 15.0;
 /// Radius of the spiral search, mm: the capture range of a chamferless hole.
 pub const CAPTURE_RADIUS_MM: f64 = 2.0;
+/// Radius of the search at the bottom of a chamfer, mm.
+pub const MOUTH_SEARCH_RADIUS_MM: f64 = 2.0;
 /// Pitch of the search spiral, mm per turn.
 pub const SPIRAL_PITCH_MM: f64 = 0.3;
 /// Speed along the search spiral, mm/s.
@@ -268,7 +271,9 @@ pub fn run(scene: &Scene, req: &InsertRequest) -> Result<InsertReport> {
                 "time cap: {TIME_CAP_S} s passed at depth {depth:.2} mm without inserting"
             ));
         }
-        if tared && depth >= target_depth {
+        // Done when 3/4 of the peg is in and it bottoms out on the floor (a peg that
+        // reaches the depth without feeling the floor has missed the block).
+        if tared && depth >= target_depth && fz >= CONTACT_FORCE_N {
             break Ok(());
         }
         if depth > hole.depth_mm + 1.0 {
@@ -357,9 +362,17 @@ pub fn run(scene: &Scene, req: &InsertRequest) -> Result<InsertReport> {
                     };
                     depth_log.clear();
                 } else {
+                    // At the mouth the chamfer has already brought the peg within a
+                    // fraction of a mm; a light press keeps its edge from digging in.
+                    let at_mouth = base_depth_mm >= 0.3;
+                    let (radius, press) = if at_mouth {
+                        (MOUTH_SEARCH_RADIUS_MM, SEARCH_FORCE_N)
+                    } else {
+                        (CAPTURE_RADIUS_MM, SEARCH_FORCE_N)
+                    };
                     let r = SPIRAL_PITCH_MM * theta / std::f64::consts::TAU;
-                    if r > CAPTURE_RADIUS_MM {
-                        break Err(if base_depth_mm < 0.3 {
+                    if r > radius {
+                        break Err(if !at_mouth {
                             format!(
                                 "no hole found within the {CAPTURE_RADIUS_MM} mm search \
                                  radius (spiral, {SPIRAL_PITCH_MM} mm pitch)"
@@ -373,9 +386,9 @@ pub fn run(scene: &Scene, req: &InsertRequest) -> Result<InsertReport> {
                     let r = SPIRAL_PITCH_MM * theta / std::f64::consts::TAU;
                     next.translation.x = (centre[0] + r * theta.cos()) as f32;
                     next.translation.y = (centre[1] + r * theta.sin()) as f32;
-                    if fz < SEARCH_FORCE_N - 1.0 {
+                    if fz < press - 0.5 {
                         down = 0.05;
-                    } else if fz > SEARCH_FORCE_N + 2.0 {
+                    } else if fz > press + 1.0 {
                         down = -0.05;
                     }
                     phase = Phase::Search {
