@@ -1,0 +1,81 @@
+//! Guards the force-guided insertion: every peg goes into its chamfered hole from 2 mm
+//! lateral errors (the corners of the range) and into its chamferless hole from 1 mm
+//! (the spiral search), upright or tilted by 1 degree, in about the chapter's 140 motion
+//! steps, without the physics cheating: contacts never overlap more than 0.05 mm, no
+//! body moves faster than the documented bound, and the controller never pushes harder
+//! than its force limit (plus a margin for one sensor cycle).
+
+use twin::robot::{self, InsertRequest, MAX_BODY_SPEED_MM_S, insert::MAX_FORCE_N};
+use twin::scene::Scene;
+use twin::shape::Class;
+
+fn check(class: Class, chamfer: bool, offset_mm: [f64; 2], tilt_deg: f64) -> String {
+    let scene = Scene::default();
+    let req = InsertRequest {
+        shape: class,
+        chamfer,
+        offset_mm,
+        angle_deg: 0.0,
+        tilt_deg,
+        seed: 7,
+    };
+    let r = robot::insert(&scene, &req).expect("the request is valid");
+    let what = format!("{class} chamfer {chamfer} offset {offset_mm:?} tilt {tilt_deg}");
+    assert!(r.success, "{what}: {:?}", r.reason);
+    assert!(r.final_depth_mm >= 29.9, "{what}: depth {}", r.final_depth_mm);
+    assert!(
+        (140..=200).contains(&r.steps),
+        "{what}: {} motion steps",
+        r.steps
+    );
+    assert!(
+        r.peak_penetration_mm <= 0.05,
+        "{what}: penetration {} mm",
+        r.peak_penetration_mm
+    );
+    assert!(
+        r.max_body_speed_mm_s <= MAX_BODY_SPEED_MM_S,
+        "{what}: {} mm/s",
+        r.max_body_speed_mm_s
+    );
+    assert!(
+        r.peak_force_n[2] <= MAX_FORCE_N + 2.0,
+        "{what}: axial {} N",
+        r.peak_force_n[2]
+    );
+    assert!(r.peak_joint_speed_ratio < 1.0, "{what}: joint speed over its limit");
+    assert!(r.ta_s > 1.0 && r.ta_s < robot::insert::TIME_CAP_S, "{what}: TA {}", r.ta_s);
+    format!(
+        "{what}: TA {:.2} s, {} steps, pen {:.4} mm, v {:.0} mm/s, F {:.1?} N",
+        r.ta_s, r.steps, r.peak_penetration_mm, r.max_body_speed_mm_s, r.peak_force_n
+    )
+}
+
+fn grid(class: Class) {
+    let cases: [(bool, [f64; 2], f64); 6] = [
+        (true, [2.0, 2.0], 0.0),
+        (true, [-2.0, 2.0], 1.0),
+        (true, [2.0, -2.0], 1.0),
+        (false, [1.0, 1.0], 0.0),
+        (false, [1.0, 0.0], 1.0),
+        (false, [0.0, -1.0], 1.0),
+    ];
+    for (chamfer, offset, tilt) in cases {
+        println!("{}", check(class, chamfer, offset, tilt));
+    }
+}
+
+#[test]
+fn circle_inserts_from_the_corners_of_the_error_range() {
+    grid(Class::Circle);
+}
+
+#[test]
+fn square_inserts_from_the_corners_of_the_error_range() {
+    grid(Class::Square);
+}
+
+#[test]
+fn radiused_square_inserts_from_the_corners_of_the_error_range() {
+    grid(Class::RadiusedSquare);
+}
