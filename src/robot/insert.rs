@@ -47,7 +47,7 @@ pub const CONTACT_FORCE_N: f64 = 1.0;
 pub const PRESS_FORCE_N: f64 = 5.0;
 /// Axial press force while searching, N (lighter than the 5-8 N of the trials: an edge
 /// resting on the rim under 6 N sinks 0.05 mm into the soft contact).
-pub const SEARCH_FORCE_N: f64 = 4.0;
+pub const SEARCH_FORCE_N: f64 = 3.0;
 /// The controller backs off above this axial force, N.
 pub const MAX_FORCE_N: f64 = 15.0;
 /// Radius of the spiral search, mm: the capture range of a chamferless hole.
@@ -74,6 +74,8 @@ const CENTRE_FORCE_N: f64 = 2.0;
 const CENTRED_DEPTH_MM: f64 = 1.0;
 /// Tilt below which a centred peg counts as upright, rad (1 degree).
 const CENTRED_TILT_RAD: f64 = 0.0175;
+/// Largest turn per cycle while backing off from a jam, rad.
+const RETRACT_TURN_RAD: f32 = 0.003;
 /// Lateral admittance, mm per N per cycle.
 const LATERAL_GAIN_MM_N: f64 = 0.03;
 /// Largest lateral correction per cycle, mm.
@@ -386,9 +388,9 @@ pub fn run(scene: &Scene, req: &InsertRequest) -> Result<InsertReport> {
                     let r = SPIRAL_PITCH_MM * theta / std::f64::consts::TAU;
                     next.translation.x = (centre[0] + r * theta.cos()) as f32;
                     next.translation.y = (centre[1] + r * theta.sin()) as f32;
-                    if fz < press - 0.5 {
+                    if fz < press - 0.3 {
                         down = 0.05;
-                    } else if fz > press + 1.0 {
+                    } else if fz > press + 0.7 {
                         down = -0.05;
                     }
                     phase = Phase::Search {
@@ -424,6 +426,15 @@ pub fn run(scene: &Scene, req: &InsertRequest) -> Result<InsertReport> {
                 }
             }
             Phase::Retract { left_mm } => {
+                // A jam is a peg wedged askew: while backing off, turn the gripper so that
+                // the peg's axis (the gripper's plus the wrist's measured deflection)
+                // comes upright, a little per cycle.
+                let axis = cell.peg_pose().rotation * Vec3::Z;
+                let (ax, angle) = Quat::from_rotation_arc(axis, hole_rot * Vec3::Z).to_axis_angle();
+                let turn = angle.min(RETRACT_TURN_RAD);
+                if turn > 1e-5 {
+                    next.rotation = (Quat::from_axis_angle(ax, turn) * next.rotation).normalize();
+                }
                 let up = 0.1f64.min(left_mm);
                 down = -up;
                 phase = if left_mm - up <= 1e-9 {
