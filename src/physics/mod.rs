@@ -326,6 +326,16 @@ impl World {
         Ok(())
     }
 
+    /// Peg `i`'s rigid body, for a gripper to hold it.
+    pub fn peg_body(&self, i: usize) -> Option<RigidBodyHandle> {
+        self.pegs.get(i).map(|p| p.body)
+    }
+
+    /// The rapier world itself, for the robot's bodies and joints to join the cell.
+    pub fn rapier_mut(&mut self) -> &mut PhysicsWorld {
+        &mut self.world
+    }
+
     /// The class of peg `i`.
     pub fn peg_shape(&self, i: usize) -> Option<Shape> {
         self.pegs.get(i).map(|p| p.shape)
