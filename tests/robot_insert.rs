@@ -22,7 +22,11 @@ fn check(class: Class, chamfer: bool, offset_mm: [f64; 2], tilt_deg: f64) -> Str
     let r = robot::insert(&scene, &req).expect("the request is valid");
     let what = format!("{class} chamfer {chamfer} offset {offset_mm:?} tilt {tilt_deg}");
     assert!(r.success, "{what}: {:?}", r.reason);
-    assert!(r.final_depth_mm >= 29.9, "{what}: depth {}", r.final_depth_mm);
+    assert!(
+        r.final_depth_mm >= 29.9,
+        "{what}: depth {}",
+        r.final_depth_mm
+    );
     assert!(
         (140..=200).contains(&r.steps),
         "{what}: {} motion steps",
@@ -43,8 +47,15 @@ fn check(class: Class, chamfer: bool, offset_mm: [f64; 2], tilt_deg: f64) -> Str
         "{what}: axial {} N",
         r.peak_force_n[2]
     );
-    assert!(r.peak_joint_speed_ratio < 1.0, "{what}: joint speed over its limit");
-    assert!(r.ta_s > 1.0 && r.ta_s < robot::insert::TIME_CAP_S, "{what}: TA {}", r.ta_s);
+    assert!(
+        r.peak_joint_speed_ratio < 1.0,
+        "{what}: joint speed over its limit"
+    );
+    assert!(
+        r.ta_s > 1.0 && r.ta_s < robot::insert::TIME_CAP_S,
+        "{what}: TA {}",
+        r.ta_s
+    );
     format!(
         "{what}: TA {:.2} s, {} steps, pen {:.4} mm, v {:.0} mm/s, F {:.1?} N",
         r.ta_s, r.steps, r.peak_penetration_mm, r.max_body_speed_mm_s, r.peak_force_n

@@ -25,7 +25,10 @@ fn inverse_kinematics_matches_forward_kinematics() {
         }
         let sol = arm::inverse(&target, &seed).unwrap();
         let f = arm::forward(&sol);
-        let dp = (0..3).map(|i| (f.p[i] - target.p[i]).powi(2)).sum::<f64>().sqrt();
+        let dp = (0..3)
+            .map(|i| (f.p[i] - target.p[i]).powi(2))
+            .sum::<f64>()
+            .sqrt();
         assert!(dp < 1e-4, "{dp} mm");
         for i in 0..3 {
             for j in 0..3 {
@@ -38,7 +41,12 @@ fn inverse_kinematics_matches_forward_kinematics() {
 #[test]
 fn the_cell_is_reachable_and_far_poses_are_not() {
     let home = arm::home();
-    for xy in [[-60.0, 192.0], [60.0, 134.0], [100.0, -200.0], [-100.0, -200.0]] {
+    for xy in [
+        [-60.0, 192.0],
+        [60.0, 134.0],
+        [100.0, -200.0],
+        [-100.0, -200.0],
+    ] {
         let f = Frame::tool_down([xy[0], xy[1], 100.0], 0.3);
         let q = arm::inverse(&f, &home).unwrap();
         assert!(arm::within_limits(&q));

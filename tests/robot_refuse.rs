@@ -44,8 +44,11 @@ fn a_peg_beside_the_block_is_a_miss_not_an_insertion() {
 fn a_radiused_square_turned_by_90_degrees_is_refused_not_forced() {
     let scene = Scene::default();
     for chamfer in [true, false] {
-        let r = robot::insert(&scene, &req(Class::RadiusedSquare, chamfer, [0.0, 0.0], 90.0))
-            .unwrap();
+        let r = robot::insert(
+            &scene,
+            &req(Class::RadiusedSquare, chamfer, [0.0, 0.0], 90.0),
+        )
+        .unwrap();
         let what = format!("chamfer {chamfer}");
         assert!(!r.success, "{what}: inserted a peg that does not fit");
         let reason = r.reason.clone().unwrap_or_default();
@@ -55,9 +58,21 @@ fn a_radiused_square_turned_by_90_degrees_is_refused_not_forced() {
         );
         // It never got past the chamfer into the straight hole.
         let mouth = if chamfer { 5.0 } else { 0.0 };
-        assert!(r.final_depth_mm < mouth + 1.0, "{what}: depth {}", r.final_depth_mm);
-        assert!(r.peak_force_n[2] <= MAX_FORCE_N + 2.0, "{what}: {:?}", r.peak_force_n);
-        assert!(r.peak_penetration_mm <= 0.05, "{what}: {}", r.peak_penetration_mm);
+        assert!(
+            r.final_depth_mm < mouth + 1.0,
+            "{what}: depth {}",
+            r.final_depth_mm
+        );
+        assert!(
+            r.peak_force_n[2] <= MAX_FORCE_N + 2.0,
+            "{what}: {:?}",
+            r.peak_force_n
+        );
+        assert!(
+            r.peak_penetration_mm <= 0.05,
+            "{what}: {}",
+            r.peak_penetration_mm
+        );
         assert!(r.max_body_speed_mm_s <= robot::MAX_BODY_SPEED_MM_S);
     }
 }

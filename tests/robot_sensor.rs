@@ -29,9 +29,19 @@ fn cell(class: Class, tip_above_floor_mm: f32) -> AssemblyCell {
         .shape();
     let probe = AssemblyCell::new(&scene, block, shape, Pose::IDENTITY, Quat::IDENTITY).unwrap();
     let h = probe.hole;
-    let at = h.to_world(Vec3::new(0.0, 0.0, -(h.depth_mm as f32) + tip_above_floor_mm));
-    AssemblyCell::new(&scene, block, shape, Pose::from_parts(at, h.rotation), Quat::IDENTITY)
-        .unwrap()
+    let at = h.to_world(Vec3::new(
+        0.0,
+        0.0,
+        -(h.depth_mm as f32) + tip_above_floor_mm,
+    ));
+    AssemblyCell::new(
+        &scene,
+        block,
+        shape,
+        Pose::from_parts(at, h.rotation),
+        Quat::IDENTITY,
+    )
+    .unwrap()
 }
 
 #[test]
@@ -56,7 +66,10 @@ fn a_held_peg_reads_its_weight() {
             .sum::<f64>()
             / 400.0;
         let err = (mean - weight_n).abs() / weight_n;
-        println!("{class}: weight {weight_n:.4} N, noisy mean {mean:.4} N ({:.2}%)", err * 100.0);
+        println!(
+            "{class}: weight {weight_n:.4} N, noisy mean {mean:.4} N ({:.2}%)",
+            err * 100.0
+        );
         assert!(err < 0.01, "{class}: noisy mean {mean} vs {weight_n} N");
     }
 }
@@ -73,9 +86,15 @@ fn a_resting_peg_is_carried_by_contacts_equal_to_its_weight() {
         let (f, _) = contact_wrench_mn(&c.world, c.peg, c.peg_tip_mm());
         let weight_mn = c.peg_mass_kg * f64::from(GRAVITY_MM_S2);
         let err = (f64::from(f.z) - weight_mn).abs() / weight_mn;
-        println!("{class}: contact {f:?} mN vs weight {weight_mn:.2} mN ({:.3}%)", err * 100.0);
+        println!(
+            "{class}: contact {f:?} mN vs weight {weight_mn:.2} mN ({:.3}%)",
+            err * 100.0
+        );
         assert!(err < 0.01, "{class}: {f:?} vs {weight_mn}");
-        assert!(f.truncate().length() < 0.01 * weight_mn as f32, "{class}: lateral {f:?}");
+        assert!(
+            f.truncate().length() < 0.01 * weight_mn as f32,
+            "{class}: lateral {f:?}"
+        );
         assert!(c.max_penetration_mm() <= 0.05);
     }
 }

@@ -19,6 +19,9 @@
 //! The gripper adds [`TOOL_LENGTH_MM`] along the flange axis to the tool centre point
 //! (the middle of the fingers), and the robot base stands at [`BASE_MM`] in the cell frame.
 
+// Small dense matrix arithmetic reads as the formulas do with indices.
+#![allow(clippy::needless_range_loop)]
+
 use anyhow::{Result, bail};
 
 /// Number of joints.
@@ -147,7 +150,11 @@ fn dh(a: f64, alpha: f64, d: f64, theta: f64) -> Frame {
     let (st, ct) = theta.sin_cos();
     let (sa, ca) = alpha.sin_cos();
     Frame {
-        r: [[ct, -st * ca, st * sa], [st, ct * ca, -ct * sa], [0.0, sa, ca]],
+        r: [
+            [ct, -st * ca, st * sa],
+            [st, ct * ca, -ct * sa],
+            [0.0, sa, ca],
+        ],
         p: [a * ct, a * st, d],
     }
 }

@@ -126,8 +126,8 @@ impl AssemblyCell {
         // The exact centroid: the circumscribed polygon's differs by far less than the
         // clearance.
         let g_hole = scene.hole_shape(block).centroid_mm();
-        let origin = centre
-            + rot * Vec3::new(g_hole[0] as f32, g_hole[1] as f32, parts.top_z_mm as f32);
+        let origin =
+            centre + rot * Vec3::new(g_hole[0] as f32, g_hole[1] as f32, parts.top_z_mm as f32);
         let hole = HoleFrame {
             origin_mm: origin,
             rotation: rot,
@@ -189,9 +189,13 @@ impl AssemblyCell {
             (JointAxis::AngY, k_ang, i_tip),
             (JointAxis::AngZ, k_ang, ixx),
         ] {
-            joint = joint
-                .motor_model(axis, MotorModel::ForceBased)
-                .set_motor(axis, 0.0, 0.0, k, c(k, m));
+            joint = joint.motor_model(axis, MotorModel::ForceBased).set_motor(
+                axis,
+                0.0,
+                0.0,
+                k,
+                c(k, m),
+            );
         }
         let wrist = world.insert_impulse_joint(gripper, peg, joint.build());
 

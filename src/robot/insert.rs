@@ -134,7 +134,10 @@ fn tool_frame(g: &Pose, peg_length_mm: f64) -> Frame {
         0.0,
         (peg_length_mm - GRASP_BELOW_TOP_MM) as f32,
     ));
-    quat_to_frame(g.rotation * Quat::from_rotation_x(std::f32::consts::PI), tcp)
+    quat_to_frame(
+        g.rotation * Quat::from_rotation_x(std::f32::consts::PI),
+        tcp,
+    )
 }
 
 struct Stats {
@@ -310,7 +313,12 @@ pub fn run(scene: &Scene, req: &InsertRequest) -> Result<InsertReport> {
                 // near the mouth the torque comes from an edge under the peg's face and
                 // would tilt it further: hold the orientation there.
                 let turn = hole.chamfer_width_mm > 0.0 || depth > mouth_depth + 1.0;
-                comply(&mut next, f_lat, if turn { t_h } else { Vec3::ZERO }, hole_rot);
+                comply(
+                    &mut next,
+                    f_lat,
+                    if turn { t_h } else { Vec3::ZERO },
+                    hole_rot,
+                );
                 if fz < PRESS_FORCE_N {
                     down = step_mm;
                 } else if fz > MAX_FORCE_N {

@@ -155,7 +155,10 @@ pub fn cycle_timing(
     let grasp_z = scene.conveyor.height_mm.0 + length - 10.0;
     let hole_top = scene.block_geometry.height_mm.0;
     let handover_z = hole_top + insert::HANDOVER_HEIGHT_MM + length - 10.0;
-    let pick = arm::Frame::tool_down([pick_xy_mm[0], pick_xy_mm[1], grasp_z], pick_deg.to_radians());
+    let pick = arm::Frame::tool_down(
+        [pick_xy_mm[0], pick_xy_mm[1], grasp_z],
+        pick_deg.to_radians(),
+    );
     let lift = arm::Frame::tool_down(
         [pick_xy_mm[0], pick_xy_mm[1], grasp_z + APPROACH_MM],
         pick_deg.to_radians(),
@@ -169,7 +172,10 @@ pub fn cycle_timing(
     let q_above = arm::inverse(&above, &q_lift).context("the place approach pose")?;
     let mut segments = Vec::new();
     let to_pick = arm::PtpMove::new(&home, &q_lift)?;
-    segments.push(("home to above the peg (PTP)".to_string(), to_pick.duration_s));
+    segments.push((
+        "home to above the peg (PTP)".to_string(),
+        to_pick.duration_s,
+    ));
     let down = arm::LinMove::new(&lift, &pick, &q_lift, arm::NEAR_PARTS)?;
     segments.push(("approach the peg (LIN)".into(), down.duration_s));
     segments.push(("close the gripper".into(), GRIPPER_S));

@@ -114,7 +114,12 @@ pub fn pick(
     let dt = 1e-3;
     let mut max_speed = 0.0f64;
     // The joint move happens far above the belt.
-    step(world, (ptp.duration_s / dt).round() as usize, &mut max_speed, None);
+    step(
+        world,
+        (ptp.duration_s / dt).round() as usize,
+        &mut max_speed,
+        None,
+    );
 
     // The peg under the gripper: the one of the class nearest the prediction.
     let here = predict(world.time_s());
@@ -133,7 +138,10 @@ pub fn pick(
     let (p0, _) = world.peg_pose(peg).context("pick: peg pose")?;
     let miss = (f64::from(p0.x) - here[0]).hypot(f64::from(p0.y) - here[1]);
     if miss > 10.0 {
-        bail!("pick: no {} within 10 mm of the predicted pose ({miss:.1} mm)", pose.class);
+        bail!(
+            "pick: no {} within 10 mm of the predicted pose ({miss:.1} mm)",
+            pose.class
+        );
     }
 
     let rot = Quat::from_rotation_z(yaw as f32);
@@ -159,7 +167,9 @@ pub fn pick(
         }
     };
     let prof = descent.profile;
-    track(world, prof.duration_s, &|s| tcp_z + APPROACH_MM - prof.position(s));
+    track(world, prof.duration_s, &|s| {
+        tcp_z + APPROACH_MM - prof.position(s)
+    });
     track(world, GRIPPER_S, &|_| tcp_z);
 
     // The fingers close: the peg is held where it is.

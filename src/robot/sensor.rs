@@ -57,8 +57,8 @@ pub fn contact_wrench_mn(world: &PhysicsWorld, body: RigidBodyHandle, about: Vec
                 let id = (c.contact_id[0] & 0x7fff_ffff) as usize;
                 let Some(pt) = m.points.get(id) else { continue };
                 // Impulses as applied to the first body: the normal one along -normal.
-                let imp = -m.data.normal * pt.data.impulse
-                    + pt.data.warmstart_tangent_world * substeps;
+                let imp =
+                    -m.data.normal * pt.data.impulse + pt.data.warmstart_tangent_world * substeps;
                 let force = sign * imp / dt;
                 let (p1, p2) = m.data.solver_contact_world_points(c, &world.bodies);
                 let at = (p1 + p2) * 0.5;
