@@ -13,16 +13,31 @@
 //!   is 3/4 of the peg length over 140 (the chapter's 140 motion steps), 0.214 mm for the
 //!   40 mm pegs;
 //! - detects a stall (no depth gained for 0.3 s while pressing) and classifies it by
-//!   depth: on the top face (the peg missed a chamferless mouth) it starts a spiral search
-//!   (0.3 mm pitch, 6 N press) out to [`CAPTURE_RADIUS_MM`]; at the mouth (the peg does not
-//!   enter, as a radiused square turned by 90 degrees does not) it backs off once and then
-//!   refuses; deeper in the hole (a jam) it backs off and retries, at most [`MAX_JAMS`]
+//!   depth. Above the straight hole (on the top face of a chamferless block, or with the
+//!   peg's face resting on the edge where the chamfer meets the wall, where no lateral
+//!   force is left to follow) it runs a spiral search (0.3 mm pitch, 3 N press) out to
+//!   [`CAPTURE_RADIUS_MM`]; when the peg dips into the hole's edge it moves towards the
+//!   side that dropped, lightly, until the peg drops in upright. If [`MAX_SEARCHES`]
+//!   searches do not get the peg past the mouth it gives up: "no hole found" on the top
+//!   face, "refused" at the mouth (a radiused square turned by 90 degrees stops there).
+//!   Deeper in the hole a stall is a jam: it backs off 1 mm while turning the peg
+//!   upright (from the wrist's measured deflection) and retries, at most [`MAX_JAMS`]
 //!   times;
 //! - never pushes harder than [`MAX_FORCE_N`]: above it, it backs off.
 //!
 //! It stops when 3/4 of the peg is inside the hole (success), when it gives up (with the
 //! reason), or at [`TIME_CAP_S`] of simulated time. Success is then checked against the
-//! ground truth: the peg's tip must be on the hole axis, not merely deep enough.
+//! ground truth: the peg's tip must be on the hole axis, not merely deep enough, and the
+//! controller itself only counts a peg as in when it feels the floor (a peg beside the
+//! block reaches the depth in free air).
+//!
+//! Capture range, as tested (`tests/robot_insert.rs`, and seeds 1, 2, 3, 11 by hand):
+//! chamfered holes from the corners of a +-2 mm square of lateral error (2.8 mm radial),
+//! upright or tilted by 1 degree; chamferless holes from 1 mm along an axis with 1 degree
+//! of tilt and from (1, 1) mm upright. Not covered: a turn (yaw) error of 1 degree or
+//! more in a chamferless hole (a 25 mm square turned by 1 degree is 25.4 mm wide, more
+//! than the 25.1 mm hole, and the controller does not turn it before it has entered),
+//! and yaw plus tilt plus 2 mm together on the chamfered radiused square (refused).
 
 use super::arm::{self, Frame, Joints};
 use super::cell::AssemblyCell;

@@ -1,13 +1,13 @@
 //! The simulated robot: a KUKA KR 15-class 6-axis arm ([`arm`]), a parallel gripper with
 //! a compliant wrist and a 6-axis force/torque sensor ([`cell`], [`sensor`]), and the
-//! force-guided peg-in-hole controller ([`insert`]); [`pick::pick`] takes a peg off the
+//! force-guided peg-in-hole controller ([`mod@insert`]); [`pick::pick`] takes a peg off the
 //! running belt from a vision pose.
 //!
 //! Units: mm, kg, s; forces in N (mN inside the physics), torques in N mm, angles in
 //! degrees at the interface. Everything is deterministic for one seed (the seed drives
 //! the sensor noise; the physics is single-threaded).
 //!
-//! The entry point is [`insert`]: one insertion into a female block of the scene with a
+//! The entry point is [`insert()`]: one insertion into a female block of the scene with a
 //! given vision error, timed in simulated seconds. [`cycle_timing`] adds the arm's moves
 //! (trapezoidal profiles within the joint speed limits) to give the robot's share of an
 //! assembly cycle.
