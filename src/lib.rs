@@ -15,6 +15,7 @@ pub mod output;
 pub mod physics;
 pub mod render;
 pub mod report;
+pub mod robot;
 pub mod scene;
 pub mod shape;
 pub mod synthetic;

@@ -1,5 +1,6 @@
 //! The command line: argument parsing, file I/O and printing, over the library.
 
+mod insert;
 mod learn;
 mod recognize;
 mod render;
@@ -32,6 +33,11 @@ pub enum Command {
     ///
     /// Writes the PNG and, beside it, a .json in the schema of `twin recognize --json`.
     Render(render::Args),
+    /// Run one force-guided peg-in-hole insertion and print its outcome.
+    ///
+    /// Prints success, the insertion time TA (simulated seconds), the motion steps, the
+    /// peak forces and the peak penetration; exit code 1 when the insertion fails.
+    Insert(insert::Args),
     /// Generate a CFD&POSE training set (CSV) from drawn frames of the three shapes.
     Dataset(learn::DatasetArgs),
     /// Train a Fuzzy ARTMAP network on a CSV training set and save the model (JSON).
@@ -56,6 +62,7 @@ pub fn main() -> i32 {
     let result = match cli.command {
         Command::Recognize(args) => recognize::run(&args),
         Command::Render(args) => render::run(&args),
+        Command::Insert(args) => insert::run(&args),
         Command::Dataset(args) => learn::run_dataset(&args),
         Command::Train(args) => learn::run_train(&args),
         Command::Classify(args) => learn::run_classify(&args),
