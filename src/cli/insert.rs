@@ -41,8 +41,8 @@ pub struct Args {
     #[arg(long)]
     pub no_chamfer: bool,
     /// Lateral error of the peg over the hole, X,Y in mm (as vision would leave it).
-    #[arg(long, value_name = "X,Y", value_delimiter = ',', num_args = 2, allow_hyphen_values = true, default_values_t = [0.0, 0.0])]
-    pub offset_mm: Vec<f64>,
+    #[arg(long, value_name = "X,Y", value_parser = parse_xy, default_value = "0,0", allow_hyphen_values = true)]
+    pub offset_mm: [f64; 2],
     /// Orientation error of the peg about the hole's axis, degrees.
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub angle_deg: f64,
@@ -58,6 +58,21 @@ pub struct Args {
     /// Write the force trace here (CSV).
     #[arg(long, value_name = "FILE")]
     pub trace: Option<PathBuf>,
+}
+
+/// Parses `X,Y` (two numbers, mm).
+fn parse_xy(s: &str) -> Result<[f64; 2], String> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    match parts.as_slice() {
+        [x, y] => {
+            let num = |t: &str| {
+                t.parse::<f64>()
+                    .map_err(|_| format!("`{t}` is not a number"))
+            };
+            Ok([num(x)?, num(y)?])
+        }
+        _ => Err(format!("expected X,Y (two numbers in mm), got `{s}`")),
+    }
 }
 
 /// Runs the insertion and prints its outcome; exit code 1 when it fails.
