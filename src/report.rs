@@ -88,6 +88,35 @@ fn descriptor_values(d: &CfdPose) -> Vec<Option<f64>> {
         .collect()
 }
 
+/// One ground-truth piece: its exact pose, confidence 1, the prototype BOF.
+fn true_piece(
+    class: crate::shape::Class,
+    centroid_px: [f64; 2],
+    centroid_mm: Option<[f64; 2]>,
+    orientation_deg: Option<f64>,
+    height_mm: f64,
+    bbox_px: [u32; 4],
+    area_px: u64,
+) -> PieceReport {
+    let d = CfdPose::new(
+        prototype_bof(class),
+        centroid_mm,
+        orientation_deg.unwrap_or(0.0),
+        height_mm,
+        Some(class),
+    );
+    PieceReport {
+        class: class.name().to_string(),
+        confidence: 1.0,
+        centroid_px: round2(centroid_px, 3),
+        centroid_mm: centroid_mm.map(|c| round2(c, 3)),
+        orientation_deg: orientation_deg.map(|a| round(a, 3)),
+        bbox_px,
+        area_px,
+        descriptor: descriptor_values(&d),
+    }
+}
+
 impl FrameReport {
     /// The report of a recognition that took `total_us`.
     pub fn of_recognition(rec: &Recognition, total_us: u64) -> Self {
@@ -150,23 +179,15 @@ impl FrameReport {
                 });
                 continue;
             }
-            let d = CfdPose::new(
-                prototype_bof(p.class),
+            pieces.push(true_piece(
+                p.class,
+                p.centroid_px,
                 t.leds_px.map(|_| p.centroid_mm),
-                p.orientation_deg.unwrap_or(0.0),
+                p.orientation_deg,
                 part_height_mm,
-                Some(p.class),
-            );
-            pieces.push(PieceReport {
-                class: p.class.name().to_string(),
-                confidence: 1.0,
-                centroid_px: round2(p.centroid_px, 3),
-                centroid_mm: t.leds_px.map(|_| round2(p.centroid_mm, 3)),
-                orientation_deg: p.orientation_deg.map(|a| round(a, 3)),
-                bbox_px: p.bbox_px,
+                p.bbox_px,
                 area_px,
-                descriptor: descriptor_values(&d),
-            });
+            ));
         }
         FrameReport {
             image: ImageSize { width, height },
@@ -197,23 +218,15 @@ impl FrameReport {
                 });
                 continue;
             }
-            let d = CfdPose::new(
-                prototype_bof(p.class),
+            pieces.push(true_piece(
+                p.class,
+                p.centroid_px,
                 Some(p.centroid_mm),
-                p.orientation_deg.unwrap_or(0.0),
+                p.orientation_deg,
                 p.top_height_mm,
-                Some(p.class),
-            );
-            pieces.push(PieceReport {
-                class: p.class.name().to_string(),
-                confidence: 1.0,
-                centroid_px: round2(p.centroid_px, 3),
-                centroid_mm: Some(round2(p.centroid_mm, 3)),
-                orientation_deg: p.orientation_deg.map(|a| round(a, 3)),
-                bbox_px: p.bbox_px,
+                p.bbox_px,
                 area_px,
-                descriptor: descriptor_values(&d),
-            });
+            ));
         }
         let [w, h] = t.camera.image_size_px;
         FrameReport {

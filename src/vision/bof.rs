@@ -18,10 +18,10 @@ pub const BOF_LEN: usize = 180;
 /// Half a pixel: how far inside the edge a boundary pixel's centre lies on average.
 const EDGE_OFFSET_PX: f64 = 0.5;
 
-/// Samples of the radial profile that orientation and BOF are read from (every half
-/// degree: fine enough that reading the 2-degree BOF from it by interpolation loses
-/// nothing measurable).
-pub const PROFILE_SAMPLES: usize = 720;
+/// Samples of the radial profile that orientation and BOF are read from (every degree:
+/// fine enough that reading the 2-degree BOF from it by interpolation loses nothing
+/// measurable).
+pub const PROFILE_SAMPLES: usize = 360;
 
 /// Centroid-to-boundary distance at evenly spaced angles from image +x (angle 0).
 #[derive(Clone, Debug, PartialEq)]

@@ -98,6 +98,12 @@ pub fn two_peak_threshold(hist: &Histogram) -> Option<Threshold> {
     if hi - lo < NEAR {
         return None;
     }
+    valley_between(&h, lo, hi)
+}
+
+/// The threshold in the valley between the peaks at `lo` and `hi` of a smoothed
+/// histogram; `None` when the valley is too shallow for two modes.
+fn valley_between(h: &[f64; 256], lo: usize, hi: usize) -> Option<Threshold> {
     let deepest = (lo..=hi).map(|g| h[g]).fold(f64::INFINITY, f64::min);
     let lower_peak = h[lo].min(h[hi]);
     // A second mode must be a mode: the valley clearly below the lower of the two peaks.
@@ -109,9 +115,8 @@ pub fn two_peak_threshold(hist: &Histogram) -> Option<Threshold> {
     let floor = deepest + 0.02 * (lower_peak - deepest);
     let first = (lo..=hi).find(|&g| h[g] <= floor)?;
     let last = (lo..=hi).rev().find(|&g| h[g] <= floor)?;
-    let valley = (first + last) / 2;
     Some(Threshold {
-        level: valley as u8,
+        level: ((first + last) / 2) as u8,
         background: lo as u8,
         foreground: hi as u8,
     })
@@ -140,19 +145,7 @@ pub fn brightest_mode_threshold(hist: &Histogram) -> Option<Threshold> {
         .collect();
     let (&hi, rest) = peaks.split_last()?;
     let &lo = rest.last()?;
-    let deepest = (lo..=hi).map(|g| h[g]).fold(f64::INFINITY, f64::min);
-    let lower_peak = h[lo].min(h[hi]);
-    if deepest > 0.5 * lower_peak {
-        return None;
-    }
-    let floor = deepest + 0.02 * (lower_peak - deepest);
-    let first = (lo..=hi).find(|&g| h[g] <= floor)?;
-    let last = (lo..=hi).rev().find(|&g| h[g] <= floor)?;
-    Some(Threshold {
-        level: ((first + last) / 2) as u8,
-        background: lo as u8,
-        foreground: hi as u8,
-    })
+    valley_between(&h, lo, hi)
 }
 
 fn argmax(values: impl Iterator<Item = f64>) -> Option<usize> {

@@ -135,7 +135,14 @@ fn scan<const DARK: bool>(frame: &GrayImage, fg: Test<DARK>) -> Vec<Blob> {
                 x += SKIP;
                 continue;
             }
-            if fg.has(row[x]) && !visited[y * w + x] {
+            if visited[y * w + x] {
+                // Inside a piece already found: skip the rest of its run at once.
+                while x < w && visited[y * w + x] {
+                    x += 1;
+                }
+                continue;
+            }
+            if fg.has(row[x]) {
                 let boundary = trace_boundary(px, w, h, fg, x, y);
                 let mut blob = Blob {
                     bbox_px: bounding_box(&boundary),

@@ -188,24 +188,27 @@ fn refine_led(frame: &GrayImage, core: &Blob, gl: u8) -> Option<Led> {
     }
     // The saturated core counts whole; the band of pixels touching it counts by its
     // coverage. Farther pixels are surround, whatever they hold (a shadow, a part edge).
-    let in_core = |x: u32, y: u32| {
-        x >= cx0 && y >= cy0 && x < cx1 && y < cy1 && frame.get_pixel(x, y).0[0] > gl
-    };
+    let (ww, wh) = ((x1 - x0) as usize, (y1 - y0) as usize);
+    let core_mask: Vec<bool> = (0..ww * wh)
+        .map(|i| {
+            let (x, y) = (x0 + (i % ww) as u32, y0 + (i / ww) as u32);
+            x >= cx0 && y >= cy0 && x < cx1 && y < cy1 && frame.get_pixel(x, y).0[0] > gl
+        })
+        .collect();
     let (mut area, mut sx, mut sy) = (0.0, 0.0, 0.0);
-    for y in (y0 + 1)..(y1 - 1) {
-        for x in (x0 + 1)..(x1 - 1) {
-            let c = if in_core(x, y) {
+    for j in 1..wh.saturating_sub(1) {
+        for i in 1..ww.saturating_sub(1) {
+            let c = if core_mask[j * ww + i] {
                 1.0
-            } else if (y.saturating_sub(1)..=y + 1)
-                .any(|ny| (x.saturating_sub(1)..=x + 1).any(|nx| in_core(nx, ny)))
-            {
-                ((frame.get_pixel(x, y).0[0] as f64 - bg) / span).clamp(0.0, 1.0)
+            } else if (j - 1..=j + 1).any(|nj| (i - 1..=i + 1).any(|ni| core_mask[nj * ww + ni])) {
+                let v = frame.get_pixel(x0 + i as u32, y0 + j as u32).0[0] as f64;
+                ((v - bg) / span).clamp(0.0, 1.0)
             } else {
-                0.0
+                continue;
             };
             area += c;
-            sx += c * (x as f64 + 0.5);
-            sy += c * (y as f64 + 0.5);
+            sx += c * ((x0 + i as u32) as f64 + 0.5);
+            sy += c * ((y0 + j as u32) as f64 + 0.5);
         }
     }
     let sw = area;
