@@ -53,6 +53,13 @@ impl Histogram {
         self.counts.iter().map(|&c| c as u64).sum()
     }
 
+    /// The smoothed histogram and its total, `None` when it is empty.
+    fn smoothed_with_total(&self) -> Option<([f64; 256], f64)> {
+        let h = self.smoothed();
+        let total: f64 = h.iter().sum();
+        (total > 0.0).then_some((h, total))
+    }
+
     fn smoothed(&self) -> [f64; 256] {
         const R: i32 = 3;
         let mut out = [0.0; 256];
@@ -78,14 +85,8 @@ impl Histogram {
 /// LEDs or a highlight do not count as the pieces' mode. `None` when the histogram has no
 /// second mode (a blank frame), since then nothing can be separated.
 pub fn two_peak_threshold(hist: &Histogram) -> Option<Threshold> {
-    const NEAR: usize = 8;
-    let h = hist.smoothed();
-    let total: f64 = h.iter().sum();
-    if total <= 0.0 {
-        return None;
-    }
-    let mass_near =
-        |g: usize| -> f64 { h[g.saturating_sub(NEAR)..=(g + NEAR).min(255)].iter().sum() };
+    let (h, total) = hist.smoothed_with_total()?;
+    let mass_near = |g: usize| -> f64 { h[near(g)].iter().sum() };
     let p1 = argmax(h.iter().copied())?;
     let p2 = argmax(h.iter().enumerate().map(|(g, &c)| {
         if mass_near(g) < 1e-3 * total {
@@ -127,25 +128,23 @@ fn valley_between(h: &[f64; 256], lo: usize, hi: usize) -> Option<Threshold> {
 /// separates the female blocks' tops from everything else (table, shadows, holes), so
 /// that the holes are what the tops enclose, however the table and the shadows fall.
 pub fn brightest_mode_threshold(hist: &Histogram) -> Option<Threshold> {
-    const NEAR: usize = 8;
-    let h = hist.smoothed();
-    let total: f64 = h.iter().sum();
-    if total <= 0.0 {
-        return None;
-    }
-    let mass_near =
-        |g: usize| -> f64 { h[g.saturating_sub(NEAR)..=(g + NEAR).min(255)].iter().sum() };
-    let is_peak = |g: usize| {
-        let lo = g.saturating_sub(NEAR);
-        let hi = (g + NEAR).min(255);
-        h[g] > 0.0 && (lo..=hi).all(|k| h[k] < h[g] || (h[k] == h[g] && k >= g))
-    };
+    let (h, total) = hist.smoothed_with_total()?;
+    let mass_near = |g: usize| -> f64 { h[near(g)].iter().sum() };
+    let is_peak = |g: usize| h[g] > 0.0 && near(g).all(|k| h[k] < h[g] || (h[k] == h[g] && k >= g));
     let peaks: Vec<usize> = (0..256)
         .filter(|&g| is_peak(g) && mass_near(g) >= 0.01 * total)
         .collect();
     let (&hi, rest) = peaks.split_last()?;
     let &lo = rest.last()?;
     valley_between(&h, lo, hi)
+}
+
+/// How far either side of a grey level its neighbourhood reaches, in levels.
+const NEAR: usize = 8;
+
+/// The grey levels within [`NEAR`] of `g`.
+fn near(g: usize) -> std::ops::RangeInclusive<usize> {
+    g.saturating_sub(NEAR)..=(g + NEAR).min(255)
 }
 
 fn argmax(values: impl Iterator<Item = f64>) -> Option<usize> {
