@@ -6,6 +6,8 @@
 //! classified by a Fuzzy ARTMAP network, and the poses guide the robot. See
 //! `ARCHITECTURE.md` for the stages and how data flows between them.
 
+#![warn(missing_docs)]
+
 pub mod artmap;
 pub mod cli;
 pub mod dataset;
