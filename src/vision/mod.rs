@@ -224,17 +224,22 @@ pub fn recognize_with(
     };
     let sees_walls = calibration.camera.is_some() && calibration.part_height_mm > 0.0;
     let mut holes: Vec<search::Filled> = Vec::new();
+    let frame_px = frame.width() as u64 * frame.height() as u64;
     for blob in search::find_blobs_of(frame, foreground) {
         if leds.iter().any(|led| led.is_blob(&blob)) {
             continue;
         }
-        let frame_px = frame.width() as u64 * frame.height() as u64;
-        if calibration.polarity == Polarity::DarkHoles
-            && blob.touches_border(frame.width(), frame.height())
-            && blob.area_px * 4 >= frame_px
-        {
+        if calibration.polarity == Polarity::DarkHoles {
+            let touches = blob.touches_border(frame.width(), frame.height());
             // The dark surround of the blocks (table, belt) is background, not a cut hole.
-            continue;
+            if touches && blob.area_px * 4 >= frame_px {
+                continue;
+            }
+            // A dark piece inside a hole already found is part of that hole.
+            let [fx, fy] = blob.boundary[0];
+            if holes.iter().any(|h| h.contains(fx, fy)) {
+                continue;
+            }
         }
         let reason = if blob.touches_border(frame.width(), frame.height()) {
             Some(RejectReason::TouchesBorder)
@@ -260,11 +265,6 @@ pub fn recognize_with(
             }
             Polarity::BrightPieces => blob,
             Polarity::DarkHoles => {
-                let [fx, fy] = [blob.boundary[0][0], blob.boundary[0][1]];
-                // A dark piece inside a hole already found is part of that hole.
-                if holes.iter().any(|h: &search::Filled| h.contains(fx, fy)) {
-                    continue;
-                }
                 let filled = search::fill(frame, &blob, foreground);
                 let blob = search::Blob {
                     area_px: filled.area_px,
