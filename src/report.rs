@@ -65,6 +65,19 @@ pub struct RejectedReport {
     pub area_px: u64,
 }
 
+impl RejectedReport {
+    /// A truth part that the frame border cuts, listed as the recognizer would list it.
+    fn cut_by_border(bbox_px: [u32; 4], area_px: u64) -> Self {
+        RejectedReport {
+            reason: crate::vision::RejectReason::TouchesBorder
+                .name()
+                .to_string(),
+            bbox_px,
+            area_px,
+        }
+    }
+}
+
 /// Timing of one recognition.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Timing {
@@ -172,11 +185,7 @@ impl FrameReport {
         for p in parts {
             let area_px = p.area_px.round() as u64;
             if p.touches_border {
-                rejected.push(RejectedReport {
-                    reason: "touches_border".into(),
-                    bbox_px: p.bbox_px,
-                    area_px,
-                });
+                rejected.push(RejectedReport::cut_by_border(p.bbox_px, area_px));
                 continue;
             }
             pieces.push(true_piece(
@@ -211,11 +220,7 @@ impl FrameReport {
         for p in parts {
             let area_px = p.area_px.round() as u64;
             if !p.fully_in_view {
-                rejected.push(RejectedReport {
-                    reason: "touches_border".into(),
-                    bbox_px: p.bbox_px,
-                    area_px,
-                });
+                rejected.push(RejectedReport::cut_by_border(p.bbox_px, area_px));
                 continue;
             }
             pieces.push(true_piece(

@@ -247,17 +247,7 @@ fn json_has_exactly_the_spec_fields() {
     );
     let v = recognise_json(&path);
     let keys: Vec<&str> = v.as_object().unwrap().keys().map(|k| k.as_str()).collect();
-    assert_eq!(
-        keys,
-        [
-            "image",
-            "leds_px",
-            "scale_px_per_mm",
-            "pieces",
-            "rejected",
-            "timing_us"
-        ]
-    );
+    assert_eq!(keys, util::SPEC_KEYS);
     let p = &v["pieces"][0];
     let pkeys: Vec<&str> = p.as_object().unwrap().keys().map(|k| k.as_str()).collect();
     assert_eq!(

@@ -46,17 +46,7 @@ fn render_writes_frame_and_truth_and_recognize_matches_them() {
         .keys()
         .map(|k| k.as_str())
         .collect();
-    assert_eq!(
-        keys,
-        [
-            "image",
-            "leds_px",
-            "scale_px_per_mm",
-            "pieces",
-            "rejected",
-            "timing_us"
-        ]
-    );
+    assert_eq!(keys, util::SPEC_KEYS);
 
     let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/cell.toml");
     let out = run(&[

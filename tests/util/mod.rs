@@ -47,6 +47,16 @@ pub fn three_part_frame(size_mm: f64, rotation_deg: f64, c: Conditions) -> Frame
     }
 }
 
+/// The top-level keys of the spec's JSON object, in order (`rejected` included).
+pub const SPEC_KEYS: [&str; 6] = [
+    "image",
+    "leds_px",
+    "scale_px_per_mm",
+    "pieces",
+    "rejected",
+    "timing_us",
+];
+
 /// The `twin` binary built for these tests.
 pub fn twin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_twin"))
