@@ -11,13 +11,16 @@
 //! force shift the peg without turning it, and a wall's moment turn it about its tip,
 //! which is what makes a chamfer guide the peg in.
 
+use crate::physics::round_hole::{self, RoundHole};
 use crate::physics::{GRAVITY_MM_S2, integration_parameters, peg_colliders};
+use crate::shape::Class;
 use crate::scene::parts::block_parts;
 use crate::scene::{Block, Scene};
 use crate::shape::Shape;
 use anyhow::{Context, Result};
 use glam::{Quat, Vec3};
 use rapier3d::prelude::*;
+use std::collections::HashMap;
 
 /// Lateral stiffness of the wrist at the compliance centre, N/mm.
 pub const LATERAL_STIFFNESS_N_MM: f32 = 2.0;
@@ -75,6 +78,125 @@ pub struct AssemblyCell {
     pub peg_length_mm: f64,
     /// The peg's mass, kg.
     pub peg_mass_kg: f64,
+    /// Skips the narrow phase of peg/block pairs that provably cannot touch.
+    filter: ClearanceFilter,
+}
+
+/// A supporting plane of a convex block piece in the piece's frame: points `p` with
+/// `normal · p > offset_mm` lie outside the piece.
+#[derive(Clone, Copy, Debug)]
+struct FacePlane {
+    normal: Vec3,
+    offset_mm: f32,
+}
+
+/// What the filter knows of one convex block piece (its own frame).
+#[derive(Clone, Debug)]
+struct PieceBound {
+    /// Supporting planes, the hole-facing ones first (they separate most often).
+    planes: Vec<FacePlane>,
+    /// The hull's vertices.
+    points: Vec<Vec3>,
+    /// Their mean.
+    centre: Vec3,
+}
+
+/// A contact-pair filter that spares the narrow phase the block pieces the peg cannot
+/// reach this step.
+///
+/// A peg in a hole lies within the AABBs of all the hole's convex pieces, so rapier would
+/// run GJK on every one of them each step. A plane that supports a convex piece with the
+/// whole peg farther than the contact range beyond it proves a gap wider than that range,
+/// and rapier would have produced no contact for the pair: skipping it changes no
+/// contact, only the time spent.
+#[derive(Clone, Debug, Default)]
+struct ClearanceFilter {
+    pieces: HashMap<ColliderHandle, PieceBound>,
+    /// Gaps wider than this are skipped: the contact range plus a float-rounding margin, mm.
+    reach_mm: f32,
+}
+
+impl ClearanceFilter {
+    /// The bound of a convex-hull collider: a supporting plane along each face normal,
+    /// and one along its horizontal part, which is the plane that separates a chamfer
+    /// piece from a peg deep in the hole (the chamfer face's own plane, extended
+    /// downwards, cuts the hole).
+    fn bound_of(collider: &Collider) -> Option<PieceBound> {
+        let poly = collider.shape().as_convex_polyhedron()?;
+        let points = poly.points().to_vec();
+        let mut normals: Vec<Vec3> = Vec::new();
+        for f in poly.faces() {
+            let horizontal = Vec3::new(f.normal.x, f.normal.y, 0.0).normalize_or_zero();
+            for n in [horizontal, f.normal] {
+                if n != Vec3::ZERO && normals.iter().all(|m| m.dot(n) < 1.0 - 1e-6) {
+                    normals.push(n);
+                }
+            }
+        }
+        normals.sort_by(|a, b| a.z.abs().total_cmp(&b.z.abs()));
+        let support = |n: Vec3| points.iter().map(|p| n.dot(*p)).fold(f32::NEG_INFINITY, f32::max);
+        let planes = normals
+            .into_iter()
+            .map(|normal| FacePlane {
+                normal,
+                offset_mm: support(normal),
+            })
+            .collect();
+        let centre = points.iter().copied().sum::<Vec3>() / points.len().max(1) as f32;
+        Some(PieceBound {
+            planes,
+            points,
+            centre,
+        })
+    }
+
+    /// Whether a plane supporting `piece` proves it more than `reach_mm` from `other`.
+    fn separated(&self, bound: &PieceBound, piece: &Collider, other: &Collider) -> bool {
+        let Some(support) = other.shape().as_support_map() else {
+            return false;
+        };
+        let other_in_piece = piece.position().inv_mul(other.position());
+        let gap = |n: Vec3, offset: f32| n.dot(support.support_point(&other_in_piece, -n)) - offset;
+        if bound
+            .planes
+            .iter()
+            .any(|pl| gap(pl.normal, pl.offset_mm) > self.reach_mm)
+        {
+            return true;
+        }
+        // The plane square to the line from the peg to the piece: it separates pieces
+        // beside the peg whose own face planes, extended, the peg crosses.
+        let d = bound.centre - other_in_piece.translation;
+        [Vec3::new(d.x, d.y, 0.0), d].into_iter().any(|d| {
+            let n = -d.normalize_or_zero();
+            n != Vec3::ZERO && {
+                let offset = bound.points.iter().map(|p| n.dot(*p)).fold(f32::NEG_INFINITY, f32::max);
+                gap(n, offset) > self.reach_mm
+            }
+        })
+    }
+}
+
+impl PhysicsHooks for ClearanceFilter {
+    fn filter_contact_pair(&self, context: &PairFilterContext) -> Option<SolverFlags> {
+        let pair = [
+            (context.collider1, context.collider2),
+            (context.collider2, context.collider1),
+        ];
+        for (piece, other) in pair {
+            let (Some(bound), Some(p), Some(o)) = (
+                self.pieces.get(&piece),
+                context.colliders.get(piece),
+                context.colliders.get(other),
+            ) else {
+                continue;
+            };
+            if self.separated(bound, p, o) {
+                return None;
+            }
+        }
+        Some(SolverFlags::default())
+    }
 }
 
 impl AssemblyCell {
@@ -113,19 +235,52 @@ impl AssemblyCell {
         );
         let rot = Quat::from_rotation_z(block.yaw_deg.0.to_radians() as f32);
         let body = world.insert_body(RigidBodyBuilder::fixed().pose(Pose::from_parts(centre, rot)));
-        for piece in &parts.pieces {
-            let pts: Vec<Vec3> = piece
-                .iter()
-                .map(|p| Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32))
-                .collect();
-            let collider = ColliderBuilder::convex_hull(&pts)
-                .context("a female-block piece is degenerate")?
-                .friction(BLOCK_FRICTION);
-            world.insert_collider(collider, Some(body));
+        let params = &world.integration_parameters;
+        let mut filter = ClearanceFilter {
+            pieces: HashMap::new(),
+            reach_mm: params.normalized_prediction_distance * params.length_unit + 1e-3,
+        };
+        let hole_shape = scene.hole_shape(block);
+        if hole_shape.class == Class::Circle {
+            // The exact round hole (see `crate::physics::round_hole`): as convex sectors it
+            // is a polygon, and slow.
+            let round = RoundHole {
+                radius_mm: (hole_shape.size_mm / 2.0) as f32,
+                floor_z_mm: parts.floor_z_mm as f32,
+                chamfer_z_mm: parts.chamfer_z_mm as f32,
+                top_z_mm: parts.top_z_mm as f32,
+                mouth_radius_mm: (hole_shape.size_mm / 2.0
+                    + if block.chamfer {
+                        scene.block_geometry.chamfer_width_mm.0
+                    } else {
+                        0.0
+                    }) as f32,
+                half_side_mm: parts.half_side_mm as f32,
+            };
+            world.narrow_phase = round_hole::narrow_phase();
+            world.insert_collider(
+                ColliderBuilder::new(SharedShape::new(round)).friction(BLOCK_FRICTION),
+                Some(body),
+            );
+        } else {
+            for piece in &parts.pieces {
+                let pts: Vec<Vec3> = piece
+                    .iter()
+                    .map(|p| Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32))
+                    .collect();
+                let collider = ColliderBuilder::convex_hull(&pts)
+                    .context("a female-block piece is degenerate")?
+                    .friction(BLOCK_FRICTION)
+                    .active_hooks(ActiveHooks::FILTER_CONTACT_PAIRS)
+                    .build();
+                let bound = ClearanceFilter::bound_of(&collider);
+                let handle = world.insert_collider(collider, Some(body));
+                filter.pieces.extend(bound.map(|b| (handle, b)));
+            }
         }
         // The exact centroid: the circumscribed polygon's differs by far less than the
         // clearance.
-        let g_hole = scene.hole_shape(block).centroid_mm();
+        let g_hole = hole_shape.centroid_mm();
         let origin =
             centre + rot * Vec3::new(g_hole[0] as f32, g_hole[1] as f32, parts.top_z_mm as f32);
         let hole = HoleFrame {
@@ -208,6 +363,7 @@ impl AssemblyCell {
             peg_shape,
             peg_length_mm: length,
             peg_mass_kg: f64::from(mass),
+            filter,
         })
     }
 
@@ -223,7 +379,7 @@ impl AssemblyCell {
         if let Some(g) = self.world.bodies.get_mut(self.gripper) {
             g.set_next_kinematic_position(next);
         }
-        self.world.step();
+        self.world.step_with_events(&self.filter, &());
     }
 
     /// The peg's pose.

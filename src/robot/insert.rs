@@ -53,7 +53,7 @@ use rapier3d::prelude::Pose;
 /// The control cycle, s.
 pub const CONTROL_PERIOD_S: f64 = 0.012;
 /// Physics steps per control cycle.
-const SUBSTEPS: usize = 12;
+static SUBSTEPS: std::sync::LazyLock<usize> = std::sync::LazyLock::new(|| std::env::var("TWIN_SUB").ok().and_then(|s| s.parse().ok()).unwrap_or(12));
 /// The motion steps the chapter needed to insert 3/4 of the peg.
 pub const NOMINAL_STEPS: usize = 140;
 /// Axial force that counts as touching, N.
@@ -487,8 +487,9 @@ pub fn run(scene: &Scene, req: &InsertRequest) -> Result<InsertReport> {
         q = q_next;
 
         // --- act: interpolate the command over the physics steps ---
-        for k in 1..=SUBSTEPS {
-            let s = k as f32 / SUBSTEPS as f32;
+        let t0 = std::time::Instant::now();
+        for k in 1..=*SUBSTEPS {
+            let s = k as f32 / *SUBSTEPS as f32;
             let pose = Pose::from_parts(
                 cmd.translation.lerp(next.translation, s),
                 cmd.rotation.slerp(next.rotation, s),
@@ -500,6 +501,7 @@ pub fn run(scene: &Scene, req: &InsertRequest) -> Result<InsertReport> {
             stats.max_body_speed_mm_s = stats.max_body_speed_mm_s.max(f64::from(v.length()));
             stats.peak_penetration_mm = stats.peak_penetration_mm.max(cell.max_penetration_mm());
         }
+        if std::env::var("TWIN_T").is_ok() { eprintln!("cyc {t_s:.3} {depth:.3} {:.1} {:?}", t0.elapsed().as_secs_f64()*1e6/(*SUBSTEPS as f64), std::mem::discriminant(&phase)); }
         cmd = next;
         t_s += CONTROL_PERIOD_S;
     };
