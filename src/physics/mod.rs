@@ -96,10 +96,10 @@ pub struct World {
 /// The integration parameters for mm-scale contacts (see engine-facts).
 pub fn integration_parameters() -> IntegrationParameters {
     IntegrationParameters {
-        dt: std::env::var("TWIN_DT").ok().and_then(|s| s.parse().ok()).unwrap_or(1e-3),
+        dt: 1e-3,
         length_unit: 1000.0,
         normalized_allowed_linear_error: 2e-6,
-        normalized_prediction_distance: std::env::var("TWIN_PRED").ok().and_then(|s| s.parse().ok()).unwrap_or(2e-4),
+        normalized_prediction_distance: 2e-4,
         normalized_max_corrective_velocity: 0.05,
         contact_recycling: false,
         num_solver_iterations: 8,

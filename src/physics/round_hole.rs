@@ -34,12 +34,9 @@ use rapier3d::parry::query::details::{NormalConstraints, ShapeCastOptions};
 use rapier3d::parry::query::{
     ClosestPoints, Contact, ContactManifold, ContactManifoldsWorkspace, NonlinearRigidMotion,
     PersistentQueryDispatcher, PointProjection, PointQuery, QueryDispatcher, Ray, RayCast,
-    RayIntersection, ShapeCastHit, ShapeDistance, ShapeIntersection, TrackedContact,
-    Unsupported,
+    RayIntersection, ShapeCastHit, ShapeDistance, ShapeIntersection, TrackedContact, Unsupported,
 };
-use rapier3d::parry::shape::{
-    Cylinder, FeatureId, PackedFeatureId, Shape, ShapeType, TypedShape,
-};
+use rapier3d::parry::shape::{Cylinder, FeatureId, PackedFeatureId, Shape, ShapeType, TypedShape};
 use std::any::Any;
 
 /// Samples around a rim or an edge.
@@ -97,7 +94,12 @@ impl RoundHole {
             self.chamfer_z_mm,
             self.top_z_mm,
         );
-        let mut v = [Vec2::new(0.0, zf), Vec2::new(r, zf), Vec2::new(r, zc), Vec2::ZERO];
+        let mut v = [
+            Vec2::new(0.0, zf),
+            Vec2::new(r, zf),
+            Vec2::new(r, zc),
+            Vec2::ZERO,
+        ];
         if zt > zc {
             v[3] = Vec2::new(self.mouth_radius_mm, zt);
             (v, 4)
@@ -193,7 +195,11 @@ impl RoundHole {
     fn project(&self, p: Vec3) -> (Vec3, bool, FeatureId) {
         let h = self.half_side_mm;
         if !self.over_block(p) || p.z < 0.0 {
-            let c = Vec3::new(p.x.clamp(-h, h), p.y.clamp(-h, h), p.z.clamp(0.0, self.top_z_mm));
+            let c = Vec3::new(
+                p.x.clamp(-h, h),
+                p.y.clamp(-h, h),
+                p.z.clamp(0.0, self.top_z_mm),
+            );
             return (c, false, FeatureId::Face(100));
         }
         let (rho, radial) = meridian(p);
@@ -214,10 +220,16 @@ impl RoundHole {
             (h + p.y, Vec3::new(p.x, -h, p.z)),
             (p.z, Vec3::new(p.x, p.y, 0.0)),
         ];
-        let (_, q) = outer
-            .into_iter()
-            .fold((-at.dist_mm, on_profile), |b, o| if o.0 < b.0 { o } else { b });
-        let fid = if q == on_profile { fid } else { FeatureId::Face(100) };
+        let (_, q) =
+            outer.into_iter().fold(
+                (-at.dist_mm, on_profile),
+                |b, o| if o.0 < b.0 { o } else { b },
+            );
+        let fid = if q == on_profile {
+            fid
+        } else {
+            FeatureId::Face(100)
+        };
         (q, true, fid)
     }
 
@@ -291,7 +303,12 @@ struct HoleContact {
 
 /// The contacts of `peg` (at `peg_pose` in the hole's frame) with `hole` within
 /// `prediction` mm, in order.
-fn hole_contacts(hole: &RoundHole, peg: &Cylinder, peg_pose: &Pose, prediction: f32) -> Vec<HoleContact> {
+fn hole_contacts(
+    hole: &RoundHole,
+    peg: &Cylinder,
+    peg_pose: &Pose,
+    prediction: f32,
+) -> Vec<HoleContact> {
     let mut out = Vec::new();
     let ring = |k: usize| {
         let a = std::f32::consts::TAU * k as f32 / SAMPLES as f32;
@@ -343,7 +360,8 @@ fn hole_contacts(hole: &RoundHole, peg: &Cylinder, peg_pose: &Pose, prediction: 
             let (c, s) = ring(k);
             let radial = Vec3::new(c, s, 0.0);
             let e = radial * edge.x + Vec3::Z * edge.y;
-            let (nearest, d, peg_normal, feature) = cylinder_nearest(peg, to_peg.transform_point(e));
+            let (nearest, d, peg_normal, feature) =
+                cylinder_nearest(peg, to_peg.transform_point(e));
             if d >= prediction {
                 continue;
             }
@@ -376,7 +394,11 @@ fn hole_contacts(hole: &RoundHole, peg: &Cylinder, peg_pose: &Pose, prediction: 
 
 /// Of each run of neighbouring samples (round the ring) in contact range on the same
 /// face, keeps the deepest and every [`SPREAD`]-th one from it.
-fn pick_runs(run: &[Option<HoleContact>; SAMPLES], face: &[usize; SAMPLES], out: &mut Vec<HoleContact>) {
+fn pick_runs(
+    run: &[Option<HoleContact>; SAMPLES],
+    face: &[usize; SAMPLES],
+    out: &mut Vec<HoleContact>,
+) {
     let linked = |a: usize, b: usize| run[a].is_some() && run[b].is_some() && face[a] == face[b];
     // Start where a run begins (or anywhere if the whole ring is one run).
     let start = (0..SAMPLES)
@@ -401,7 +423,7 @@ fn pick_runs(run: &[Option<HoleContact>; SAMPLES], face: &[usize; SAMPLES], out:
             })
             .unwrap_or(0);
         for j in 0..len {
-            if (j + SAMPLES - deepest) % SPREAD == 0 {
+            if (j + SAMPLES - deepest).is_multiple_of(SPREAD) {
                 out.extend(run[idx(j)]);
             }
         }
@@ -448,7 +470,11 @@ impl RayCast for RoundHole {
             let d = (q - p).length();
             if d < 1e-4 || inside != inside0 {
                 let n = if inside0 { p - q } else { q - p };
-                let normal = if n.length() > 1e-9 { -n.normalize() } else { -ray.dir / dir_len };
+                let normal = if n.length() > 1e-9 {
+                    -n.normalize()
+                } else {
+                    -ray.dir / dir_len
+                };
                 return (t <= max_time_of_impact).then(|| RayIntersection::new(t, normal, fid));
             }
             t += d.max(1e-4) / dir_len;
@@ -516,7 +542,10 @@ pub struct RoundHoleDispatcher;
 
 impl RoundHoleDispatcher {
     /// The hole and the peg of a pair, and whether the hole is the second shape.
-    fn pair<'a>(g1: &'a dyn Shape, g2: &'a dyn Shape) -> Option<(&'a RoundHole, &'a Cylinder, bool)> {
+    fn pair<'a>(
+        g1: &'a dyn Shape,
+        g2: &'a dyn Shape,
+    ) -> Option<(&'a RoundHole, &'a Cylinder, bool)> {
         let hole = |g: &'a dyn Shape| (g as &dyn Any).downcast_ref::<RoundHole>();
         if let (Some(h), Some(c)) = (hole(g1), g2.as_cylinder()) {
             Some((h, c, false))
@@ -529,16 +558,32 @@ impl RoundHoleDispatcher {
 }
 
 impl QueryDispatcher for RoundHoleDispatcher {
-    fn intersection_test(&self, _: &Pose, _: &dyn Shape, _: &dyn Shape) -> Result<ShapeIntersection, Unsupported> {
+    fn intersection_test(
+        &self,
+        _: &Pose,
+        _: &dyn Shape,
+        _: &dyn Shape,
+    ) -> Result<ShapeIntersection, Unsupported> {
         Err(Unsupported)
     }
 
-    fn distance(&self, _: &Pose, _: &dyn Shape, _: &dyn Shape) -> Result<ShapeDistance, Unsupported> {
+    fn distance(
+        &self,
+        _: &Pose,
+        _: &dyn Shape,
+        _: &dyn Shape,
+    ) -> Result<ShapeDistance, Unsupported> {
         Err(Unsupported)
     }
 
     /// The deepest contact of a cylinder and a round hole.
-    fn contact(&self, pos12: &Pose, g1: &dyn Shape, g2: &dyn Shape, prediction: Real) -> Result<Option<Contact>, Unsupported> {
+    fn contact(
+        &self,
+        pos12: &Pose,
+        g1: &dyn Shape,
+        g2: &dyn Shape,
+        prediction: Real,
+    ) -> Result<Option<Contact>, Unsupported> {
         let (hole, peg, flipped) = Self::pair(g1, g2).ok_or(Unsupported)?;
         let peg_pose = if flipped { pos12.inverse() } else { *pos12 };
         let deepest = hole_contacts(hole, peg, &peg_pose, prediction)
@@ -554,11 +599,24 @@ impl QueryDispatcher for RoundHoleDispatcher {
         }))
     }
 
-    fn closest_points(&self, _: &Pose, _: &dyn Shape, _: &dyn Shape, _: Real) -> Result<ClosestPoints, Unsupported> {
+    fn closest_points(
+        &self,
+        _: &Pose,
+        _: &dyn Shape,
+        _: &dyn Shape,
+        _: Real,
+    ) -> Result<ClosestPoints, Unsupported> {
         Err(Unsupported)
     }
 
-    fn cast_shapes(&self, _: &Pose, _: Vec3, _: &dyn Shape, _: &dyn Shape, _: ShapeCastOptions) -> Result<Option<ShapeCastHit>, Unsupported> {
+    fn cast_shapes(
+        &self,
+        _: &Pose,
+        _: Vec3,
+        _: &dyn Shape,
+        _: &dyn Shape,
+        _: ShapeCastOptions,
+    ) -> Result<Option<ShapeCastHit>, Unsupported> {
         Err(Unsupported)
     }
 
@@ -576,7 +634,8 @@ impl QueryDispatcher for RoundHoleDispatcher {
     }
 }
 
-impl<ManifoldData, ContactData> PersistentQueryDispatcher<ManifoldData, ContactData> for RoundHoleDispatcher
+impl<ManifoldData, ContactData> PersistentQueryDispatcher<ManifoldData, ContactData>
+    for RoundHoleDispatcher
 where
     ManifoldData: Default + Clone,
     ContactData: Default + Copy,
@@ -595,8 +654,10 @@ where
         let (hole, peg, flipped) = Self::pair(g1, g2).ok_or(Unsupported)?;
         let peg_pose = if flipped { pos12.inverse() } else { *pos12 };
         let contacts = hole_contacts(hole, peg, &peg_pose, prediction);
-        let old: Vec<TrackedContact<ContactData>> =
-            manifolds.iter().flat_map(|m| m.points.iter().copied()).collect();
+        let old: Vec<TrackedContact<ContactData>> = manifolds
+            .iter()
+            .flat_map(|m| m.points.iter().copied())
+            .collect();
         manifolds.truncate(contacts.len());
         while manifolds.len() < contacts.len() {
             manifolds.push(ContactManifold::with_data(0, 0, ManifoldData::default()));
@@ -613,7 +674,11 @@ where
             );
             m.points.clear();
             m.points.push(point);
-            (m.local_n1, m.local_n2) = if flipped { (n_peg, c.normal) } else { (c.normal, n_peg) };
+            (m.local_n1, m.local_n2) = if flipped {
+                (n_peg, c.normal)
+            } else {
+                (c.normal, n_peg)
+            };
             m.subshape1 = 0;
             m.subshape2 = 0;
             m.subshape_poses = None;
@@ -670,15 +735,24 @@ mod tests {
         assert!((at.dist_mm - 5.0).abs() < 1e-5, "{at:?}");
         // Inside the wall by 0.1 mm.
         let at = h.locate(Vec2::new(12.65, 30.0));
-        assert!((at.dist_mm + 0.1).abs() < 1e-4 && at.feature == Feature::Face(1), "{at:?}");
+        assert!(
+            (at.dist_mm + 0.1).abs() < 1e-4 && at.feature == Feature::Face(1),
+            "{at:?}"
+        );
         // Over the chamfer, on its normal.
         let on = Vec2::new(12.55 + 2.0, 47.0);
         let n = Vec2::new(-1.0, 1.0).normalize();
         let at = h.locate(on + 0.3 * n);
-        assert!((at.dist_mm - 0.3).abs() < 1e-4 && at.feature == Feature::Face(2), "{at:?}");
+        assert!(
+            (at.dist_mm - 0.3).abs() < 1e-4 && at.feature == Feature::Face(2),
+            "{at:?}"
+        );
         // Above the top face.
         let at = h.locate(Vec2::new(30.0, 50.7));
-        assert!((at.dist_mm - 0.7).abs() < 1e-4 && at.feature == Feature::Face(3), "{at:?}");
+        assert!(
+            (at.dist_mm - 0.7).abs() < 1e-4 && at.feature == Feature::Face(3),
+            "{at:?}"
+        );
         // Beyond the mouth edge, up and out of the cone of normals: the edge is nearest.
         let at = h.locate(Vec2::new(17.55 - 0.1, 50.5));
         assert_eq!(at.feature, Feature::Vertex(3), "{at:?}");
@@ -711,9 +785,15 @@ mod tests {
         let h = hole();
         let (peg, pose) = upright_peg_at(0.08, 0.0, 20.0);
         let c = hole_contacts(&h, &peg, &pose, 0.02);
-        let deepest = c.iter().min_by(|a, b| a.dist_mm.total_cmp(&b.dist_mm)).unwrap();
+        let deepest = c
+            .iter()
+            .min_by(|a, b| a.dist_mm.total_cmp(&b.dist_mm))
+            .unwrap();
         assert!((deepest.dist_mm + 0.03).abs() < 1e-3, "{deepest:?}");
-        assert!((deepest.normal - Vec3::new(-1.0, 0.0, 0.0)).length() < 1e-3, "{deepest:?}");
+        assert!(
+            (deepest.normal - Vec3::new(-1.0, 0.0, 0.0)).length() < 1e-3,
+            "{deepest:?}"
+        );
     }
 
     #[test]
@@ -742,8 +822,13 @@ mod tests {
             assert!(c.normal.z > 0.99, "{c:?}");
             assert!((c.dist_mm + 0.005).abs() < 1e-4, "{c:?}");
         }
-        let on_edge = c.iter().filter(|c| c.hole_feature != PackedFeatureId::face(2));
-        assert!(on_edge.count() > 0, "the edge under the face takes part: {c:?}");
+        let on_edge = c
+            .iter()
+            .filter(|c| c.hole_feature != PackedFeatureId::face(2));
+        assert!(
+            on_edge.count() > 0,
+            "the edge under the face takes part: {c:?}"
+        );
         assert!(
             c.iter().any(|c| c.hole_feature == PackedFeatureId::face(2)),
             "so does the top face under the rim: {c:?}"
@@ -756,13 +841,20 @@ mod tests {
         let h = hole();
         let (peg, pose) = upright_peg_at(25.0, 0.0, 50.3);
         let ours = hole_contacts(&h, &peg, &pose, 1.0);
-        let deepest = ours.iter().min_by(|a, b| a.dist_mm.total_cmp(&b.dist_mm)).unwrap();
+        let deepest = ours
+            .iter()
+            .min_by(|a, b| a.dist_mm.total_cmp(&b.dist_mm))
+            .unwrap();
         let top = rapier3d::parry::shape::Cuboid::new(Vec3::new(40.0, 40.0, 25.0));
         let top_pose = Pose::from_translation(Vec3::new(0.0, 0.0, 25.0));
         let d = DefaultQueryDispatcher
             .distance(&top_pose.inv_mul(&pose), &top, &peg)
             .unwrap()
             .distance;
-        assert!((deepest.dist_mm - d).abs() < 1e-4, "{} vs parry {d}", deepest.dist_mm);
+        assert!(
+            (deepest.dist_mm - d).abs() < 1e-4,
+            "{} vs parry {d}",
+            deepest.dist_mm
+        );
     }
 }

@@ -13,9 +13,9 @@
 
 use crate::physics::round_hole::{self, RoundHole};
 use crate::physics::{GRAVITY_MM_S2, integration_parameters, peg_colliders};
-use crate::shape::Class;
 use crate::scene::parts::block_parts;
 use crate::scene::{Block, Scene};
+use crate::shape::Class;
 use crate::shape::Shape;
 use anyhow::{Context, Result};
 use glam::{Quat, Vec3};
@@ -28,6 +28,25 @@ pub const LATERAL_STIFFNESS_N_MM: f32 = 2.0;
 pub const AXIAL_STIFFNESS_N_MM: f32 = 5.0;
 /// Bending and twisting stiffness of the wrist about the compliance centre, N mm/rad.
 pub const ANGULAR_STIFFNESS_NMM_RAD: f32 = 2000.0;
+
+/// The physics step of the assembly cell, s.
+pub const ASSEMBLY_DT_S: f64 = 2e-3;
+
+/// The cell's integration parameters (`crate::physics`), with a 2 ms step and a 0.02 mm
+/// contact range.
+///
+/// Measured on the insertion tests (`tests/robot_insert.rs`): at 2 ms every peak
+/// penetration stays under 0.04 mm; at 2.4 ms a radiused square overlapped a wall by
+/// 0.17 mm. A 0.02 mm contact range (the conveyor's is 0.2 mm) is ten times a step's
+/// travel at the controller's speeds, and it lets the clearance filter drop every wall
+/// that is more than 0.02 mm from the peg, which at 0.1 mm clearance is most of them.
+pub fn assembly_integration_parameters() -> IntegrationParameters {
+    IntegrationParameters {
+        dt: ASSEMBLY_DT_S as f32,
+        normalized_prediction_distance: 2e-5,
+        ..integration_parameters()
+    }
+}
 
 /// Friction of the block surfaces (the cell's value, `crate::physics`).
 const BLOCK_FRICTION: f32 = 0.3;
@@ -99,6 +118,11 @@ struct PieceBound {
     points: Vec<Vec3>,
     /// Their mean.
     centre: Vec3,
+    /// Whether the piece's face to the hole runs along a block side (a straight wall of
+    /// a square outline, not a sector of a round part).
+    straight: bool,
+    /// Height of its top, mm.
+    top_mm: f32,
 }
 
 /// A contact-pair filter that spares the narrow phase the block pieces the peg cannot
@@ -114,6 +138,11 @@ struct ClearanceFilter {
     pieces: HashMap<ColliderHandle, PieceBound>,
     /// Gaps wider than this are skipped: the contact range plus a float-rounding margin, mm.
     reach_mm: f32,
+    /// The cylinder of a radiused-square peg, which stands for its rounded corner only:
+    /// inside the hole the L of boxes touches the straight walls on the same lines, so
+    /// its pairs with the straight walls' pieces would only repeat their contacts (above
+    /// the hole it keeps them: its face may rest on their tops).
+    corner_part: Option<ColliderHandle>,
 }
 
 impl ClearanceFilter {
@@ -121,7 +150,7 @@ impl ClearanceFilter {
     /// and one along its horizontal part, which is the plane that separates a chamfer
     /// piece from a peg deep in the hole (the chamfer face's own plane, extended
     /// downwards, cuts the hole).
-    fn bound_of(collider: &Collider) -> Option<PieceBound> {
+    fn bound_of(collider: &Collider, hole_centre: Vec3) -> Option<PieceBound> {
         let poly = collider.shape().as_convex_polyhedron()?;
         let points = poly.points().to_vec();
         let mut normals: Vec<Vec3> = Vec::new();
@@ -134,8 +163,13 @@ impl ClearanceFilter {
             }
         }
         normals.sort_by(|a, b| a.z.abs().total_cmp(&b.z.abs()));
-        let support = |n: Vec3| points.iter().map(|p| n.dot(*p)).fold(f32::NEG_INFINITY, f32::max);
-        let planes = normals
+        let support = |n: Vec3| {
+            points
+                .iter()
+                .map(|p| n.dot(*p))
+                .fold(f32::NEG_INFINITY, f32::max)
+        };
+        let planes: Vec<FacePlane> = normals
             .into_iter()
             .map(|normal| FacePlane {
                 normal,
@@ -143,20 +177,40 @@ impl ClearanceFilter {
             })
             .collect();
         let centre = points.iter().copied().sum::<Vec3>() / points.len().max(1) as f32;
+        // The face to the hole: the horizontal normal most nearly towards the hole axis.
+        let inward = (hole_centre - centre).with_z(0.0).normalize_or_zero();
+        let straight = inward != Vec3::ZERO
+            && planes
+                .iter()
+                .filter(|pl| pl.normal.z.abs() < 1e-4)
+                .max_by(|a, b| a.normal.dot(inward).total_cmp(&b.normal.dot(inward)))
+                .is_some_and(|pl| pl.normal.x.abs() > 0.9999 || pl.normal.y.abs() > 0.9999);
+        let top_mm = points.iter().map(|p| p.z).fold(f32::NEG_INFINITY, f32::max);
         Some(PieceBound {
             planes,
             points,
             centre,
+            straight,
+            top_mm,
+        })
+    }
+
+    /// Whether `other` reaches more than 1 mm below the top of `piece` (it is in the hole:
+    /// the piece's top face is out of its reach).
+    fn below_top(&self, bound: &PieceBound, piece: &Collider, other: &Collider) -> bool {
+        Reach::of(other.shape()).is_some_and(|reach| {
+            let at = piece.position().inv_mul(other.position());
+            reach.lowest_along(&at, Vec3::Z) < bound.top_mm - 1.0
         })
     }
 
     /// Whether a plane supporting `piece` proves it more than `reach_mm` from `other`.
     fn separated(&self, bound: &PieceBound, piece: &Collider, other: &Collider) -> bool {
-        let Some(support) = other.shape().as_support_map() else {
+        let Some(reach) = Reach::of(other.shape()) else {
             return false;
         };
-        let other_in_piece = piece.position().inv_mul(other.position());
-        let gap = |n: Vec3, offset: f32| n.dot(support.support_point(&other_in_piece, -n)) - offset;
+        let at = piece.position().inv_mul(other.position());
+        let gap = |n: Vec3, offset: f32| reach.lowest_along(&at, n) - offset;
         if bound
             .planes
             .iter()
@@ -166,14 +220,52 @@ impl ClearanceFilter {
         }
         // The plane square to the line from the peg to the piece: it separates pieces
         // beside the peg whose own face planes, extended, the peg crosses.
-        let d = bound.centre - other_in_piece.translation;
+        let d = bound.centre - at.translation;
         [Vec3::new(d.x, d.y, 0.0), d].into_iter().any(|d| {
             let n = -d.normalize_or_zero();
             n != Vec3::ZERO && {
-                let offset = bound.points.iter().map(|p| n.dot(*p)).fold(f32::NEG_INFINITY, f32::max);
+                let offset = bound
+                    .points
+                    .iter()
+                    .map(|p| n.dot(*p))
+                    .fold(f32::NEG_INFINITY, f32::max);
                 gap(n, offset) > self.reach_mm
             }
         })
+    }
+}
+
+/// A peg part's extent along a direction, in closed form for the primitive parts.
+enum Reach<'a> {
+    Cuboid(Vec3),
+    /// Radius and half-height (parry cylinders run along y).
+    Cylinder(f32, f32),
+    Other(&'a dyn rapier3d::parry::shape::SupportMap),
+}
+
+impl<'a> Reach<'a> {
+    fn of(shape: &'a dyn rapier3d::parry::shape::Shape) -> Option<Reach<'a>> {
+        if let Some(c) = shape.as_cuboid() {
+            Some(Reach::Cuboid(c.half_extents))
+        } else if let Some(c) = shape.as_cylinder() {
+            Some(Reach::Cylinder(c.radius, c.half_height))
+        } else {
+            shape.as_support_map().map(Reach::Other)
+        }
+    }
+
+    /// The least `n · p` over the part's points `p` at pose `at` (`n` a unit vector).
+    fn lowest_along(&self, at: &Pose, n: Vec3) -> f32 {
+        let local = at.rotation.inverse() * n;
+        let centre = n.dot(at.translation);
+        match self {
+            Reach::Cuboid(e) => centre - (local.abs() * *e).element_sum(),
+            Reach::Cylinder(r, hh) => {
+                let along = local.y.abs();
+                centre - (r * (1.0 - along * along).max(0.0).sqrt() + hh * along)
+            }
+            Reach::Other(s) => n.dot(s.support_point(at, -n)),
+        }
     }
 }
 
@@ -194,6 +286,9 @@ impl PhysicsHooks for ClearanceFilter {
             if self.separated(bound, p, o) {
                 return None;
             }
+            if Some(other) == self.corner_part && bound.straight && self.below_top(bound, p, o) {
+                return None;
+            }
         }
         Some(SolverFlags::default())
     }
@@ -212,7 +307,7 @@ impl AssemblyCell {
     ) -> Result<AssemblyCell> {
         let mut world = PhysicsWorld::new();
         world.gravity = Vec3::new(0.0, 0.0, -GRAVITY_MM_S2);
-        world.integration_parameters = integration_parameters();
+        world.integration_parameters = assembly_integration_parameters();
 
         // A table patch under the block (the table's friction); large enough for a peg that
         // misses the block to land on.
@@ -239,6 +334,7 @@ impl AssemblyCell {
         let mut filter = ClearanceFilter {
             pieces: HashMap::new(),
             reach_mm: params.normalized_prediction_distance * params.length_unit + 1e-3,
+            corner_part: None,
         };
         let hole_shape = scene.hole_shape(block);
         if hole_shape.class == Class::Circle {
@@ -273,7 +369,8 @@ impl AssemblyCell {
                     .friction(BLOCK_FRICTION)
                     .active_hooks(ActiveHooks::FILTER_CONTACT_PAIRS)
                     .build();
-                let bound = ClearanceFilter::bound_of(&collider);
+                // The block frame's origin is the centre of the hole's bounding square.
+                let bound = ClearanceFilter::bound_of(&collider, Vec3::ZERO);
                 let handle = world.insert_collider(collider, Some(body));
                 filter.pieces.extend(bound.map(|b| (handle, b)));
             }
@@ -314,10 +411,15 @@ impl AssemblyCell {
                 .can_sleep(false),
         );
         for c in peg_colliders(&peg_shape, length) {
-            world.insert_collider(
-                c.density(0.0).friction(scene.pegs.friction.0 as f32),
-                Some(peg),
-            );
+            let c = c
+                .density(0.0)
+                .friction(scene.pegs.friction.0 as f32)
+                .build();
+            let round = c.shape().as_cylinder().is_some();
+            let handle = world.insert_collider(c, Some(peg));
+            if round && peg_shape.class == Class::RadiusedSquare {
+                filter.corner_part = Some(handle);
+            }
         }
         let gripper = world.insert_body(
             RigidBodyBuilder::kinematic_position_based()
@@ -374,7 +476,7 @@ impl AssemblyCell {
         }
     }
 
-    /// Advances one physics step (1 ms) with the gripper moving to `next` by its end.
+    /// Advances one physics step ([`ASSEMBLY_DT_S`]) with the gripper moving to `next` by its end.
     pub fn step(&mut self, next: Pose) {
         if let Some(g) = self.world.bodies.get_mut(self.gripper) {
             g.set_next_kinematic_position(next);

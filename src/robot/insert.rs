@@ -1,7 +1,8 @@
 //! The force-guided insertion controller.
 //!
 //! The controller runs at the cycle of the robot's sensor interface ([`CONTROL_PERIOD_S`],
-//! 12 ms, KUKA RSI's interpolation cycle) over the physics at 1 ms. It knows what the
+//! 12 ms, KUKA RSI's interpolation cycle) over the physics at 2 ms
+//! ([`super::cell::ASSEMBLY_DT_S`]). It knows what the
 //! vision system told it (the hole pose, which carries the request's lateral error), the
 //! hole's nominal depth and chamfer, and what its sensors read: the wrist wrench and the
 //! wrist's deflection (hence the peg tip position). Each cycle it:
@@ -40,7 +41,7 @@
 //! and yaw plus tilt plus 2 mm together on the chamfered radiused square (refused).
 
 use super::arm::{self, Frame, Joints};
-use super::cell::AssemblyCell;
+use super::cell::{ASSEMBLY_DT_S, AssemblyCell};
 use super::sensor::{ForceSensor, Wrench};
 use super::{InsertReport, InsertRequest, TraceRow};
 use crate::scene::Scene;
@@ -53,7 +54,7 @@ use rapier3d::prelude::Pose;
 /// The control cycle, s.
 pub const CONTROL_PERIOD_S: f64 = 0.012;
 /// Physics steps per control cycle.
-static SUBSTEPS: std::sync::LazyLock<usize> = std::sync::LazyLock::new(|| std::env::var("TWIN_SUB").ok().and_then(|s| s.parse().ok()).unwrap_or(12));
+const SUBSTEPS: usize = (CONTROL_PERIOD_S / ASSEMBLY_DT_S + 0.5) as usize;
 /// The motion steps the chapter needed to insert 3/4 of the peg.
 pub const NOMINAL_STEPS: usize = 140;
 /// Axial force that counts as touching, N.
@@ -487,9 +488,8 @@ pub fn run(scene: &Scene, req: &InsertRequest) -> Result<InsertReport> {
         q = q_next;
 
         // --- act: interpolate the command over the physics steps ---
-        let t0 = std::time::Instant::now();
-        for k in 1..=*SUBSTEPS {
-            let s = k as f32 / *SUBSTEPS as f32;
+        for k in 1..=SUBSTEPS {
+            let s = k as f32 / SUBSTEPS as f32;
             let pose = Pose::from_parts(
                 cmd.translation.lerp(next.translation, s),
                 cmd.rotation.slerp(next.rotation, s),
@@ -501,7 +501,6 @@ pub fn run(scene: &Scene, req: &InsertRequest) -> Result<InsertReport> {
             stats.max_body_speed_mm_s = stats.max_body_speed_mm_s.max(f64::from(v.length()));
             stats.peak_penetration_mm = stats.peak_penetration_mm.max(cell.max_penetration_mm());
         }
-        if std::env::var("TWIN_T").is_ok() { eprintln!("cyc {t_s:.3} {depth:.3} {:.1} {:?}", t0.elapsed().as_secs_f64()*1e6/(*SUBSTEPS as f64), std::mem::discriminant(&phase)); }
         cmd = next;
         t_s += CONTROL_PERIOD_S;
     };
