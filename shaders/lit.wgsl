@@ -41,21 +41,18 @@ fn vs_main(
     return out;
 }
 
-// Fraction of the key light reaching `world`: four bilinear comparisons at +/-0.5 texel
-// cover a 3x3-texel footprint with tent weights (percentage-closer filtering).
+// Fraction of the key light reaching `world`: one bilinear comparison, which weighs the
+// four nearest texels' tests (2x2 percentage-closer filtering). A 3x3 tent of four such
+// taps cost a quarter of the frame on lavapipe for a penumbra one texel wider.
 fn key_visibility(world: vec3<f32>, n: vec3<f32>) -> f32 {
     // A normal offset keeps flat surfaces from shadowing themselves (acne).
     let p = globals.light_view_proj * vec4<f32>(world + n * 0.3, 1.0);
     let ndc = p.xyz / p.w;
     let uv = vec2<f32>(ndc.x * 0.5 + 0.5, 0.5 - ndc.y * 0.5);
     let depth = ndc.z - 0.0005;
-    let h = 0.5 * globals.lights.z;
-    var lit = textureSampleCompareLevel(shadow_map, shadow_sampler, uv + vec2<f32>(-h, -h), depth);
-    lit = lit + textureSampleCompareLevel(shadow_map, shadow_sampler, uv + vec2<f32>(h, -h), depth);
-    lit = lit + textureSampleCompareLevel(shadow_map, shadow_sampler, uv + vec2<f32>(-h, h), depth);
-    lit = lit + textureSampleCompareLevel(shadow_map, shadow_sampler, uv + vec2<f32>(h, h), depth);
+    let lit = textureSampleCompareLevel(shadow_map, shadow_sampler, uv, depth);
     let outside = uv.x < 0.0 || uv.x > 1.0 || uv.y < 0.0 || uv.y > 1.0;
-    return select(lit * 0.25, 1.0, outside);
+    return select(lit, 1.0, outside);
 }
 
 @fragment

@@ -8,7 +8,7 @@ struct Sensor {
     // x: shot noise at full scale (grey levels), y, z: principal point (px),
     // w: distance from the principal point to the farthest corner (px).
     b: vec4<f32>,
-    // x, y: the seed's low and high words.
+    // x: the hash of the seed (its low and high words), computed once per frame.
     seed: vec4<u32>,
 };
 
@@ -42,7 +42,7 @@ fn fs_main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
     let signal = max(e * sensor.a.x * (1.0 - sensor.a.z * r * r), 0.0);
     let tone = pow(min(signal, 4.0), sensor.a.y);
     // Box-Muller from two hashed uniforms.
-    let h1 = pcg(px.x ^ pcg(px.y ^ pcg(sensor.seed.x ^ pcg(sensor.seed.y))));
+    let h1 = pcg(px.x ^ pcg(px.y ^ sensor.seed.x));
     let h2 = pcg(h1 ^ 0x9e3779b9u);
     let g = sqrt(-2.0 * log(unit(h1))) * cos(6.2831853 * unit(h2));
     let sigma = sqrt(sensor.a.w * sensor.a.w + sensor.b.x * sensor.b.x * min(tone, 1.0));

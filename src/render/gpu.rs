@@ -13,7 +13,20 @@ const SHADOW_WGSL: &str = include_str!("../../shaders/shadow.wgsl");
 const LIT_WGSL: &str = include_str!("../../shaders/lit.wgsl");
 const SENSOR_WGSL: &str = include_str!("../../shaders/sensor.wgsl");
 
-const RADIANCE_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R16Float;
+/// Linear radiance between the lit and the sensor pass: 32-bit floats, which lavapipe
+/// writes and reads faster than 16-bit ones (no conversion).
+const RADIANCE_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
+/// The radiance with MSAA: 16-bit floats, which every adapter can resolve.
+const RADIANCE_MSAA_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R16Float;
+
+/// The radiance format for `samples` per pixel.
+fn radiance_format(samples: u32) -> wgpu::TextureFormat {
+    if samples > 1 {
+        RADIANCE_MSAA_FORMAT
+    } else {
+        RADIANCE_FORMAT
+    }
+}
 const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 const OUTPUT_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R8Unorm;
 
@@ -39,6 +52,19 @@ struct SensorUniform {
     a: [f32; 4],
     b: [f32; 4],
     seed: [u32; 4],
+}
+
+/// The PCG hash of `shaders/sensor.wgsl`.
+fn pcg(v: u32) -> u32 {
+    let state = v.wrapping_mul(747796405).wrapping_add(2891336453);
+    let word = ((state >> ((state >> 28) + 4)) ^ state).wrapping_mul(277803737);
+    (word >> 22) ^ word
+}
+
+/// The frame's share of every pixel's noise hash: the same for all pixels, so hashed
+/// once here rather than per pixel in the sensor pass.
+fn seed_hash(seed: u64) -> u32 {
+    pcg(seed as u32 ^ pcg((seed >> 32) as u32))
 }
 
 /// Size-dependent targets, rebuilt only when the frame size or MSAA changes.
@@ -128,7 +154,9 @@ impl Renderer {
         let Some((adapter, device, queue)) = found else {
             bail!("{NO_ADAPTER_HINT} ({})", errors.join("; "));
         };
-        let flags = adapter.get_texture_format_features(RADIANCE_FORMAT).flags;
+        let flags = adapter
+            .get_texture_format_features(RADIANCE_MSAA_FORMAT)
+            .flags;
         let msaa_ok = flags.contains(wgpu::TextureFormatFeatureFlags::MULTISAMPLE_X4)
             && flags.contains(wgpu::TextureFormatFeatureFlags::MULTISAMPLE_RESOLVE);
         Ok(Self::build(device, queue, adapter.get_info(), msaa_ok))
@@ -358,7 +386,7 @@ impl Renderer {
                     module: &self.lit_module,
                     entry_point: Some("fs_main"),
                     compilation_options: Default::default(),
-                    targets: &[Some(RADIANCE_FORMAT.into())],
+                    targets: &[Some(radiance_format(samples).into())],
                 }),
                 multiview_mask: None,
                 cache: None,
@@ -396,13 +424,21 @@ impl Renderer {
             1,
             U::RENDER_ATTACHMENT | U::TEXTURE_BINDING,
         );
-        let msaa = (samples > 1)
-            .then(|| tex("msaa", w, h, RADIANCE_FORMAT, samples, U::RENDER_ATTACHMENT));
+        let msaa = (samples > 1).then(|| {
+            tex(
+                "msaa",
+                w,
+                h,
+                RADIANCE_MSAA_FORMAT,
+                samples,
+                U::RENDER_ATTACHMENT,
+            )
+        });
         let radiance = tex(
             "radiance",
             w,
             h,
-            RADIANCE_FORMAT,
+            radiance_format(samples),
             1,
             U::RENDER_ATTACHMENT | U::TEXTURE_BINDING,
         );
@@ -589,7 +625,7 @@ impl Renderer {
                 pp[1] as f32,
                 corner as f32,
             ],
-            seed: [seed as u32, (seed >> 32) as u32, 0, 0],
+            seed: [seed_hash(seed), 0, 0, 0],
         };
         self.queue
             .write_buffer(&self.globals, 0, bytemuck::bytes_of(&globals));
