@@ -78,7 +78,8 @@ fn fs_main(in: VsOut) -> @location(0) vec4<f32> {
     // highlight of a peg top depends on its orientation relative to the light.
     let t = normalize(in.tangent - n * dot(n, in.tangent) + vec3<f32>(1e-6, 0.0, 0.0));
     let th = dot(t, h);
-    let aniso = pow(sqrt(max(1.0 - th * th, 0.0)), 2.0 * m.z);
+    // pow(sqrt(1 - th^2), 2s) without the square root.
+    let aniso = pow(max(1.0 - th * th, 0.0), m.z);
     let a = globals.anisotropy[in.material].x;
     let spec = select(0.0, mix(iso, aniso, a), ndl > 0.0);
     let radiance = m.x * (globals.lights.y + key * ndl) + m.y * key * spec + m.w;
