@@ -550,3 +550,87 @@ impl AssemblyCell {
         f64::from(deepest)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// The filter's one claim: a pair it proves apart is farther apart than the contact
+    /// range, by parry's exact distance. Peg poses over and in every block of the default
+    /// scene: lateral errors up to 3 mm, tilts up to 3 degrees, from 3 mm above the top
+    /// to 30 mm deep.
+    #[test]
+    fn every_pair_the_filter_skips_is_out_of_contact_range() {
+        let scene = Scene::default();
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let (mut skipped, mut checked) = (0usize, 0usize);
+        for block in &scene.blocks {
+            let peg_shape = scene
+                .pegs
+                .items
+                .iter()
+                .find(|p| p.class == block.class)
+                .map(|p| p.shape())
+                .expect("a peg per class");
+            let probe = AssemblyCell::new(&scene, block, peg_shape, Pose::IDENTITY, Quat::IDENTITY)
+                .expect("cell");
+            let hole = probe.hole;
+            for _ in 0..60 {
+                let lateral = Vec3::new(
+                    rng.random_range(-3.0..3.0),
+                    rng.random_range(-3.0..3.0),
+                    0.0,
+                );
+                let tip_z = rng.random_range(-30.0..3.0);
+                let tilt = Quat::from_rotation_x(rng.random_range(-3f32..3.0).to_radians())
+                    * Quat::from_rotation_y(rng.random_range(-3f32..3.0).to_radians());
+                let rot = hole.rotation * tilt;
+                let tip = hole.to_world(lateral + Vec3::Z * tip_z);
+                // The gripper holds the peg by its tip: this places the tip at `tip`.
+                let cell = AssemblyCell::new(
+                    &scene,
+                    block,
+                    peg_shape,
+                    Pose::from_parts(tip, rot),
+                    Quat::IDENTITY,
+                )
+                .expect("cell");
+                let filter = &cell.filter;
+                let peg_colliders: Vec<_> = cell
+                    .world
+                    .bodies
+                    .get(cell.peg)
+                    .map(|b| b.colliders().to_vec())
+                    .unwrap_or_default();
+                for (&handle, bound) in &filter.pieces {
+                    let piece = &cell.world.colliders[handle];
+                    for &ph in &peg_colliders {
+                        let peg = &cell.world.colliders[ph];
+                        checked += 1;
+                        if !filter.separated(bound, piece, peg) {
+                            continue;
+                        }
+                        skipped += 1;
+                        let d = rapier3d::parry::query::distance(
+                            piece.position(),
+                            piece.shape(),
+                            peg.position(),
+                            peg.shape(),
+                        )
+                        .expect("convex pairs have a distance")
+                        .distance;
+                        assert!(
+                            d > filter.reach_mm - 1e-3,
+                            "{} block: a skipped pair is {d} mm apart",
+                            block.class
+                        );
+                    }
+                }
+            }
+        }
+        // The filter must also do its job: most pairs are out of range.
+        assert!(skipped * 2 > checked, "{skipped} of {checked} skipped");
+    }
+}
