@@ -77,7 +77,7 @@ fn render_variants(c: &mut Criterion) {
     let text = twin::scene::DEFAULT_SCENE_TOML;
     for (name, from, to) in [
         ("msaa4", "msaa = 1", "msaa = 4"),
-        ("shadow2048", "shadow_map_px = 1024", "shadow_map_px = 2048"),
+        ("shadow2048", "shadow_map_px = 512", "shadow_map_px = 2048"),
     ] {
         let scene = Scene::from_toml_str(&text.replace(from, to), name).expect("variant");
         let snapshot = zone_snapshot(&scene, 1, 1).expect("snapshot");
@@ -115,11 +115,11 @@ fn render_min_times(_c: &mut Criterion) {
         ("msaa4", vec![("msaa = 1", "msaa = 4")]),
         (
             "shadow2048",
-            vec![("shadow_map_px = 1024", "shadow_map_px = 2048")],
+            vec![("shadow_map_px = 512", "shadow_map_px = 2048")],
         ),
         (
             "shadow64",
-            vec![("shadow_map_px = 1024", "shadow_map_px = 64")],
+            vec![("shadow_map_px = 512", "shadow_map_px = 64")],
         ),
     ] {
         let mut s = text.to_string();
