@@ -98,6 +98,12 @@ fn bad_requests_are_errors_with_context() {
 #[test]
 fn one_seed_gives_one_run() {
     let scene = Scene::default();
+    // The round hole has contacts of its own making (`physics::round_hole`): it too.
+    for class in [Class::Circle, Class::RadiusedSquare] {
+        let a = robot::insert(&scene, &req(class, true, [1.5, -1.0], 0.0)).unwrap();
+        let b = robot::insert(&scene, &req(class, true, [1.5, -1.0], 0.0)).unwrap();
+        assert_eq!(a, b, "{class}");
+    }
     let a = robot::insert(&scene, &req(Class::Square, true, [1.5, -1.0], 0.0)).unwrap();
     let b = robot::insert(&scene, &req(Class::Square, true, [1.5, -1.0], 0.0)).unwrap();
     assert_eq!(a, b);

@@ -513,7 +513,8 @@ impl AssemblyCell {
     /// Manifold points deeper than 0.02 mm are measured again with an exact contact
     /// query on the shapes at their current poses: a manifold point can be stale or
     /// mis-clipped (one reported 23 mm on the outer face of a wall piece 10 mm from the
-    /// peg, for one step), which is no overlap of the bodies.
+    /// peg, for one step), which is no overlap of the bodies. The round hole's contacts
+    /// are measured on its exact surfaces each step, so its depths stand as reported.
     pub fn max_penetration_mm(&self) -> f64 {
         let mut deepest = 0.0f32;
         for pair in self.world.narrow_phase.contact_pairs() {
