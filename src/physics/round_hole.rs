@@ -39,6 +39,9 @@ use rapier3d::parry::query::{
 use rapier3d::parry::shape::{Cylinder, FeatureId, PackedFeatureId, Shape, ShapeType, TypedShape};
 use std::any::Any;
 
+/// The feature id of the block's outer faces (its profile's faces are 0 to 3).
+const OUTER_FACE: u32 = 100;
+
 /// Samples around a rim or an edge.
 pub const SAMPLES: usize = 64;
 /// Of a run of samples in contact range, every this many from the deepest is a contact.
@@ -200,7 +203,7 @@ impl RoundHole {
                 p.y.clamp(-h, h),
                 p.z.clamp(0.0, self.top_z_mm),
             );
-            return (c, false, FeatureId::Face(100));
+            return (c, false, FeatureId::Face(OUTER_FACE));
         }
         let (rho, radial) = meridian(p);
         let at = self.locate(Vec2::new(rho, p.z));
@@ -228,7 +231,7 @@ impl RoundHole {
         let fid = if q == on_profile {
             fid
         } else {
-            FeatureId::Face(100)
+            FeatureId::Face(OUTER_FACE)
         };
         (q, true, fid)
     }
@@ -330,6 +333,7 @@ fn hole_contacts(
             // A point in free space nearest a convex edge is the edge family's.
             let face = match at.feature {
                 Feature::Face(s) => s,
+                // The floor's corner counts as a face of its own (ids past the faces').
                 Feature::Vertex(i) if at.dist_mm < 0.0 || !hole.is_convex_vertex(i) => 10 + i,
                 Feature::Vertex(_) => continue,
             };
