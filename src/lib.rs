@@ -9,8 +9,10 @@
 #![warn(missing_docs)]
 
 pub mod artmap;
+pub mod cell;
 pub mod cli;
 pub mod dataset;
+pub mod experiment;
 pub mod frame;
 pub mod network;
 pub mod output;

@@ -3,7 +3,7 @@
 //! recognise them as their ground truth says. `TWIN_BLESS=1 cargo test --test
 //! examples_in_assets` rewrites them after a deliberate change to the drawing code.
 
-mod util;
+use crate::util;
 
 use std::path::Path;
 use twin::report::FrameReport;

@@ -2,7 +2,7 @@
 //! px/mm scale, peg-top and hole centroids, the radiused square's orientation convention
 //! (frames-and-poses.md) and the perspective correction from image to surface plane.
 
-mod util;
+use crate::util;
 use twin::render::{GroundTruth, PartKind, PartTruth, render_zone};
 use twin::scene::Scene;
 use twin::shape::{Class, Shape};

@@ -2,7 +2,7 @@
 //! forces and penetration, `--trace` writes the force trace as CSV, a refused insertion
 //! exits 1, and a malformed offset is a usage error.
 
-mod util;
+use crate::util;
 
 use util::{run, scratch};
 

@@ -3,7 +3,7 @@
 //! writes a model that `twin classify` and `twin recognize --classifier artmap` use, and
 //! bad data or model files give exit code 2 with the file named.
 
-mod util;
+use crate::util;
 
 use util::{run, scratch};
 

@@ -2,7 +2,7 @@
 //! saturate (> 245) and the aluminium peg tops stay brighter than the belt, whether the
 //! cell is dim, nominal or bright.
 
-mod util;
+use crate::util;
 use twin::render::{PartKind, render_zone};
 use twin::scene::Scene;
 use util::window_mean;

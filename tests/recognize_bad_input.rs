@@ -3,7 +3,7 @@
 //! that is readable but holds nothing recognisable must give the spec's defined result
 //! (exit 0, null zone frame, no pieces) — never a panic.
 
-mod util;
+use crate::util;
 
 use serde_json::Value;
 use std::path::{Path, PathBuf};

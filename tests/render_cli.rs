@@ -3,7 +3,7 @@
 //! byte-identical files, the recognised poses with the scene's perspective correction
 //! match the truth, and a bad scene file is exit code 2 naming the file, key and line.
 
-mod util;
+use crate::util;
 
 use serde_json::Value;
 use util::{run, scratch};

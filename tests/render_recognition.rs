@@ -6,7 +6,7 @@
 //! renderer, the truth or the pipeline drift apart (side walls taken for tops, shadows
 //! taken for holes, LEDs missed, the perspective correction off).
 
-mod util;
+use crate::util;
 
 use twin::render::{render_zone, truth::GroundTruth};
 use twin::scene::{Scene, Surface};

@@ -2,7 +2,7 @@
 //! per pixel from the seed) and vignetting that darkens the corners, so that a change to
 //! the sensor pass cannot silently give noiseless or flat-field frames.
 
-mod util;
+use crate::util;
 use twin::render::render_zone;
 use twin::scene::Scene;
 use util::window_mean;

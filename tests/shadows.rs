@@ -2,7 +2,7 @@
 //! light, the frame must be darker than the free surface (a broken shadow pass, a light
 //! matrix pointing the wrong way or acne all fail it).
 
-mod util;
+use crate::util;
 use twin::render::{PartKind, render_zone};
 use twin::scene::Scene;
 use util::window_mean;

@@ -4,7 +4,7 @@
 //! pixel, a wrong start, a lost diagonal step) or a threshold that drifts off the valley
 //! shows up here before it shows up as a pose error.
 
-mod util;
+use crate::util;
 
 use std::collections::BTreeSet;
 use twin::synthetic::draw;

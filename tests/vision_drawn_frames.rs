@@ -5,7 +5,7 @@
 //! centroid, orientation, BOF, prototypes) shows up here as a class, centroid or angle
 //! error beyond the bounds.
 
-mod util;
+use crate::util;
 
 use twin::synthetic::draw;
 use twin::vision::{Calibration, recognize};

@@ -3,7 +3,7 @@
 //! be found, classed by its shape, and located within the zone-1 bounds (centroid
 //! <= 0.15 mm, orientation <= 1 degree), under the three light levels.
 
-mod util;
+use crate::util;
 
 use twin::shape::{Class, Shape};
 use twin::synthetic::{BlockSpec, FrameSpec, PartSpec, draw};

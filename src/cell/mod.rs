@@ -1,0 +1,30 @@
+//! The chapter's distributed cell (6.1): the vision system is a service that answers the
+//! assembly controller's requests over a line protocol; the controller is its client.
+//!
+//! | piece | module |
+//! |---|---|
+//! | the wire format (`$SENDINF#1*4F`, `$INF#...`, `$ERR#...`) | [`protocol`] |
+//! | the vision service: request line in, reply line out | [`service`] |
+//! | the service on TCP (`twin serve`) | [`server`] |
+//! | the controller's client: resends on a bad checksum or a timeout | [`client`] |
+//! | where the service's frames come from: files, or the rendered cell | [`camera`] |
+//! | the camera's X-Y positioning system with LED visual servoing | [`stage`] |
+//!
+//! The wire format is documented for people in `docs/protocol.md`.
+
+pub mod camera;
+pub mod client;
+pub mod protocol;
+pub mod server;
+pub mod service;
+pub mod stage;
+
+use image::GrayImage;
+
+/// Where the vision service gets its frames: a camera that can be sent to a zone.
+///
+/// `Send` so that one source can serve many connections from behind a lock.
+pub trait FrameSource: Send {
+    /// Moves the camera to `zone` (1 or 2) and grabs one frame there.
+    fn acquire(&mut self, zone: u8) -> anyhow::Result<GrayImage>;
+}

@@ -1,0 +1,6 @@
+//! Batch experiments: the chapter's assembly cycles (7.2), run in the simulated cell, with
+//! Table 1 and its statistics against exact ground truth.
+
+pub mod record;
+
+pub use record::{CycleRecord, StageTimes, StageVisit, ZonePose};
