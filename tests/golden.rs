@@ -4,7 +4,7 @@
 //! Regenerate after an intended change with `TWIN_BLESS=1 cargo test --test tests golden`.
 
 use std::path::PathBuf;
-use twin::render::render_zone;
+use twin::cell::camera::render_zone;
 use twin::scene::Scene;
 
 const SEED: u64 = 1;

@@ -3,7 +3,8 @@
 //! (frames-and-poses.md) and the perspective correction from image to surface plane.
 
 use crate::util;
-use twin::render::{GroundTruth, PartKind, PartTruth, render_zone};
+use twin::cell::camera::render_zone;
+use twin::render::{GroundTruth, PartKind, PartTruth};
 use twin::scene::Scene;
 use twin::shape::{Class, Shape};
 use util::{blob_centroid, window_mean};

@@ -3,7 +3,8 @@
 //! cell is dim, nominal or bright.
 
 use crate::util;
-use twin::render::{PartKind, render_zone};
+use twin::cell::camera::render_zone;
+use twin::render::PartKind;
 use twin::scene::Scene;
 use util::window_mean;
 

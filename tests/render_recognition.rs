@@ -8,7 +8,8 @@
 
 use crate::util;
 
-use twin::render::{render_zone, truth::GroundTruth};
+use twin::cell::camera::render_zone;
+use twin::render::truth::GroundTruth;
 use twin::scene::{Scene, Surface};
 use twin::vision::perspective::CameraModel;
 use twin::vision::{Calibration, Polarity, Recognition, recognize};

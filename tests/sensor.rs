@@ -3,7 +3,7 @@
 //! the sensor pass cannot silently give noiseless or flat-field frames.
 
 use crate::util;
-use twin::render::render_zone;
+use twin::cell::camera::render_zone;
 use twin::scene::Scene;
 use util::window_mean;
 

@@ -3,7 +3,8 @@
 //! matrix pointing the wrong way or acne all fail it).
 
 use crate::util;
-use twin::render::{PartKind, render_zone};
+use twin::cell::camera::render_zone;
+use twin::render::PartKind;
 use twin::scene::Scene;
 use util::window_mean;
 

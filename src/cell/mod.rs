@@ -28,3 +28,11 @@ pub trait FrameSource: Send {
     /// Moves the camera to `zone` (1 or 2) and grabs one frame there.
     fn acquire(&mut self, zone: u8) -> anyhow::Result<GrayImage>;
 }
+
+/// A borrowed source serves as well: the cell lends its camera to the service and reads
+/// the camera's records between requests.
+impl<T: FrameSource + ?Sized> FrameSource for &mut T {
+    fn acquire(&mut self, zone: u8) -> anyhow::Result<GrayImage> {
+        (**self).acquire(zone)
+    }
+}

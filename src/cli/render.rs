@@ -45,7 +45,7 @@ pub fn run(args: &Args) -> anyhow::Result<i32> {
     }
     let scene = load_scene(args.scene.as_deref())?;
     let (frame, truth) =
-        crate::render::render_zone(&scene, args.zone as usize, args.seed, args.light_gain)?;
+        crate::cell::camera::render_zone(&scene, args.zone as usize, args.seed, args.light_gain)?;
     let report = FrameReport::of_render_truth(&truth);
     let json_path = args.out.with_extension("json");
     write_png_atomic(&args.out, &frame)

@@ -4,6 +4,7 @@
 //! Every figure here is simulated or exact, never a wall-clock time, so that the same seed
 //! gives the same bytes: wall times live apart, in [`StageTimes`].
 
+pub use crate::cell::stage::StageVisit;
 use crate::shape::Class;
 use serde::Serialize;
 
@@ -23,19 +24,6 @@ pub struct ZonePose {
     /// Reported less exact orientation on the class's symmetry, degrees (`None` for a
     /// circle).
     pub error_deg: Option<f64>,
-}
-
-/// The camera positioning system's visit to one zone (6.3.2: servoing on the LEDs).
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct StageVisit {
-    /// How far the wheels' slip left the camera from where it was sent, mm.
-    pub slip_mm: f64,
-    /// Visual-servo corrections made after the move.
-    pub iterations: usize,
-    /// Distance of LED A from its reference pixel at the frame that was used, px.
-    pub residual_px: f64,
-    /// Time of the move and the corrections, simulated s.
-    pub time_s: f64,
 }
 
 /// One assembly cycle: a peg from the belt into its hole.

@@ -512,8 +512,9 @@ impl Renderer {
         self.targets.as_ref().unwrap_or_else(|| unreachable!())
     }
 
-    /// Renders one frame of `zone` (1-based) showing `snapshot` under `lighting`; `seed`
-    /// drives the sensor noise.
+    /// Renders one frame of `zone` (1-based) showing `snapshot` under `lighting`, the
+    /// camera where the positioning system places it nominally; `seed` drives the sensor
+    /// noise.
     pub fn render(
         &mut self,
         scene: &Scene,
@@ -522,8 +523,23 @@ impl Renderer {
         lighting: &Lighting,
         seed: u64,
     ) -> Result<GrayImage> {
+        let cam = CameraModel::at_zone(scene, scene.zone(zone)?);
+        self.render_from(scene, zone, &cam, snapshot, lighting, seed)
+    }
+
+    /// Renders one frame of `zone` (1-based) as seen by `cam` (e.g. a camera that the
+    /// positioning system left off its nominal place).
+    pub fn render_from(
+        &mut self,
+        scene: &Scene,
+        zone: usize,
+        cam: &CameraModel,
+        snapshot: &Snapshot,
+        lighting: &Lighting,
+        seed: u64,
+    ) -> Result<GrayImage> {
         let z = scene.zone(zone)?;
-        let cam = CameraModel::at_zone(scene, z);
+        let cam = *cam;
         let (w, h) = (cam.width_px, cam.height_px);
         let samples = if self.msaa_ok { scene.camera.msaa } else { 1 };
         let shadow_px = scene.lights.key.shadow_map_px;

@@ -17,15 +17,15 @@ pub use camera::CameraModel;
 pub use gpu::{NO_ADAPTER_HINT, Renderer};
 pub use truth::{CameraIntrinsics, GroundTruth, PartKind, PartTruth};
 
-use crate::physics::World;
+// Settling bodies before they are drawn is the cell's job (`cell::camera`): this module
+// draws snapshots and never reaches into the physics.
+
 use crate::scene::snapshot::{BodyKind, BodyPose, Snapshot};
-use crate::scene::{Scene, Surface};
-use anyhow::{Context, Result};
+use crate::scene::Scene;
 use glam::{Quat, Vec3};
 use image::GrayImage;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use std::sync::{Mutex, OnceLock};
 
 /// The lights of one frame, drawn from the scene's ranges.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -104,57 +104,4 @@ pub fn placed_blocks(scene: &Scene) -> Snapshot {
         time_s: 0.0,
         bodies,
     }
-}
-
-/// The bodies of a frame of `zone` for `seed`: pegs dropped and settled by physics for a
-/// conveyor zone, the placed blocks for a table zone.
-pub fn zone_snapshot(scene: &Scene, zone: usize, seed: u64) -> Result<Snapshot> {
-    let z = scene.zone(zone)?;
-    match z.surface {
-        Surface::Conveyor => {
-            let mut world = World::new(scene, seed).context("building the physics world")?;
-            world.settle(1.0).context("settling the pegs")?;
-            Ok(world.snapshot())
-        }
-        Surface::Table => Ok(placed_blocks(scene)),
-    }
-}
-
-impl Renderer {
-    /// Renders zone `zone` (1-based) for `seed` at illumination level `light_gain`
-    /// (1 = the scene's lights): the frame and its ground truth.
-    pub fn render_zone(
-        &mut self,
-        scene: &Scene,
-        zone: usize,
-        seed: u64,
-        light_gain: f64,
-    ) -> Result<(GrayImage, GroundTruth)> {
-        let snapshot = zone_snapshot(scene, zone, seed)?;
-        let lighting = Lighting::draw(scene, seed, light_gain);
-        let image = self.render(scene, zone, &snapshot, &lighting, seed)?;
-        let z = scene.zone(zone)?;
-        Ok((image, truth::ground_truth(scene, zone, z, &snapshot)))
-    }
-}
-
-static SHARED: OnceLock<Mutex<Option<Renderer>>> = OnceLock::new();
-
-/// Renders zone `zone` (1-based) with a process-wide [`Renderer`] created on first use
-/// (creating a device costs tens of ms, so it is kept).
-pub fn render_zone(
-    scene: &Scene,
-    zone: usize,
-    seed: u64,
-    light_gain: f64,
-) -> Result<(GrayImage, GroundTruth)> {
-    let lock = SHARED.get_or_init(|| Mutex::new(None));
-    let mut guard = lock
-        .lock()
-        .map_err(|_| anyhow::anyhow!("the shared renderer was poisoned"))?;
-    if guard.is_none() {
-        *guard = Some(Renderer::new()?);
-    }
-    let renderer = guard.as_mut().context("renderer missing")?;
-    renderer.render_zone(scene, zone, seed, light_gain)
 }

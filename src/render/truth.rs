@@ -101,14 +101,27 @@ fn arr(v: Vec3) -> [f64; 3] {
     [v.x as f64, v.y as f64, v.z as f64]
 }
 
-/// Computes the ground truth of `zone` (1-based) for the bodies of `snapshot`.
+/// Computes the ground truth of `zone` (1-based) for the bodies of `snapshot`, seen by the
+/// camera at its nominal place over the zone.
 pub fn ground_truth(
     scene: &Scene,
     zone_no: usize,
     zone: &Zone,
     snapshot: &Snapshot,
 ) -> GroundTruth {
-    let cam = CameraModel::at_zone(scene, zone);
+    ground_truth_from(scene, zone_no, zone, &CameraModel::at_zone(scene, zone), snapshot)
+}
+
+/// Computes the ground truth of `zone` (1-based) for the bodies of `snapshot` as `cam`
+/// sees them.
+pub fn ground_truth_from(
+    scene: &Scene,
+    zone_no: usize,
+    zone: &Zone,
+    cam: &CameraModel,
+    snapshot: &Snapshot,
+) -> GroundTruth {
+    let cam = *cam;
     let surface_z = scene.surface_z_mm(zone);
     let leds = scene.led_centres_mm(zone);
     let proj = |p: [f64; 3]| cam.project(p).unwrap_or([f64::NAN, f64::NAN]);
