@@ -1,24 +1,29 @@
-//! Guards the failure mode of a machine without a driver: creating a renderer must fail
-//! with an error that names the fix (`apt-get install mesa-vulkan-drivers`), not panic.
-//! This file holds a single test because it changes the process environment.
+//! Guards the failure mode of a machine without a driver: rendering must fail with an
+//! error that names the fix (`apt-get install mesa-vulkan-drivers`), not panic. The
+//! missing driver is staged in a child process's environment, so that the other tests of
+//! this binary keep theirs.
+
+use crate::util::{scratch, twin};
 
 #[test]
 fn missing_driver_error_names_the_fix() {
-    // SAFETY: this test binary runs this one test only, before any other thread reads the
-    // environment.
-    unsafe {
-        std::env::set_var("TWIN_WGPU_BACKEND", "vulkan");
-        std::env::set_var("VK_ICD_FILENAMES", "/nonexistent/icd.json");
-        std::env::set_var("VK_DRIVER_FILES", "/nonexistent/icd.json");
+    let dir = scratch("no_adapter");
+    let out = twin()
+        .args(["render", "--zone", "1", "--out"])
+        .arg(dir.join("frame.png"))
+        .env("TWIN_WGPU_BACKEND", "vulkan")
+        .env("VK_ICD_FILENAMES", "/nonexistent/icd.json")
+        .env("VK_DRIVER_FILES", "/nonexistent/icd.json")
+        .output()
+        .expect("the twin binary runs");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    if out.status.success() {
+        eprintln!("a Vulkan driver was found anyway; nothing to check");
+        return;
     }
-    match twin::render::Renderer::new() {
-        Ok(r) => eprintln!(
-            "a Vulkan driver was found anyway ({}); nothing to check",
-            r.adapter_description()
-        ),
-        Err(e) => {
-            let msg = format!("{e:#}");
-            assert!(msg.contains("apt-get install mesa-vulkan-drivers"), "{msg}");
-        }
-    }
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert!(
+        stderr.contains("apt-get install mesa-vulkan-drivers"),
+        "{stderr}"
+    );
 }

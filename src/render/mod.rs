@@ -23,7 +23,6 @@ pub use truth::{CameraIntrinsics, GroundTruth, PartKind, PartTruth};
 use crate::scene::snapshot::{BodyKind, BodyPose, Snapshot};
 use crate::scene::Scene;
 use glam::{Quat, Vec3};
-use image::GrayImage;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 

@@ -1,0 +1,440 @@
+//! One assembly cycle in the simulated cell, as the assembly controller runs it: the
+//! conveyor brings a peg into zone 1; `$SENDINF#1` (the vision system sends its camera
+//! there, servos on the LEDs, grabs a frame and recognises it with the Fuzzy ARTMAP
+//! network); the robot picks the peg from the pose it was sent; `$SENDINF#2` gives the
+//! holes; the robot takes the peg to the hole of its class and inserts it, force-guided.
+//!
+//! The controller knows what a real one would: the LEDs' places (the zone frames), the
+//! blocks' nominal places to tell the chamfered block of a class from the chamferless one
+//! (they stand 58 mm apart), and nothing of the true poses, which only the record sees.
+
+use super::plan::CycleSpec;
+use super::record::{CycleRecord, StageTimes, ZonePose};
+use crate::cell::camera::{Acquisition, RenderedCamera};
+use crate::cell::client::{Client, InProcess};
+use crate::cell::protocol::PartInfo;
+use crate::cell::service::{VisionService, calibration_for};
+use crate::physics::World;
+use crate::render::Renderer;
+use crate::render::truth::{GroundTruth, PartKind, PartTruth};
+use crate::robot::{self, InsertRequest, pick};
+use crate::scene::{Scene, Zone};
+use crate::shape::Class;
+use crate::vision::{Classifier, Recognition};
+use anyhow::{Context, Result, bail};
+use glam::{Quat, Vec3};
+use image::GrayImage;
+use std::sync::Arc;
+use std::time::Instant;
+
+/// How far upstream of its location a peg is put on the belt, mm.
+pub const TRANSPORT_MM: f64 = 80.0;
+/// Simulated time the vision system takes to recognise a frame and answer, s (the
+/// chapter's recognition took under 5 ms; the PC's frame grabber and the serial line
+/// dominate).
+pub const VISION_S: f64 = 0.05;
+
+/// A frame of the cycle with what the vision system made of it, for the report.
+#[derive(Clone, Debug)]
+pub struct ZoneFrame {
+    /// The frame.
+    pub frame: GrayImage,
+    /// The recognition the reply was made from.
+    pub recognition: Recognition,
+}
+
+/// Everything a cycle leaves: its record, its wall times and its two frames.
+#[derive(Clone, Debug)]
+pub struct CycleOutcome {
+    /// The row of Table 1 and its companions.
+    pub record: CycleRecord,
+    /// Wall-clock time per stage.
+    pub times: StageTimes,
+    /// The zone-1 frame, when one was taken.
+    pub zone1: Option<ZoneFrame>,
+    /// The zone-2 frame, when one was taken.
+    pub zone2: Option<ZoneFrame>,
+}
+
+/// The map between a zone's frame (mm, from its LEDs) and the world's x, y: the cell's
+/// calibration, which the controller knows.
+#[derive(Clone, Copy, Debug)]
+struct ZoneMap {
+    origin: [f64; 2],
+    ex: [f64; 2],
+    ey: [f64; 2],
+}
+
+impl ZoneMap {
+    fn of(scene: &Scene, zone: &Zone) -> ZoneMap {
+        let [a, b] = scene.led_centres_mm(zone);
+        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+        let len = dx.hypot(dy);
+        let ex = [dx / len, dy / len];
+        // Zone +Y is +X turned +90 degrees in the image, whose y runs along world -y.
+        ZoneMap {
+            origin: [a[0], a[1]],
+            ex,
+            ey: [ex[1], -ex[0]],
+        }
+    }
+
+    fn to_world(&self, p: [f64; 2]) -> [f64; 2] {
+        [
+            self.origin[0] + p[0] * self.ex[0] + p[1] * self.ey[0],
+            self.origin[1] + p[0] * self.ex[1] + p[1] * self.ey[1],
+        ]
+    }
+
+    fn to_zone(&self, w: [f64; 2]) -> [f64; 2] {
+        let d = [w[0] - self.origin[0], w[1] - self.origin[1]];
+        [
+            d[0] * self.ex[0] + d[1] * self.ex[1],
+            d[0] * self.ey[0] + d[1] * self.ey[1],
+        ]
+    }
+
+    /// The world yaw of a part's shape frame from its orientation in the zone frame: the
+    /// canonical corner lies 45 degrees past the orientation.
+    fn yaw_deg(&self, phi_deg: f64) -> f64 {
+        let a = (phi_deg + 45.0).to_radians();
+        let v = [
+            a.cos() * self.ex[0] + a.sin() * self.ey[0],
+            a.cos() * self.ex[1] + a.sin() * self.ey[1],
+        ];
+        v[1].atan2(v[0]).to_degrees() - 45.0
+    }
+}
+
+/// Turns an angle into (-period/2, period/2].
+fn wrap_deg(a: f64, period: f64) -> f64 {
+    let d = a.rem_euclid(period);
+    if d > period / 2.0 { d - period } else { d }
+}
+
+fn rotate(v: [f64; 2], deg: f64) -> [f64; 2] {
+    let (s, c) = deg.to_radians().sin_cos();
+    [c * v[0] - s * v[1], s * v[0] + c * v[1]]
+}
+
+/// The one peg of `spec` on the belt: the scene with only that peg.
+fn cycle_scene(scene: &Scene, piece: Class) -> Result<Scene> {
+    let mut s = scene.clone();
+    s.pegs.items.retain(|i| i.class == piece);
+    s.pegs.items.truncate(1);
+    if s.pegs.items.is_empty() {
+        bail!("the scene has no {piece} peg");
+    }
+    Ok(s)
+}
+
+/// The part of `truth` of `kind` nearest `near_mm` (zone frame).
+fn nearest_truth(truth: &GroundTruth, kind: PartKind, near_mm: [f64; 2]) -> Option<&PartTruth> {
+    truth
+        .parts
+        .iter()
+        .filter(|p| p.kind == kind && p.fully_in_view)
+        .min_by(|a, b| {
+            let d = |p: &PartTruth| {
+                (p.centroid_mm[0] - near_mm[0]).hypot(p.centroid_mm[1] - near_mm[1])
+            };
+            d(a).total_cmp(&d(b))
+        })
+}
+
+fn zone_pose(reported: &PartInfo, truth: &PartTruth) -> ZonePose {
+    let rep = [reported.x_mm, reported.y_mm];
+    let class = truth.class;
+    let error_deg = match (reported.phi_deg, truth.orientation_deg) {
+        (Some(r), Some(t)) => class.orientation_error_deg(r, t),
+        _ => None,
+    };
+    ZonePose {
+        reported_mm: rep,
+        reported_deg: reported.phi_deg,
+        truth_mm: truth.centroid_mm,
+        truth_deg: truth.orientation_deg,
+        error_mm: [rep[0] - truth.centroid_mm[0], rep[1] - truth.centroid_mm[1]],
+        error_deg,
+    }
+}
+
+/// The cell one job thread runs its cycles in: the scene, the network, and a renderer kept
+/// from cycle to cycle (making a device costs tens of ms).
+pub struct Cell {
+    scene: Scene,
+    classifier: Arc<dyn Classifier + Send + Sync>,
+    renderer: Option<Renderer>,
+}
+
+impl Cell {
+    /// A cell over `scene` whose vision system classifies with `classifier`.
+    pub fn new(scene: Scene, classifier: Arc<dyn Classifier + Send + Sync>) -> Cell {
+        Cell {
+            scene,
+            classifier,
+            renderer: None,
+        }
+    }
+
+    /// Runs one cycle. A failed cycle is a record with its reason, not an error; the
+    /// error is for a cell that cannot run at all (no graphics adapter).
+    pub fn run(&mut self, spec: &CycleSpec) -> Result<CycleOutcome> {
+        let t_start = Instant::now();
+        let mut record = CycleRecord {
+            cycle: spec.cycle,
+            piece: spec.piece,
+            chamfer: spec.chamfer,
+            location: spec.location,
+            placed_deg: spec.placed_deg,
+            light_gain: spec.light_gain,
+            key_intensity: 0.0,
+            inserted: false,
+            failure: None,
+            tc_s: None,
+            ta_s: None,
+            zone1: None,
+            zone2: None,
+            network_class: None,
+            nc: false,
+            grasp_offset_mm: None,
+            grasp_angle_deg: None,
+            insert_offset_mm: None,
+            insert_angle_deg: None,
+            peak_force_n: None,
+            searched: None,
+            insert_steps: None,
+            stage1: None,
+            stage2: None,
+            resends: 0,
+        };
+        let mut times = StageTimes::default();
+        let renderer = match self.renderer.take() {
+            Some(r) => r,
+            None => Renderer::new()?,
+        };
+        let mut camera = RenderedCamera::over_world(
+            self.scene.clone(),
+            renderer,
+            spec.seed,
+            spec.light_gain,
+        )?;
+        let mut frames = (None, None);
+        let result = self.cycle(spec, &mut camera, &mut record, &mut times, &mut frames);
+        times.render_ms = camera.render_time().as_secs_f64() * 1e3;
+        times.vision_ms -= times.render_ms.min(times.vision_ms);
+        self.renderer = camera.into_renderer();
+        if let Err(e) = result {
+            record.failure = Some(format!("{e:#}"));
+        }
+        times.total_ms = t_start.elapsed().as_secs_f64() * 1e3;
+        Ok(CycleOutcome {
+            record,
+            times,
+            zone1: frames.0,
+            zone2: frames.1,
+        })
+    }
+
+    fn cycle(
+        &self,
+        spec: &CycleSpec,
+        camera: &mut RenderedCamera,
+        record: &mut CycleRecord,
+        times: &mut StageTimes,
+        frames: &mut (Option<ZoneFrame>, Option<ZoneFrame>),
+    ) -> Result<()> {
+        let scene = &self.scene;
+        let zone1 = scene.zone(1)?;
+        let zone2 = scene.zone(2)?;
+        let map1 = ZoneMap::of(scene, zone1);
+        let map2 = ZoneMap::of(scene, zone2);
+
+        // The conveyor brings the peg to its location and stops.
+        let t = Instant::now();
+        let one = cycle_scene(scene, spec.piece)?;
+        let mut world = World::new(&one, spec.seed).context("building the cell's world")?;
+        let loc = super::plan::LOCATIONS_MM
+            .get(spec.location.wrapping_sub(1))
+            .with_context(|| format!("no location {}", spec.location))?;
+        let cam1 = zone1.camera_xy_mm.map(|v| v.0);
+        let stop_x = cam1[0] + loc[0];
+        let z0 = scene.conveyor.height_mm.0 + scene.pegs.length_mm.0 / 2.0 + 0.5;
+        world.place_peg(
+            0,
+            Vec3::new(
+                (stop_x - TRANSPORT_MM) as f32,
+                (cam1[1] + loc[1]) as f32,
+                z0 as f32,
+            ),
+            Quat::from_rotation_z(spec.placed_deg.to_radians() as f32),
+        )?;
+        let limit_s = 3.0 * TRANSPORT_MM / scene.conveyor.speed_mm_s.0 + 1.0;
+        while world.peg_pose(0).is_some_and(|(p, _)| f64::from(p.x) < stop_x) {
+            if world.time_s() > limit_s {
+                bail!("conveyor: the peg did not reach its location in {limit_s:.1} s");
+            }
+            world.step();
+        }
+        world.set_belt_speed_mm_s(0.0);
+        world.settle(1.0).context("conveyor: settling the peg")?;
+        let transport_s = world.time_s();
+        times.physics_ms = t.elapsed().as_secs_f64() * 1e3;
+
+        // $SENDINF#1 through the vision service, in process.
+        let t = Instant::now();
+        camera.set_view(world.snapshot());
+        let calibrations = [calibration_for(Some(scene), 1), calibration_for(Some(scene), 2)];
+        let mut service = VisionService::new(&mut *camera, calibrations, self.classifier.clone());
+        let parts1 = Client::new(InProcess(&mut service)).send_inf(1);
+        let acq1: Option<Acquisition> = service.source().last().cloned();
+        if let (Some(a), Some(r)) = (&acq1, service.last_recognition(1)) {
+            frames.0 = Some(ZoneFrame {
+                frame: a.frame.clone(),
+                recognition: r.clone(),
+            });
+            record.key_intensity = f64::from(a.lighting.key_intensity);
+        }
+        record.stage1 = acq1.as_ref().map(|a| a.visit.clone());
+        times.vision_ms += t.elapsed().as_secs_f64() * 1e3;
+        let parts1 = parts1.map_err(|e| anyhow::anyhow!("vision, zone 1: {e}"))?;
+        let acq1 = acq1.context("vision, zone 1: no frame was taken")?;
+        // One peg on the belt: the reply's part nearest the peg's stop.
+        let expect = map1.to_zone([stop_x, cam1[1] + loc[1]]);
+        let peg = parts1
+            .iter()
+            .min_by(|a, b| {
+                let d = |p: &PartInfo| (p.x_mm - expect[0]).hypot(p.y_mm - expect[1]);
+                d(a).total_cmp(&d(b))
+            })
+            .context("vision, zone 1: the reply lists no part")?
+            .clone();
+        record.network_class = Some(peg.class);
+        record.nc = peg.class == spec.piece;
+        let truth1 = nearest_truth(&acq1.truth, PartKind::Peg, [peg.x_mm, peg.y_mm])
+            .context("truth: no peg fully in view")?;
+        record.zone1 = Some(zone_pose(&peg, truth1));
+
+        // The pick, from the pose the controller was sent.
+        let t = Instant::now();
+        let peg_w = map1.to_world([peg.x_mm, peg.y_mm]);
+        let peg_yaw = peg.phi_deg.map_or(0.0, |phi| map1.yaw_deg(phi));
+        let pose = pick::VisionPose {
+            centroid_mm: peg_w,
+            orientation_deg: peg_yaw,
+            class: peg.class,
+        };
+        let picked = pick::pick(&mut world, &one, &pose, world.time_s());
+        times.pick_ms = t.elapsed().as_secs_f64() * 1e3;
+        let picked = picked.context("pick")?;
+        let grasp = [picked.grasp_offset_mm[0], picked.grasp_offset_mm[1]];
+        record.grasp_offset_mm = Some(grasp);
+        record.grasp_angle_deg = Some(picked.grasp_angle_deg);
+
+        // $SENDINF#2: the holes.
+        let t = Instant::now();
+        service.source_mut().set_view(world.snapshot());
+        let parts2 = Client::new(InProcess(&mut service)).send_inf(2);
+        let acq2: Option<Acquisition> = service.source().last().cloned();
+        if let (Some(a), Some(r)) = (&acq2, service.last_recognition(2)) {
+            frames.1 = Some(ZoneFrame {
+                frame: a.frame.clone(),
+                recognition: r.clone(),
+            });
+        }
+        record.stage2 = acq2.as_ref().map(|a| a.visit.clone());
+        times.vision_ms += t.elapsed().as_secs_f64() * 1e3;
+        let parts2 = parts2.map_err(|e| anyhow::anyhow!("vision, zone 2: {e}"))?;
+        let acq2 = acq2.context("vision, zone 2: no frame was taken")?;
+
+        // The block the controller targets: of the class it believes it holds, with the
+        // chamfer the protocol asks for; the reported hole of that class nearest its
+        // nominal place.
+        let (block_index, block) = scene
+            .blocks
+            .iter()
+            .enumerate()
+            .find(|(_, b)| b.class == peg.class && b.chamfer == spec.chamfer)
+            .with_context(|| {
+                format!(
+                    "the scene has no {} block {} chamfer",
+                    peg.class,
+                    if spec.chamfer { "with" } else { "without" }
+                )
+            })?;
+        let nominal = map2.to_zone([block.centre_xy_mm[0].0, block.centre_xy_mm[1].0]);
+        let hole = parts2
+            .iter()
+            .filter(|p| p.class == peg.class)
+            .min_by(|a, b| {
+                let d = |p: &PartInfo| (p.x_mm - nominal[0]).hypot(p.y_mm - nominal[1]);
+                d(a).total_cmp(&d(b))
+            })
+            .with_context(|| format!("vision, zone 2: no {} hole reported", peg.class))?
+            .clone();
+        let truth2 = nearest_truth(&acq2.truth, PartKind::Hole, [hole.x_mm, hole.y_mm])
+            .context("truth: no hole fully in view")?;
+        record.zone2 = Some(zone_pose(&hole, truth2));
+        if peg.class != spec.piece {
+            bail!(
+                "the network named the {} a {}: it was taken to the wrong hole",
+                spec.piece,
+                peg.class
+            );
+        }
+
+        // Where the peg really arrives over the hole: the hole's reported place, plus the
+        // grasp offset turned with the gripper, against the bore's true centroid.
+        let hole_w = map2.to_world([hole.x_mm, hole.y_mm]);
+        let yaw_b = block.yaw_deg.0;
+        let c = scene.hole_shape(block).centroid_mm();
+        let c = rotate(c, yaw_b);
+        let bore_w = [block.centre_xy_mm[0].0 + c[0], block.centre_xy_mm[1].0 + c[1]];
+        let hole_yaw = hole.phi_deg.map_or(0.0, |phi| map2.yaw_deg(phi));
+        let held = rotate(grasp, hole_yaw);
+        let off_w = [
+            hole_w[0] + held[0] - bore_w[0],
+            hole_w[1] + held[1] - bore_w[1],
+        ];
+        let offset = rotate(off_w, -yaw_b);
+        let angle = match spec.piece.symmetry_deg() {
+            Some(period) => wrap_deg(hole_yaw + picked.grasp_angle_deg - yaw_b, period),
+            None => 0.0,
+        };
+        record.insert_offset_mm = Some(offset);
+        record.insert_angle_deg = Some(angle);
+
+        let t = Instant::now();
+        let report = robot::insert(
+            scene,
+            &InsertRequest {
+                shape: spec.piece,
+                chamfer: spec.chamfer,
+                offset_mm: offset,
+                angle_deg: angle,
+                tilt_deg: 0.0,
+                seed: spec.seed,
+            },
+        );
+        times.insert_ms = t.elapsed().as_secs_f64() * 1e3;
+        let report = report.context("insertion")?;
+        record.ta_s = Some(report.ta_s);
+        record.peak_force_n = Some(report.peak_force_n);
+        record.searched = Some(report.searched);
+        record.insert_steps = Some(report.steps);
+        record.inserted = report.success;
+
+        // TC: the belt, both camera visits with their frames and answers, and the robot's
+        // moves (the pick, the carry, TA, the release and the return home).
+        let timing = robot::cycle_timing(scene, peg_w, peg_yaw, block_index, report.ta_s)?;
+        let camera_s = acq1.visit.time_s + acq2.visit.time_s + 2.0 * VISION_S;
+        record.tc_s = Some(transport_s + camera_s + timing.robot_s);
+        if !report.success {
+            bail!(
+                "insertion: {}",
+                report.reason.as_deref().unwrap_or("did not finish")
+            );
+        }
+        Ok(())
+    }
+}
