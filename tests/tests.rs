@@ -19,6 +19,8 @@ mod learn_cli;
 mod light_levels;
 mod no_adapter;
 mod physics;
+mod protocol;
+mod protocol_tcp;
 mod recognize_bad_input;
 mod render_cli;
 mod render_frame;

@@ -7,13 +7,14 @@
 //! | the vision service: request line in, reply line out | [`service`] |
 //! | the service on TCP (`twin serve`) | [`server`] |
 //! | the controller's client: resends on a bad checksum or a timeout | [`client`] |
-//! | where the service's frames come from: files, or the rendered cell | [`camera`] |
+//! | where the service's frames come from: the rendered cell, or files | [`camera`], [`frames`] |
 //! | the camera's X-Y positioning system with LED visual servoing | [`stage`] |
 //!
 //! The wire format is documented for people in `docs/protocol.md`.
 
 pub mod camera;
 pub mod client;
+pub mod frames;
 pub mod protocol;
 pub mod server;
 pub mod service;

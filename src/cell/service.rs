@@ -1,1 +1,201 @@
-//! (being written)
+//! The vision service of the cell: a request line in, a reply line out. It owns the frame
+//! source (the camera) and the recognizer's settings per zone, and remembers the last
+//! reply of each zone for `RESEND`. No sockets here: [`super::server`] puts it on TCP,
+//! and the controller may call it in-process through [`super::client::InProcess`].
+
+use super::FrameSource;
+use super::protocol::{self, Command, ErrorCode, PartInfo, Reply};
+use crate::scene::{Scene, Surface};
+use crate::vision::{self, Calibration, Classifier, Recognition};
+use std::panic::AssertUnwindSafe;
+use std::sync::Arc;
+
+/// The vision system of chapter 6.1 as a service: answers `SENDINF` and `RESEND`.
+pub struct VisionService<S: FrameSource> {
+    source: S,
+    calibrations: [Calibration; 2],
+    classifier: Arc<dyn Classifier + Send + Sync>,
+    /// The last reply line sent for each zone (to any client), for `RESEND`.
+    last_reply: [Option<Vec<u8>>; 2],
+    /// What the last `SENDINF` of each zone recognised, when it got a frame.
+    last_recognition: [Option<Recognition>; 2],
+}
+
+impl<S: FrameSource> VisionService<S> {
+    /// A service over `source` that recognises zone `z` with `calibrations[z - 1]` and
+    /// names the parts with `classifier`.
+    pub fn new(
+        source: S,
+        calibrations: [Calibration; 2],
+        classifier: Arc<dyn Classifier + Send + Sync>,
+    ) -> Self {
+        VisionService {
+            source,
+            calibrations,
+            classifier,
+            last_reply: [None, None],
+            last_recognition: [None, None],
+        }
+    }
+
+    /// Answers one request line (its `\r\n` or `\n` included or not) with one full reply
+    /// line ending in `\r\n`. Any bytes get an answer: a bad line gets an `ERR` reply.
+    pub fn handle_line(&mut self, line: &[u8]) -> Vec<u8> {
+        let request = match protocol::parse_request(line) {
+            Ok(r) => r,
+            Err(e) => return e.to_reply().to_line().into_bytes(),
+        };
+        let i = usize::from(request.zone - 1);
+        match request.command {
+            Command::Resend => match &self.last_reply[i] {
+                Some(reply) => reply.clone(),
+                None => Reply::error(
+                    Some(request.zone),
+                    ErrorCode::NoData,
+                    "no SENDINF of this zone answered yet",
+                )
+                .to_line()
+                .into_bytes(),
+            },
+            Command::SendInf => {
+                let reply = self.send_inf(request.zone).to_line().into_bytes();
+                self.last_reply[i] = Some(reply.clone());
+                reply
+            }
+        }
+    }
+
+    /// Acquires and recognises a frame of `zone` (1 or 2) and builds the reply.
+    fn send_inf(&mut self, zone: u8) -> Reply {
+        let i = usize::from(zone - 1);
+        self.last_recognition[i] = None;
+        let vision_error = |text: &str| Reply::error(Some(zone), ErrorCode::Vision, text);
+        // A camera or recognizer that panics must not take the service (and the lock
+        // around it) down: the request fails, the next one is served.
+        let source = &mut self.source;
+        let calibration = &self.calibrations[i];
+        let classifier = &*self.classifier;
+        let outcome = std::panic::catch_unwind(AssertUnwindSafe(|| {
+            source
+                .acquire(zone)
+                .map(|frame| vision::recognize_with(&frame, calibration, classifier))
+        }));
+        let rec = match outcome {
+            Ok(Ok(rec)) => rec,
+            Ok(Err(e)) => return vision_error(&format!("cannot acquire a frame: {e:#}")),
+            Err(panic) => {
+                let what = panic
+                    .downcast_ref::<&str>()
+                    .map(|s| s.to_string())
+                    .or_else(|| panic.downcast_ref::<String>().cloned())
+                    .unwrap_or_else(|| "unknown".into());
+                return vision_error(&format!("internal error while acquiring: {what}"));
+            }
+        };
+        let reply = inf_of(zone, &rec, calibration);
+        self.last_recognition[i] = Some(rec);
+        reply.unwrap_or_else(|text| vision_error(&text))
+    }
+
+    /// What the last `SENDINF` of `zone` recognised; `None` before one, for a zone other
+    /// than 1 or 2, or when the last one got no frame.
+    pub fn last_recognition(&self, zone: u8) -> Option<&Recognition> {
+        let i = usize::from(zone.checked_sub(1)?);
+        self.last_recognition.get(i)?.as_ref()
+    }
+
+    /// The frame source.
+    pub fn source(&self) -> &S {
+        &self.source
+    }
+
+    /// The frame source, for the cell to move or change it between requests.
+    pub fn source_mut(&mut self) -> &mut S {
+        &mut self.source
+    }
+}
+
+/// The `INF` reply of a recognition, or the text of the `VISION` error it deserves.
+fn inf_of(zone: u8, rec: &Recognition, calibration: &Calibration) -> Result<Reply, String> {
+    use vision::zone::LedSearch;
+    match rec.led_search {
+        LedSearch::Found(_) => {}
+        LedSearch::NoPair { candidates } => {
+            return Err(format!(
+                "no zone frame: no two LEDs 50 +/- 3 mm apart ({candidates} LED-like blobs)"
+            ));
+        }
+        LedSearch::Ambiguous { pairs } => {
+            return Err(format!(
+                "no zone frame: {pairs} LED pairs meet the criteria"
+            ));
+        }
+    }
+    if rec.pieces.is_empty() {
+        return Err("no part found in the zone".into());
+    }
+    let parts = rec
+        .pieces
+        .iter()
+        .map(|p| {
+            let [x_mm, y_mm] = p.centroid_mm.ok_or("a part has no position in mm")?;
+            // Rounded to the wire's two decimals within the class's range: a square at
+            // 89.996 degrees is sent as 0.00, not as 90.00.
+            let phi_deg = p
+                .orientation_deg
+                .map(|a| (a * 100.0).round() / 100.0)
+                .and_then(|a| p.class.reduce_orientation_deg(a).or(Some(a)));
+            let finite = x_mm.is_finite() && y_mm.is_finite() && phi_deg.is_none_or(f64::is_finite);
+            if !finite {
+                return Err("a part's pose is not a finite number");
+            }
+            Ok(PartInfo {
+                class: p.class,
+                x_mm,
+                y_mm,
+                phi_deg,
+                z_mm: calibration.part_height_mm,
+                id: p.descriptor.id,
+            })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(Reply::Inf { zone, parts })
+}
+
+/// The recognizer's settings for `zone` (1 or 2) of `scene`: the scene's camera
+/// intrinsics (perspective correction) and part height (peg length on the conveyor,
+/// block height on the table), and the polarity of the zone (dark holes in zone 2).
+/// Without a scene (real frames of an unknown cell), the view is taken as orthographic
+/// and Z is 0.
+pub fn calibration_for(scene: Option<&Scene>, zone: u8) -> Calibration {
+    let (camera, part_height_mm) = match scene.map(|s| (s, s.zone(usize::from(zone)))) {
+        Some((scene, Ok(z))) => {
+            let cam = crate::render::camera::CameraModel::at_zone(scene, z);
+            let height = match z.surface {
+                Surface::Conveyor => scene.pegs.length_mm.0,
+                Surface::Table => scene.block_geometry.height_mm.0,
+            };
+            let model = vision::perspective::CameraModel {
+                focal_px: cam.focal_px,
+                principal_px: cam.principal_point_px,
+            };
+            (Some(model), height)
+        }
+        _ => (None, 0.0),
+    };
+    Calibration {
+        camera,
+        part_height_mm,
+        polarity: if zone == 2 {
+            vision::Polarity::DarkHoles
+        } else {
+            vision::Polarity::BrightPieces
+        },
+        ..Calibration::default()
+    }
+}
+
+/// The settings of both zones, for [`VisionService::new`].
+pub fn calibrations_for(scene: Option<&Scene>) -> [Calibration; 2] {
+    [calibration_for(scene, 1), calibration_for(scene, 2)]
+}

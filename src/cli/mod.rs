@@ -4,6 +4,7 @@ mod insert;
 mod learn;
 mod recognize;
 mod render;
+mod serve;
 
 use clap::{Parser, Subcommand};
 
@@ -46,6 +47,12 @@ pub enum Command {
     Train(learn::TrainArgs),
     /// Classify a labelled CSV set with a trained model: accuracy and confusion matrix.
     Classify(learn::ClassifyArgs),
+    /// Run the vision service alone on TCP: answers $SENDINF#<zone> and $RESEND#<zone>.
+    ///
+    /// Prints `listening on ADDR` first; frames come from the rendered cell, or with
+    /// --frames from files. The wire format is in docs/protocol.md. Stops cleanly on
+    /// SIGINT or SIGTERM (exit code 0).
+    Serve(serve::Args),
 }
 
 /// An error caused by an input file (unreadable, malformed): exit code 2.
@@ -66,6 +73,7 @@ pub fn main() -> i32 {
         Command::Dataset(args) => learn::run_dataset(&args),
         Command::Train(args) => learn::run_train(&args),
         Command::Classify(args) => learn::run_classify(&args),
+        Command::Serve(args) => serve::run(&args),
     };
     match result {
         Ok(code) => code,
