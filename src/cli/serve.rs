@@ -34,7 +34,8 @@ pub struct Args {
     /// the prototype classifier.
     #[arg(long, value_name = "FILE")]
     pub model: Option<PathBuf>,
-    /// Seed of the rendered camera's first frame (each frame after it takes the next).
+    /// Seed of every random choice of the rendered camera: the pegs of each zone-1 frame
+    /// (seed, seed + 1, ...), the light, the stage's slip.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Close a connection with no line in progress after this many milliseconds.
