@@ -98,6 +98,9 @@ pub enum NetworkError {
     /// The feature columns do not make a dataset.
     #[error(transparent)]
     Data(#[from] crate::artmap::DataError),
+    /// The model text is not a model.
+    #[error(transparent)]
+    Model(#[from] crate::artmap::ModelError),
     /// A feature vector is not a valid network input.
     #[error(transparent)]
     Input(#[from] crate::artmap::InputError),
@@ -162,4 +165,17 @@ impl Classifier for ArtmapClassifier {
             },
         }
     }
+}
+
+/// The Fuzzy ARTMAP model the cell's vision system uses unless told otherwise, as made by
+/// `make model` (2808 CFD&POSE patterns of drawn frames, seed 1, vigilance 0; see the
+/// README): the network names the pegs of `twin run`, so NC is its answer.
+pub const CELL_MODEL_JSON: &str = include_str!("../models/cell-artmap.json");
+
+/// The cell's built-in network ([`CELL_MODEL_JSON`]) as the recognizer's classifier.
+pub fn cell_classifier() -> Result<ArtmapClassifier, NetworkError> {
+    ArtmapClassifier::new(
+        FuzzyArtmap::from_json_str(CELL_MODEL_JSON)?,
+        FeatureScale::default(),
+    )
 }

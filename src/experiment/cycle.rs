@@ -324,7 +324,8 @@ impl Cell {
             orientation_deg: peg_yaw,
             class: peg.class,
         };
-        let picked = pick::pick(&mut world, &one, &pose, world.time_s());
+        let seen_at_s = world.time_s();
+        let picked = pick::pick(&mut world, &one, &pose, seen_at_s);
         times.pick_ms = t.elapsed().as_secs_f64() * 1e3;
         let picked = picked.context("pick")?;
         let grasp = [picked.grasp_offset_mm[0], picked.grasp_offset_mm[1]];

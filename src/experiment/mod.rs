@@ -1,8 +1,84 @@
 //! Batch experiments: the chapter's assembly cycles (7.2), run in the simulated cell, with
 //! Table 1 and its statistics against exact ground truth.
+//!
+//! | piece | module |
+//! |---|---|
+//! | the list of cycles (the chapter's protocol) | [`plan`] |
+//! | one cycle, belt to hole | [`cycle`] |
+//! | what a cycle leaves behind | [`record`] |
+//!
+//! [`run_batch`] runs a list of cycles on any number of job threads, each cycle in its
+//! own world and with its own seed, and hands the outcomes over in cycle order, so that
+//! the outputs do not depend on the number of jobs.
 
+pub mod cycle;
 pub mod plan;
 pub mod record;
 
+pub use cycle::{Cell, CycleOutcome, ZoneFrame};
 pub use plan::CycleSpec;
 pub use record::{CycleRecord, StageTimes, StageVisit, ZonePose};
+
+use crate::scene::Scene;
+use crate::vision::Classifier;
+use anyhow::Result;
+use std::collections::BTreeMap;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::mpsc;
+
+/// Runs `specs` on `jobs` threads (each with its own cell and renderer) and calls
+/// `on_outcome` with every outcome in the order of `specs`, as soon as all before it are
+/// done; returns the records. Only the outcomes that wait for an earlier one are held, so
+/// memory stays flat however many cycles run. An error of `on_outcome` or of a cell that
+/// cannot run at all stops the batch.
+pub fn run_batch(
+    scene: &Scene,
+    classifier: Arc<dyn Classifier + Send + Sync>,
+    specs: &[CycleSpec],
+    jobs: usize,
+    mut on_outcome: impl FnMut(CycleOutcome) -> Result<()>,
+) -> Result<Vec<CycleRecord>> {
+    let jobs = jobs.clamp(1, specs.len().max(1));
+    let next = AtomicUsize::new(0);
+    let stop = AtomicBool::new(false);
+    let mut records = Vec::with_capacity(specs.len());
+    std::thread::scope(|s| -> Result<()> {
+        let (tx, rx) = mpsc::sync_channel::<(usize, Result<CycleOutcome>)>(jobs);
+        for _ in 0..jobs {
+            let tx = tx.clone();
+            let (next, stop, classifier) = (&next, &stop, classifier.clone());
+            s.spawn(move || {
+                let mut cell = Cell::new(scene.clone(), classifier);
+                loop {
+                    let i = next.fetch_add(1, Ordering::SeqCst);
+                    if i >= specs.len() || stop.load(Ordering::SeqCst) {
+                        break;
+                    }
+                    if tx.send((i, cell.run(&specs[i]))).is_err() {
+                        break;
+                    }
+                }
+            });
+        }
+        drop(tx);
+        let mut waiting = BTreeMap::new();
+        let mut due = 0;
+        for (i, outcome) in rx {
+            waiting.insert(i, outcome);
+            while let Some(outcome) = waiting.remove(&due) {
+                due += 1;
+                let handled = outcome.and_then(|o| {
+                    records.push(o.record.clone());
+                    on_outcome(o)
+                });
+                if let Err(e) = handled {
+                    stop.store(true, Ordering::SeqCst);
+                    return Err(e);
+                }
+            }
+        }
+        Ok(())
+    })?;
+    Ok(records)
+}
