@@ -12,6 +12,7 @@ mod artmap_stability;
 mod artmap_validation;
 mod determinism;
 mod examples_in_assets;
+mod experiment_outputs;
 mod golden;
 mod ground_truth;
 mod insert_cli;

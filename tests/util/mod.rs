@@ -140,3 +140,135 @@ pub fn blob_centroid(
     }
     ([sx / n.max(1) as f64, sy / n.max(1) as f64], n)
 }
+
+/// The pose of one fixture cycle in one zone: reported, exact, and their difference.
+fn fixture_pose(
+    truth_mm: [f64; 2],
+    truth_deg: Option<f64>,
+    error_mm: [f64; 2],
+    error_deg: Option<f64>,
+) -> twin::experiment::ZonePose {
+    // The reply carries 2 decimals; the error is what those 2 decimals leave.
+    let round2 = |v: f64| (v * 100.0).round() / 100.0;
+    let reported_mm = [
+        round2(truth_mm[0] + error_mm[0]),
+        round2(truth_mm[1] + error_mm[1]),
+    ];
+    let reported_deg = truth_deg.zip(error_deg).map(|(t, e)| round2(t + e));
+    twin::experiment::ZonePose {
+        reported_mm,
+        reported_deg,
+        truth_mm,
+        truth_deg,
+        error_mm: [reported_mm[0] - truth_mm[0], reported_mm[1] - truth_mm[1]],
+        error_deg: reported_deg.zip(truth_deg).map(|(r, t)| r - t),
+    }
+}
+
+/// The zone-1 place of the fixture's cycle `k` (from 0): the chapter's four locations,
+/// moved into the drawn frame's view.
+pub fn fixture_location_mm(k: usize) -> [f64; 2] {
+    [[45.0, 40.0], [135.0, 40.0], [135.0, 100.0], [45.0, 100.0]][k % 4]
+}
+
+/// The zone-2 hole of the fixture (fixed, as the chapter's female blocks are).
+pub const FIXTURE_HOLE_MM: [f64; 2] = [84.0, 70.0];
+
+/// Eighteen records in the chapter's protocol (S, S, S, R, R, R, C, C, C, chamfered then
+/// chamferless, the turn 10 degrees more each cycle) with small made-up errors, written
+/// by hand and not by the cycle: cycle 5 fails with a reason holding a comma, a quote
+/// and a line break; cycle 14 gives no zone-2 pose.
+pub fn fixture_records() -> Vec<twin::experiment::CycleRecord> {
+    use twin::experiment::{CycleRecord, StageVisit};
+    let pieces = [Class::Square, Class::RadiusedSquare, Class::Circle];
+    (0..18)
+        .map(|k| {
+            let piece = pieces[(k % 9) / 3];
+            let placed_deg = 10.0 * (k + 1) as f64;
+            let turn = piece.reduce_orientation_deg(placed_deg);
+            let wobble = |s: f64| ((k as f64 * 1.7 + s).sin() * 0.4 * 1000.0).round() / 1000.0;
+            let zone1 = fixture_pose(
+                fixture_location_mm(k),
+                turn,
+                [wobble(0.3), wobble(1.1)],
+                turn.map(|_| 3.0 * wobble(2.0)),
+            );
+            let zone2 = fixture_pose(
+                FIXTURE_HOLE_MM,
+                piece.reduce_orientation_deg(0.0),
+                [wobble(0.7) / 2.0, wobble(2.9) / 2.0],
+                piece.reduce_orientation_deg(0.0).map(|_| wobble(0.1)),
+            );
+            let failed = k == 4;
+            let stage = |zone: f64| StageVisit {
+                slip_mm: 1.5 + 0.25 * zone + 0.01 * k as f64,
+                iterations: 2 + k % 2,
+                residual_px: 0.125 + 0.01 * k as f64,
+                time_s: 1.5 * zone,
+            };
+            CycleRecord {
+                cycle: k + 1,
+                piece,
+                chamfer: k < 9,
+                location: k % 4 + 1,
+                placed_deg,
+                light_gain: 0.75 + 0.025 * k as f64,
+                key_intensity: 0.8 + 0.01 * k as f64,
+                inserted: !failed,
+                failure: failed.then(|| "jammed at 12.5 mm, \"stuck\"\nafter 3 tries".into()),
+                tc_s: (!failed).then_some(70.0 + 0.5 * k as f64),
+                ta_s: (!failed).then_some(28.0 + 0.25 * k as f64),
+                zone1: Some(zone1),
+                zone2: (k != 13).then_some(zone2),
+                network_class: Some(piece),
+                nc: true,
+                grasp_offset_mm: Some([0.1, -0.05 * k as f64]),
+                grasp_angle_deg: turn.map(|_| 0.5),
+                insert_offset_mm: (!failed).then_some([0.2, -0.1]),
+                insert_angle_deg: (!failed).then_some(0.3),
+                peak_force_n: Some([4.0, 3.5, 20.0 + k as f64]),
+                searched: Some(k >= 9),
+                insert_steps: (!failed).then_some(140 + k),
+                stage1: Some(stage(1.0)),
+                stage2: (k != 13).then(|| stage(2.0)),
+                resends: k % 3,
+            }
+        })
+        .collect()
+}
+
+/// A drawn zone-1 frame of a fixture cycle: its peg at the record's exact pose.
+pub fn fixture_zone1_frame(
+    record: &twin::experiment::CycleRecord,
+) -> (image::GrayImage, twin::synthetic::FrameTruth) {
+    let z = record.zone1.as_ref().expect("a zone-1 pose");
+    twin::synthetic::draw(&FrameSpec {
+        parts: vec![PartSpec {
+            shape: Shape::new(record.piece, 25.0),
+            centroid_mm: z.truth_mm,
+            orientation_deg: z.truth_deg.unwrap_or(0.0),
+        }],
+        noise_sigma: 3.0,
+        seed: record.cycle as u64,
+        ..FrameSpec::default()
+    })
+}
+
+/// A drawn zone-2 frame of a fixture cycle: the female block of its piece at the fixed hole.
+pub fn fixture_zone2_frame(
+    record: &twin::experiment::CycleRecord,
+) -> (image::GrayImage, twin::synthetic::FrameTruth) {
+    twin::synthetic::draw(&FrameSpec {
+        blocks: vec![twin::synthetic::BlockSpec {
+            hole: PartSpec {
+                shape: Shape::new(record.piece, 25.1),
+                centroid_mm: FIXTURE_HOLE_MM,
+                orientation_deg: 0.0,
+            },
+            side_mm: 40.0,
+        }],
+        noise_sigma: 3.0,
+        seed: 100 + record.cycle as u64,
+        ..FrameSpec::default()
+    })
+}
