@@ -6,6 +6,10 @@
 //! | the list of cycles (the chapter's protocol) | [`plan`] |
 //! | one cycle, belt to hole | [`cycle`] |
 //! | what a cycle leaves behind | [`record`] |
+//! | Table 1 as CSV, JSON and text | [`table`] |
+//! | the 7.2 summary beside the chapter's | [`summary`] |
+//! | figures 20-22 | [`plots`] |
+//! | the HTML report and the frames' overlays | [`report`] |
 //!
 //! [`run_batch`] runs a list of cycles on any number of job threads, each cycle in its
 //! own world and with its own seed, and hands the outcomes over in cycle order, so that
@@ -13,7 +17,11 @@
 
 pub mod cycle;
 pub mod plan;
+pub mod plots;
 pub mod record;
+pub mod report;
+pub mod summary;
+pub mod table;
 
 pub use cycle::{Cell, CycleOutcome, ZoneFrame};
 pub use plan::CycleSpec;
