@@ -95,3 +95,137 @@ fn garbage_is_an_error_not_a_panic() {
         assert!(Scene::from_toml_str(text, "x.toml").is_err());
     }
 }
+
+/// Regression: a peg density of 1e308 kg/mm^3 rendered without a word. Physically absurd
+/// values are refused like any other bad value: file, key, line and the allowed range.
+#[test]
+fn absurd_values_are_refused_with_the_plausible_range() {
+    for (from, to, key, range) in [
+        (
+            "density_kg_mm3 = 2.7e-6",
+            "density_kg_mm3 = 1e308",
+            "pegs.density_kg_mm3",
+            "1e308 is outside the plausible range 1e-7 to 2.5e-5 kg/mm^3",
+        ),
+        (
+            "density_kg_mm3 = 2.7e-6",
+            "density_kg_mm3 = 1e-12",
+            "pegs.density_kg_mm3",
+            "kg/mm^3",
+        ),
+        (
+            "speed_mm_s = 50.0",
+            "speed_mm_s = -90000.0",
+            "conveyor.speed_mm_s",
+            "-2000 to 2000 mm/s",
+        ),
+        (
+            "focal_px = 1600.0",
+            "focal_px = 0.001",
+            "camera.focal_px",
+            "50 to 100000 px",
+        ),
+        (
+            "read_noise = 1.0",
+            "read_noise = 4000.0",
+            "sensor.read_noise",
+            "0 to 50",
+        ),
+        (
+            "intensity = 0.85",
+            "intensity = 1e9",
+            "lights.key.intensity",
+            "0 to 10",
+        ),
+        (
+            "clearance_mm = 0.1",
+            "clearance_mm = 0.0",
+            "block_geometry.clearance_mm",
+            "0.001 to 5 mm",
+        ),
+        (
+            "size_mm = [900.0, 700.0]",
+            "size_mm = [900.0, 7e7]",
+            "table.size_mm",
+            "100 to 5000 mm",
+        ),
+        (
+            "shadow_map_px = 512",
+            "shadow_map_px = 100000",
+            "lights.key.shadow_map_px",
+            "64 to 8192 px",
+        ),
+    ] {
+        let text = DEFAULT_SCENE_TOML.replacen(from, to, 1);
+        let e = Scene::from_toml_str(&text, "absurd.toml").unwrap_err();
+        assert_eq!(e.file, "absurd.toml");
+        assert_eq!(e.key.as_deref(), Some(key), "{e}");
+        assert_eq!(e.line, Some(line_of(&text, to)), "{e}");
+        let msg = e.to_string();
+        assert!(msg.starts_with("absurd.toml:"), "{msg}");
+        assert!(
+            msg.contains("outside the plausible range") && msg.contains(range),
+            "{msg}"
+        );
+    }
+}
+
+#[test]
+fn absurd_values_in_arrays_of_tables_name_the_entry() {
+    // The second peg (index 1): its own line, not the first peg's.
+    let text = DEFAULT_SCENE_TOML.replacen(
+        "class = \"square\"\nsize_mm = 25.0",
+        "class = \"square\"\nsize_mm = 1e5",
+        1,
+    );
+    let e = Scene::from_toml_str(&text, "cell.toml").unwrap_err();
+    assert_eq!(e.key.as_deref(), Some("pegs.items[1].size_mm"), "{e}");
+    assert_eq!(e.line, Some(line_of(&text, "size_mm = 1e5")), "{e}");
+    let text = DEFAULT_SCENE_TOML.replacen("yaw_deg = 20.0", "yaw_deg = 7200.0", 1);
+    let e = Scene::from_toml_str(&text, "cell.toml").unwrap_err();
+    assert_eq!(e.key.as_deref(), Some("blocks[2].yaw_deg"), "{e}");
+    assert_eq!(e.line, Some(line_of(&text, "yaw_deg = 7200.0")), "{e}");
+}
+
+#[test]
+fn values_plausible_alone_but_not_together_are_refused() {
+    // Each value in range, but the clearance is as large as a peg.
+    let text = DEFAULT_SCENE_TOML
+        .replacen("size_mm = 25.0", "size_mm = 3.0", 1)
+        .replace("clearance_mm = 0.1", "clearance_mm = 4.0");
+    let e = Scene::from_toml_str(&text, "cell.toml").unwrap_err();
+    assert_eq!(e.key.as_deref(), Some("block_geometry.clearance_mm"), "{e}");
+    assert!(e.to_string().contains("smallest peg"), "{e}");
+    // The conveyor hangs off the table.
+    let text = DEFAULT_SCENE_TOML.replace("centre_mm = [0.0, -200.0]", "centre_mm = [0.0, -340.0]");
+    let e = Scene::from_toml_str(&text, "cell.toml").unwrap_err();
+    assert_eq!(e.key.as_deref(), Some("conveyor.centre_mm"), "{e}");
+    assert_eq!(
+        e.line,
+        Some(line_of(&text, "centre_mm = [0.0, -340.0]")),
+        "{e}"
+    );
+    // A block off the edge of the table.
+    let text = DEFAULT_SCENE_TOML.replacen(
+        "centre_xy_mm = [-60.0, 192.0]",
+        "centre_xy_mm = [-440.0, 192.0]",
+        1,
+    );
+    let e = Scene::from_toml_str(&text, "cell.toml").unwrap_err();
+    assert_eq!(e.key.as_deref(), Some("blocks[0].centre_xy_mm"), "{e}");
+}
+
+#[test]
+fn the_default_scene_and_its_edges_load() {
+    assert!(Scene::from_toml_str(DEFAULT_SCENE_TOML, "cell.toml").is_ok());
+    // The bounds themselves are plausible.
+    for (from, to) in [
+        ("density_kg_mm3 = 2.7e-6", "density_kg_mm3 = 2.5e-5"),
+        ("density_kg_mm3 = 2.7e-6", "density_kg_mm3 = 1e-7"),
+        ("speed_mm_s = 50.0", "speed_mm_s = -2000.0"),
+        ("read_noise = 1.0", "read_noise = 0.0"),
+    ] {
+        let text = DEFAULT_SCENE_TOML.replacen(from, to, 1);
+        assert!(Scene::from_toml_str(&text, "cell.toml").is_ok(), "{to}");
+    }
+}

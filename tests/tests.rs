@@ -10,6 +10,7 @@ mod artmap_model_io;
 mod artmap_properties;
 mod artmap_stability;
 mod artmap_validation;
+mod broken_pipe;
 mod determinism;
 mod examples_in_assets;
 mod golden;

@@ -100,7 +100,7 @@ pub fn run(args: &Args) -> anyhow::Result<i32> {
             .with_context(|| format!("cannot write {}", path.display()))?;
     }
     let f = report.peak_force_n;
-    println!(
+    outln!(
         "{} {} peg, offset ({:.2}, {:.2}) mm, angle {:.1} deg, tilt {:.1} deg",
         req.shape,
         if req.chamfer {
@@ -115,15 +115,16 @@ pub fn run(args: &Args) -> anyhow::Result<i32> {
     );
     match &report.reason {
         None if report.success => {
-            println!("success: inserted {:.1} mm deep", report.final_depth_mm)
+            outln!("success: inserted {:.1} mm deep", report.final_depth_mm)
         }
-        reason => println!("FAILED: {}", reason.as_deref().unwrap_or("not inserted")),
+        reason => outln!("FAILED: {}", reason.as_deref().unwrap_or("not inserted")),
     }
-    println!(
+    outln!(
         "TA: {:.2} s (simulated), motion steps: {}",
-        report.ta_s, report.steps
+        report.ta_s,
+        report.steps
     );
-    println!(
+    outln!(
         "peak force: ({:.2}, {:.2}, {:.2}) N, peak torque: ({:.1}, {:.1}, {:.1}) N·mm",
         f[0],
         f[1],
@@ -132,12 +133,14 @@ pub fn run(args: &Args) -> anyhow::Result<i32> {
         report.peak_torque_nmm[1],
         report.peak_torque_nmm[2]
     );
-    println!(
+    outln!(
         "peak penetration: {:.4} mm, jams: {}, searched: {}",
-        report.peak_penetration_mm, report.jams, report.searched
+        report.peak_penetration_mm,
+        report.jams,
+        report.searched
     );
     if let Some(path) = &args.trace {
-        println!("trace: {} rows in {}", report.trace.len(), path.display());
+        outln!("trace: {} rows in {}", report.trace.len(), path.display());
     }
     Ok(if report.success { 0 } else { 1 })
 }

@@ -86,7 +86,7 @@ pub fn run_dataset(args: &DatasetArgs) -> anyhow::Result<i32> {
     let data = FeatureScale::default().dataset(&samples)?;
     write_atomic(&args.out, data.to_csv_string().as_bytes())
         .with_context(|| format!("cannot write {}", args.out.display()))?;
-    println!(
+    outln!(
         "wrote {} patterns of {} features ({}) to {}",
         data.len(),
         data.dimension(),
@@ -101,7 +101,7 @@ pub fn run_train(args: &TrainArgs) -> anyhow::Result<i32> {
     let data = read_dataset(&args.data)?;
     let params = Params::with_vigilance(args.vigilance);
     let mut net = FuzzyArtmap::new(data.dimension(), params)?;
-    println!(
+    outln!(
         "training on {} patterns of {} features, {} classes; vigilance {}",
         data.len(),
         data.dimension(),
@@ -111,7 +111,7 @@ pub fn run_train(args: &TrainArgs) -> anyhow::Result<i32> {
     for epoch in 0..args.epochs {
         let stats = net.train_epoch_shuffled(&data, args.seed.wrapping_add(epoch as u64))?;
         let fit = net.evaluate(&data)?;
-        println!(
+        outln!(
             "epoch {:>3}: training accuracy {:>7.3}% (on-line {:>7.3}%), categories {}",
             epoch + 1,
             100.0 * fit.accuracy,
@@ -119,13 +119,13 @@ pub fn run_train(args: &TrainArgs) -> anyhow::Result<i32> {
             stats.categories
         );
         if stats.converged() {
-            println!("converged: the epoch changed no weight");
+            outln!("converged: the epoch changed no weight");
             break;
         }
     }
     write_atomic(&args.out, net.to_json_string().as_bytes())
         .with_context(|| format!("cannot write {}", args.out.display()))?;
-    println!("wrote {}", args.out.display());
+    outln!("wrote {}", args.out.display());
     Ok(0)
 }
 
@@ -154,13 +154,13 @@ pub fn run_classify(args: &ClassifyArgs) -> anyhow::Result<i32> {
     } else {
         correct as f64 / data.len() as f64
     };
-    println!(
+    outln!(
         "accuracy: {:.3}% ({} of {} patterns)",
         100.0 * acc,
         correct,
         data.len()
     );
-    println!("confusion matrix (rows: true class, columns: predicted class):");
+    outln!("confusion matrix (rows: true class, columns: predicted class):");
     let w = rows
         .iter()
         .chain(&cols)
@@ -168,17 +168,17 @@ pub fn run_classify(args: &ClassifyArgs) -> anyhow::Result<i32> {
         .max()
         .unwrap_or(4)
         .max(6);
-    print!("  {:<w$}", "");
+    out!("  {:<w$}", "");
     for c in &cols {
-        print!(" {c:>w$}");
+        out!(" {c:>w$}");
     }
-    println!(" {:>w$}", "none");
+    outln!(" {:>w$}", "none");
     for (r, name) in rows.iter().enumerate() {
-        print!("  {name:<w$}");
+        out!("  {name:<w$}");
         for v in &matrix[r] {
-            print!(" {v:>w$}");
+            out!(" {v:>w$}");
         }
-        println!();
+        outln!();
     }
     Ok(0)
 }

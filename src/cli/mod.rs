@@ -1,4 +1,70 @@
 //! The command line: argument parsing, file I/O and printing, over the library.
+//!
+//! Commands print through [`Stdout`] (with [`outln!`] and [`out!`]), never `println!`,
+//! which panics when the reader of a pipe has gone (`twin classify ... | head -1`). A
+//! broken pipe is no error: what a command writes to stdout after it is dropped, the
+//! command still finishes its files (a model, a dataset) unless its output is all it makes
+//! (it may stop early, see [`stdout_gone`]), and it exits with code 0 and nothing on stderr.
+
+use std::io::Write;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// `println!` to [`Stdout`]; other I/O errors return with `?`.
+macro_rules! outln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        writeln!($crate::cli::Stdout, $($arg)*)?
+    }};
+}
+
+/// `print!` to [`Stdout`]; other I/O errors return with `?`.
+macro_rules! out {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        write!($crate::cli::Stdout, $($arg)*)?
+    }};
+}
+
+static STDOUT_GONE: AtomicBool = AtomicBool::new(false);
+
+/// The process's stdout for commands: once the reader has closed the pipe, writes are
+/// dropped without an error (and [`stdout_gone`] says so); other errors are returned.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Stdout;
+
+impl Stdout {
+    fn absorb(result: std::io::Result<usize>, len: usize) -> std::io::Result<usize> {
+        match result {
+            Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => {
+                STDOUT_GONE.store(true, Ordering::Relaxed);
+                Ok(len)
+            }
+            r => r,
+        }
+    }
+}
+
+impl Write for Stdout {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        if stdout_gone() {
+            return Ok(buf.len());
+        }
+        Stdout::absorb(std::io::stdout().write(buf), buf.len())
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        if stdout_gone() {
+            return Ok(());
+        }
+        Stdout::absorb(std::io::stdout().flush().map(|()| 0), 0).map(|_| ())
+    }
+}
+
+/// Whether the reader of stdout has gone: a command whose only product is its output
+/// can stop.
+pub fn stdout_gone() -> bool {
+    STDOUT_GONE.load(Ordering::Relaxed)
+}
 
 mod insert;
 mod learn;
@@ -69,6 +135,8 @@ pub fn main() -> i32 {
     };
     match result {
         Ok(code) => code,
+        // The reader went away (`| head`): nothing is wrong, and nobody is listening.
+        Err(e) if is_broken_pipe(&e) => 0,
         Err(e) => {
             eprintln!("twin: {e:#}");
             if e.is::<InputError>() {
@@ -78,4 +146,13 @@ pub fn main() -> i32 {
             }
         }
     }
+}
+
+/// Whether an error comes from writing to a pipe whose reader has closed it.
+pub fn is_broken_pipe(e: &anyhow::Error) -> bool {
+    e.chain().any(|cause| {
+        cause
+            .downcast_ref::<std::io::Error>()
+            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+    })
 }

@@ -92,10 +92,13 @@ pub fn run(args: &Args) -> anyhow::Result<i32> {
             &network
         }
     };
-    let stdout = std::io::stdout();
-    let mut out = stdout.lock();
+    let mut out = super::Stdout;
     let mut code = 0;
     for path in &args.frames {
+        // Nobody reads the results any more (`| head`): they are all this command makes.
+        if super::stdout_gone() {
+            break;
+        }
         let img = match frame::load(path) {
             Ok(img) => img,
             Err(e) => {

@@ -53,7 +53,7 @@ pub fn run(args: &Args) -> anyhow::Result<i32> {
     let text = serde_json::to_string_pretty(&report)? + "\n";
     write_atomic(&json_path, text.as_bytes())
         .with_context(|| format!("cannot write {}", json_path.display()))?;
-    println!(
+    outln!(
         "wrote {} ({}x{}, zone {}, {} parts in view) and {}",
         args.out.display(),
         frame.width(),

@@ -10,6 +10,7 @@
 #![warn(missing_docs)]
 
 pub mod parts;
+pub mod ranges;
 pub mod snapshot;
 
 use crate::shape::{Class, Shape};
@@ -463,6 +464,21 @@ impl Scene {
             line: locate_key(text, table, index, key),
             message,
         };
+        // Every quantity within its plausible range first: the relations below assume
+        // sane magnitudes.
+        let doc: toml::Table = toml::from_str(text).map_err(|e| toml_error(text, file, &e))?;
+        if let Some(bad) = ranges::check(&doc) {
+            return Err(SceneError {
+                file: file.to_string(),
+                key: Some(match bad.index {
+                    Some(i) => format!("{}[{i}].{}", bad.table, bad.key),
+                    None if bad.table.is_empty() => bad.key.clone(),
+                    None => format!("{}.{}", bad.table, bad.key),
+                }),
+                line: locate_key(text, &bad.table, bad.index, &bad.key),
+                message: bad.message(),
+            });
+        }
         if self.zones.len() < 2 {
             return Err(err(
                 "",
@@ -472,14 +488,6 @@ impl Scene {
             ));
         }
         let c = &self.camera;
-        if c.width_px < 16 || c.height_px < 16 || c.width_px > 8192 || c.height_px > 8192 {
-            return Err(err(
-                "camera",
-                None,
-                "width_px",
-                "image size must be 16..8192 px".into(),
-            ));
-        }
         if c.msaa != 1 && c.msaa != 4 {
             return Err(err(
                 "camera",
@@ -506,22 +514,6 @@ impl Scene {
             ));
         }
         let key = &self.lights.key;
-        if !(64..=8192).contains(&key.shadow_map_px) {
-            return Err(err(
-                "lights.key",
-                None,
-                "shadow_map_px",
-                "expected 64..8192".into(),
-            ));
-        }
-        if key.elevation_deg.0 > 90.0 {
-            return Err(err(
-                "lights.key",
-                None,
-                "elevation_deg",
-                "must be <= 90".into(),
-            ));
-        }
         for (table, range) in [
             ("lights.key", key.intensity_range),
             ("lights.ambient", self.lights.ambient.intensity_range),
@@ -550,14 +542,6 @@ impl Scene {
                 None,
                 "chamfer_angle_deg",
                 "the chamfer must be shallower than the hole (angle < 90)".into(),
-            ));
-        }
-        if !(8..=256).contains(&g.round_sectors) {
-            return Err(err(
-                "block_geometry",
-                None,
-                "round_sectors",
-                "expected 8..256".into(),
             ));
         }
         for (i, b) in self.blocks.iter().enumerate() {
@@ -595,6 +579,109 @@ impl Scene {
                 "items",
                 "at most 12 pegs fit the pick zone".into(),
             ));
+        }
+        self.validate_relations(&err)
+    }
+
+    /// The relations between quantities that each lie in their own plausible range: the
+    /// clearance against the pegs, the cell's parts on the table, the pegs on the belt.
+    fn validate_relations(
+        &self,
+        err: &impl Fn(&str, Option<usize>, &str, String) -> SceneError,
+    ) -> Result<(), SceneError> {
+        let smallest_peg = self
+            .pegs
+            .items
+            .iter()
+            .map(|p| p.size_mm.0)
+            .fold(f64::INFINITY, f64::min);
+        let clearance = self.block_geometry.clearance_mm.0;
+        if clearance >= smallest_peg {
+            return Err(err(
+                "block_geometry",
+                None,
+                "clearance_mm",
+                format!("{clearance} mm must be less than the smallest peg ({smallest_peg} mm)"),
+            ));
+        }
+        let half_table = [self.table.size_mm[0].0 / 2.0, self.table.size_mm[1].0 / 2.0];
+        let on_table = |xy: [f64; 2], half_extent: [f64; 2]| {
+            (0..2).all(|k| xy[k].abs() + half_extent[k] <= half_table[k])
+        };
+        let c = &self.conveyor;
+        let conveyor_half = [
+            c.length_mm.0 / 2.0,
+            c.belt_width_mm.0 / 2.0 + c.rail_width_mm.0,
+        ];
+        if !on_table([c.centre_mm[0].0, c.centre_mm[1].0], conveyor_half) {
+            return Err(err(
+                "conveyor",
+                None,
+                "centre_mm",
+                format!(
+                    "the conveyor ({} x {} mm with its rails) does not fit on the {} x {} mm table",
+                    2.0 * conveyor_half[0],
+                    2.0 * conveyor_half[1],
+                    self.table.size_mm[0].0,
+                    self.table.size_mm[1].0
+                ),
+            ));
+        }
+        // Half the block's diagonal: on the table whatever its yaw.
+        let block_half = self.block_geometry.side_mm.0 * std::f64::consts::FRAC_1_SQRT_2;
+        for (i, b) in self.blocks.iter().enumerate() {
+            if !on_table([b.centre_xy_mm[0].0, b.centre_xy_mm[1].0], [block_half; 2]) {
+                return Err(err(
+                    "blocks",
+                    Some(i),
+                    "centre_xy_mm",
+                    "the block does not lie on the table".into(),
+                ));
+            }
+        }
+        let spacing = self.leds.spacing_mm.0;
+        for (i, z) in self.zones.iter().enumerate() {
+            if !on_table([z.camera_xy_mm[0].0, z.camera_xy_mm[1].0], [0.0; 2]) {
+                return Err(err(
+                    "zones",
+                    Some(i),
+                    "camera_xy_mm",
+                    "the camera must look at a point of the table".into(),
+                ));
+            }
+            let (a, b) = ([z.led_a_xy_mm[0].0, z.led_a_xy_mm[1].0], spacing);
+            if !on_table(a, [0.0; 2]) || !on_table([a[0] + b, a[1]], [0.0; 2]) {
+                return Err(err(
+                    "zones",
+                    Some(i),
+                    "led_a_xy_mm",
+                    "both LEDs must lie on the table".into(),
+                ));
+            }
+        }
+        if self.leds.diameter_mm.0 >= spacing {
+            return Err(err(
+                "leds",
+                None,
+                "diameter_mm",
+                format!("must be less than spacing_mm ({spacing} mm)"),
+            ));
+        }
+        // The physics drops pegs 2 mm clear of the belt's edges.
+        for (i, p) in self.pegs.items.iter().enumerate() {
+            let across = 2.0 * p.shape().bounding_radius_mm() + 4.0;
+            if across >= c.belt_width_mm.0 {
+                return Err(err(
+                    "pegs.items",
+                    Some(i),
+                    "size_mm",
+                    format!(
+                        "a {} mm peg ({across:.1} mm across with its margin) does not fit \
+                         the {} mm belt",
+                        p.size_mm.0, c.belt_width_mm.0
+                    ),
+                ));
+            }
         }
         Ok(())
     }
