@@ -70,6 +70,7 @@ mod insert;
 mod learn;
 mod recognize;
 mod render;
+mod run;
 mod serve;
 
 use clap::{Parser, Subcommand};
@@ -119,6 +120,13 @@ pub enum Command {
     /// --frames from files. The wire format is in docs/protocol.md. Stops cleanly on
     /// SIGINT or SIGTERM (exit code 0).
     Serve(serve::Args),
+    /// Run a batch of assembly cycles in the simulated cell and write its Table 1.
+    ///
+    /// The chapter's protocol (7.2) by default: the conveyor brings a peg, the vision
+    /// service finds it (Fuzzy ARTMAP names it), the robot picks it and inserts it into
+    /// its hole. Writes table1.csv, table1.json, figures 20-22 and report.html to --out
+    /// and prints Table 1 with the summary beside the chapter's figures.
+    Run(run::Args),
 }
 
 /// An error caused by an input file (unreadable, malformed): exit code 2.
@@ -140,6 +148,7 @@ pub fn main() -> i32 {
         Command::Train(args) => learn::run_train(&args),
         Command::Classify(args) => learn::run_classify(&args),
         Command::Serve(args) => serve::run(&args),
+        Command::Run(args) => run::run(&args),
     };
     match result {
         Ok(code) => code,

@@ -79,14 +79,14 @@ impl ZoneMap {
         }
     }
 
-    fn to_world(&self, p: [f64; 2]) -> [f64; 2] {
+    fn world_of(&self, p: [f64; 2]) -> [f64; 2] {
         [
             self.origin[0] + p[0] * self.ex[0] + p[1] * self.ey[0],
             self.origin[1] + p[0] * self.ex[1] + p[1] * self.ey[1],
         ]
     }
 
-    fn to_zone(&self, w: [f64; 2]) -> [f64; 2] {
+    fn zone_of(&self, w: [f64; 2]) -> [f64; 2] {
         let d = [w[0] - self.origin[0], w[1] - self.origin[1]];
         [
             d[0] * self.ex[0] + d[1] * self.ex[1],
@@ -213,12 +213,8 @@ impl Cell {
             Some(r) => r,
             None => Renderer::new()?,
         };
-        let mut camera = RenderedCamera::over_world(
-            self.scene.clone(),
-            renderer,
-            spec.seed,
-            spec.light_gain,
-        )?;
+        let mut camera =
+            RenderedCamera::over_world(self.scene.clone(), renderer, spec.seed, spec.light_gain)?;
         let mut frames = (None, None);
         let result = self.cycle(spec, &mut camera, &mut record, &mut times, &mut frames);
         times.render_ms = camera.render_time().as_secs_f64() * 1e3;
@@ -270,7 +266,10 @@ impl Cell {
             Quat::from_rotation_z(spec.placed_deg.to_radians() as f32),
         )?;
         let limit_s = 3.0 * TRANSPORT_MM / scene.conveyor.speed_mm_s.0 + 1.0;
-        while world.peg_pose(0).is_some_and(|(p, _)| f64::from(p.x) < stop_x) {
+        while world
+            .peg_pose(0)
+            .is_some_and(|(p, _)| f64::from(p.x) < stop_x)
+        {
             if world.time_s() > limit_s {
                 bail!("conveyor: the peg did not reach its location in {limit_s:.1} s");
             }
@@ -284,7 +283,10 @@ impl Cell {
         // $SENDINF#1 through the vision service, in process.
         let t = Instant::now();
         camera.set_view(world.snapshot());
-        let calibrations = [calibration_for(Some(scene), 1), calibration_for(Some(scene), 2)];
+        let calibrations = [
+            calibration_for(Some(scene), 1),
+            calibration_for(Some(scene), 2),
+        ];
         let mut service = VisionService::new(&mut *camera, calibrations, self.classifier.clone());
         let parts1 = Client::new(InProcess(&mut service)).send_inf(1);
         let acq1: Option<Acquisition> = service.source().last().cloned();
@@ -300,7 +302,7 @@ impl Cell {
         let parts1 = parts1.map_err(|e| anyhow::anyhow!("vision, zone 1: {e}"))?;
         let acq1 = acq1.context("vision, zone 1: no frame was taken")?;
         // One peg on the belt: the reply's part nearest the peg's stop.
-        let expect = map1.to_zone([stop_x, cam1[1] + loc[1]]);
+        let expect = map1.zone_of([stop_x, cam1[1] + loc[1]]);
         let peg = parts1
             .iter()
             .min_by(|a, b| {
@@ -317,7 +319,7 @@ impl Cell {
 
         // The pick, from the pose the controller was sent.
         let t = Instant::now();
-        let peg_w = map1.to_world([peg.x_mm, peg.y_mm]);
+        let peg_w = map1.world_of([peg.x_mm, peg.y_mm]);
         let peg_yaw = peg.phi_deg.map_or(0.0, |phi| map1.yaw_deg(phi));
         let pose = pick::VisionPose {
             centroid_mm: peg_w,
@@ -363,7 +365,7 @@ impl Cell {
                     if spec.chamfer { "with" } else { "without" }
                 )
             })?;
-        let nominal = map2.to_zone([block.centre_xy_mm[0].0, block.centre_xy_mm[1].0]);
+        let nominal = map2.zone_of([block.centre_xy_mm[0].0, block.centre_xy_mm[1].0]);
         let hole = parts2
             .iter()
             .filter(|p| p.class == peg.class)
@@ -386,11 +388,14 @@ impl Cell {
 
         // Where the peg really arrives over the hole: the hole's reported place, plus the
         // grasp offset turned with the gripper, against the bore's true centroid.
-        let hole_w = map2.to_world([hole.x_mm, hole.y_mm]);
+        let hole_w = map2.world_of([hole.x_mm, hole.y_mm]);
         let yaw_b = block.yaw_deg.0;
         let c = scene.hole_shape(block).centroid_mm();
         let c = rotate(c, yaw_b);
-        let bore_w = [block.centre_xy_mm[0].0 + c[0], block.centre_xy_mm[1].0 + c[1]];
+        let bore_w = [
+            block.centre_xy_mm[0].0 + c[0],
+            block.centre_xy_mm[1].0 + c[1],
+        ];
         let hole_yaw = hole.phi_deg.map_or(0.0, |phi| map2.yaw_deg(phi));
         let held = rotate(grasp, hole_yaw);
         let off_w = [

@@ -29,7 +29,8 @@ pub struct CycleSpec {
 /// The four defined locations where the conveyor stops a peg in zone 1, as offsets from
 /// the zone's camera position (world x, y), mm: two along the belt, each on both halves
 /// of its width, all well inside the view at the peg tops (about 92 x 69 mm half-view).
-pub const LOCATIONS_MM: [[f64; 2]; 4] = [[-45.0, 20.0], [-45.0, -20.0], [45.0, 20.0], [45.0, -20.0]];
+pub const LOCATIONS_MM: [[f64; 2]; 4] =
+    [[-45.0, 20.0], [-45.0, -20.0], [45.0, 20.0], [45.0, -20.0]];
 
 /// The chapter's order of pieces within each half of the protocol.
 const PIECES: [Class; 9] = [
