@@ -5,24 +5,27 @@
 CARGO ?= cargo
 OUT ?= target/run
 
-.PHONY: run test bench deps
+.PHONY: run test bench deps model
 
 deps:
 	@scripts/ensure-rust.sh
 	@sh scripts/install-vulkan.sh
 	@sh scripts/install-test-tools.sh
 
-# The main job: render both zones of the default cell and recognise them (perspective
-# corrected with the scene's camera), then recognise the drawn example frames in assets/.
+# The main job: the chapter's 18 assembly cycles (7.2) in the simulated cell; prints Table 1
+# and the summary, and writes table1.csv, table1.json, figures 20-22 and report.html.
 run: deps
 	$(CARGO) build --release --quiet
-	@mkdir -p $(OUT)
-	target/release/twin render --zone 1 --seed 1 --out $(OUT)/zone1.png
-	target/release/twin recognize --scene scenes/cell.toml --zone 1 $(OUT)/zone1.png
-	target/release/twin render --zone 2 --seed 1 --out $(OUT)/zone2.png
-	target/release/twin recognize --scene scenes/cell.toml --zone 2 $(OUT)/zone2.png
-	target/release/twin recognize assets/zone1_nominal.png assets/zone1_dim_turned.png assets/zone1_bright_cut.png
-	target/release/twin recognize --zone 2 assets/zone2_blocks.png
+	target/release/twin run --cycles 18 --seed 1 --jobs 2 --out $(OUT)
+
+# The cell's built-in Fuzzy ARTMAP network (models/cell-artmap.json), remade from scratch:
+# 2808 CFD&POSE patterns of drawn frames, then training at vigilance 0. A test checks that
+# this gives the committed file byte for byte.
+model: deps
+	$(CARGO) build --release --quiet
+	@mkdir -p target/model
+	target/release/twin dataset --count 2808 --seed 1 --out target/model/train.csv
+	target/release/twin train target/model/train.csv --out models/cell-artmap.json --vigilance 0 --seed 1
 
 # The whole test suite.
 test: deps

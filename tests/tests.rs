@@ -43,3 +43,4 @@ mod vision_cross_checks;
 mod vision_drawn_frames;
 mod vision_never_panics;
 mod vision_zone2_holes;
+mod cell_model;
