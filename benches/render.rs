@@ -5,8 +5,8 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 use std::time::{Duration, Instant};
-use twin::physics::World;
 use twin::cell::camera::{render_zone_with, zone_snapshot};
+use twin::physics::World;
 use twin::render::{Lighting, Renderer};
 use twin::scene::Scene;
 
@@ -139,8 +139,7 @@ fn render_min_times(_c: &mut Criterion) {
                 for seed in 0..10 {
                     let t = Instant::now();
                     black_box(
-                        render_zone_with(&mut renderer, &scene, zone, seed, 1.0)
-                            .expect("render"),
+                        render_zone_with(&mut renderer, &scene, zone, seed, 1.0).expect("render"),
                     );
                     best = best.min(t.elapsed());
                 }

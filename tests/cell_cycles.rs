@@ -41,5 +41,8 @@ fn the_chapters_eighteen_cycles_all_succeed_within_its_bounds() {
         let v = r.stage1.as_ref().expect("stage visit");
         assert!(v.residual_px <= 0.5, "{id}: LED A {} px off", v.residual_px);
     }
-    eprintln!("worst position error {:.3} mm, angle {:.3} deg", worst.0, worst.1);
+    eprintln!(
+        "worst position error {:.3} mm, angle {:.3} deg",
+        worst.0, worst.1
+    );
 }

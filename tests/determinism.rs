@@ -15,7 +15,8 @@ fn same_seed_gives_byte_identical_frames() {
         assert_eq!(ta, tb);
         // A second, separate device gives the same bytes too.
         let mut other = Renderer::new().unwrap();
-        let (c, _) = twin::cell::camera::render_zone_with(&mut other, &scene, zone, 42, 1.0).unwrap();
+        let (c, _) =
+            twin::cell::camera::render_zone_with(&mut other, &scene, zone, 42, 1.0).unwrap();
         assert_eq!(a.as_raw(), c.as_raw(), "zone {zone}, second device");
         let (d, _) = render_zone(&scene, zone, 43, 1.0).unwrap();
         assert_ne!(a.as_raw(), d.as_raw(), "zone {zone}: the seed must matter");

@@ -14,8 +14,9 @@ fn both_zones_render_640x480_with_content() {
         .and_then(|s| s.parse().ok())
         .unwrap_or(7);
     for zone in [1, 2] {
-        let (img, truth) = twin::cell::camera::render_zone_with(&mut renderer, &scene, zone, seed, 1.0)
-            .expect("render");
+        let (img, truth) =
+            twin::cell::camera::render_zone_with(&mut renderer, &scene, zone, seed, 1.0)
+                .expect("render");
         assert_eq!(img.dimensions(), (640, 480));
         if let Ok(dir) = std::env::var("TWIN_DUMP") {
             img.save(format!("{dir}/zone{zone}.png")).unwrap();

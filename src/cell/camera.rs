@@ -262,7 +262,9 @@ impl RenderedCamera {
                 time_s += self.stage.move_by(step);
             }
         }
-        bail!("positioning: LED A did not come within {tolerance} px of its place over zone {zone} in {max} corrections")
+        bail!(
+            "positioning: LED A did not come within {tolerance} px of its place over zone {zone} in {max} corrections"
+        )
     }
 }
 

@@ -94,7 +94,8 @@ impl Stage {
             return 0.0;
         }
         let slip = self.rng.random_range(0.0..=self.params.slip_fraction_max);
-        let sideways = self.params.sideways_sigma_mm * gaussian(&mut self.rng) * len.min(50.0) / 50.0;
+        let sideways =
+            self.params.sideways_sigma_mm * gaussian(&mut self.rng) * len.min(50.0) / 50.0;
         let (ux, uy) = (delta_mm[0] / len, delta_mm[1] / len);
         let along = len * (1.0 - slip);
         self.position_mm[0] += ux * along - uy * sideways;

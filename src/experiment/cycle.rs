@@ -117,6 +117,39 @@ fn rotate(v: [f64; 2], deg: f64) -> [f64; 2] {
     [c * v[0] - s * v[1], s * v[0] + c * v[1]]
 }
 
+/// The cell as `spec` has it: the scene's, with the pegs of its piece (and so their
+/// holes, peg size plus clearance) at `spec.size_mm` when it sets one. A size whose hole
+/// mouth leaves no wall in the block is refused, as the scene's own check would.
+fn spec_scene(scene: &Scene, spec: &CycleSpec) -> Result<Scene> {
+    let mut s = scene.clone();
+    let Some(size) = spec.size_mm else {
+        return Ok(s);
+    };
+    if !(size.is_finite() && size > 0.0) {
+        bail!("peg size: expected a size > 0 mm, got {size}");
+    }
+    for item in s.pegs.items.iter_mut().filter(|i| i.class == spec.piece) {
+        item.size_mm = crate::scene::Positive(size);
+    }
+    let g = &s.block_geometry;
+    for b in s.blocks.iter().filter(|b| b.class == spec.piece) {
+        let chamfer = if b.chamfer {
+            2.0 * g.chamfer_width_mm.0
+        } else {
+            0.0
+        };
+        let mouth = s.hole_shape(b).size_mm + chamfer;
+        if mouth + 2.0 >= g.side_mm.0 {
+            bail!(
+                "peg size {size} mm: the {} hole's mouth ({mouth} mm) leaves no wall in a {} mm block",
+                spec.piece,
+                g.side_mm.0
+            );
+        }
+    }
+    Ok(s)
+}
+
 /// The one peg of `spec` on the belt: the scene with only that peg.
 fn cycle_scene(scene: &Scene, piece: Class) -> Result<Scene> {
     let mut s = scene.clone();
@@ -209,18 +242,34 @@ impl Cell {
             resends: 0,
         };
         let mut times = StageTimes::default();
+        let scene = match spec_scene(&self.scene, spec) {
+            Ok(s) => s,
+            Err(e) => {
+                record.failure = Some(format!("{e:#}"));
+                times.total_ms = t_start.elapsed().as_secs_f64() * 1e3;
+                return Ok(CycleOutcome {
+                    record,
+                    times,
+                    zone1: None,
+                    zone2: None,
+                });
+            }
+        };
         let renderer = match self.renderer.take() {
             Some(r) => r,
             None => Renderer::new()?,
         };
-        let mut camera = RenderedCamera::over_world(
-            self.scene.clone(),
-            renderer,
-            spec.seed,
-            spec.light_gain,
-        )?;
+        let mut camera =
+            RenderedCamera::over_world(scene.clone(), renderer, spec.seed, spec.light_gain)?;
         let mut frames = (None, None);
-        let result = self.cycle(spec, &mut camera, &mut record, &mut times, &mut frames);
+        let result = self.cycle(
+            &scene,
+            spec,
+            &mut camera,
+            &mut record,
+            &mut times,
+            &mut frames,
+        );
         times.render_ms = camera.render_time().as_secs_f64() * 1e3;
         times.vision_ms -= times.render_ms.min(times.vision_ms);
         self.renderer = camera.into_renderer();
@@ -238,13 +287,13 @@ impl Cell {
 
     fn cycle(
         &self,
+        scene: &Scene,
         spec: &CycleSpec,
         camera: &mut RenderedCamera,
         record: &mut CycleRecord,
         times: &mut StageTimes,
         frames: &mut (Option<ZoneFrame>, Option<ZoneFrame>),
     ) -> Result<()> {
-        let scene = &self.scene;
         let zone1 = scene.zone(1)?;
         let zone2 = scene.zone(2)?;
         let map1 = ZoneMap::of(scene, zone1);
@@ -270,7 +319,10 @@ impl Cell {
             Quat::from_rotation_z(spec.placed_deg.to_radians() as f32),
         )?;
         let limit_s = 3.0 * TRANSPORT_MM / scene.conveyor.speed_mm_s.0 + 1.0;
-        while world.peg_pose(0).is_some_and(|(p, _)| f64::from(p.x) < stop_x) {
+        while world
+            .peg_pose(0)
+            .is_some_and(|(p, _)| f64::from(p.x) < stop_x)
+        {
             if world.time_s() > limit_s {
                 bail!("conveyor: the peg did not reach its location in {limit_s:.1} s");
             }
@@ -284,7 +336,10 @@ impl Cell {
         // $SENDINF#1 through the vision service, in process.
         let t = Instant::now();
         camera.set_view(world.snapshot());
-        let calibrations = [calibration_for(Some(scene), 1), calibration_for(Some(scene), 2)];
+        let calibrations = [
+            calibration_for(Some(scene), 1),
+            calibration_for(Some(scene), 2),
+        ];
         let mut service = VisionService::new(&mut *camera, calibrations, self.classifier.clone());
         let parts1 = Client::new(InProcess(&mut service)).send_inf(1);
         let acq1: Option<Acquisition> = service.source().last().cloned();
@@ -384,13 +439,25 @@ impl Cell {
             );
         }
 
-        // Where the peg really arrives over the hole: the hole's reported place, plus the
-        // grasp offset turned with the gripper, against the bore's true centroid.
+        // The controller uses the reported hole with the study's injected vision error.
+        let hole = PartInfo {
+            x_mm: hole.x_mm + spec.vision_offset_mm[0],
+            y_mm: hole.y_mm + spec.vision_offset_mm[1],
+            phi_deg: hole.phi_deg.map(|phi| phi + spec.vision_angle_deg),
+            ..hole
+        };
+
+        // Where the peg really arrives over the hole: the hole's place as the controller
+        // has it, plus the grasp offset turned with the gripper, against the bore's true
+        // centroid.
         let hole_w = map2.to_world([hole.x_mm, hole.y_mm]);
         let yaw_b = block.yaw_deg.0;
         let c = scene.hole_shape(block).centroid_mm();
         let c = rotate(c, yaw_b);
-        let bore_w = [block.centre_xy_mm[0].0 + c[0], block.centre_xy_mm[1].0 + c[1]];
+        let bore_w = [
+            block.centre_xy_mm[0].0 + c[0],
+            block.centre_xy_mm[1].0 + c[1],
+        ];
         let hole_yaw = hole.phi_deg.map_or(0.0, |phi| map2.yaw_deg(phi));
         let held = rotate(grasp, hole_yaw);
         let off_w = [

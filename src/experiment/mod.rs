@@ -6,6 +6,8 @@
 //! | the list of cycles (the chapter's protocol) | [`plan`] |
 //! | one cycle, belt to hole | [`cycle`] |
 //! | what a cycle leaves behind | [`record`] |
+//! | a batch cut into shards, and the check that parts belong together | [`shard`] |
+//! | the statistics of a large batch | [`stats`] |
 //!
 //! [`run_batch`] runs a list of cycles on any number of job threads, each cycle in its
 //! own world and with its own seed, and hands the outcomes over in cycle order, so that
@@ -14,6 +16,8 @@
 pub mod cycle;
 pub mod plan;
 pub mod record;
+pub mod shard;
+pub mod stats;
 
 pub use cycle::{Cell, CycleOutcome, ZoneFrame};
 pub use plan::CycleSpec;

@@ -20,8 +20,8 @@ pub use truth::{CameraIntrinsics, GroundTruth, PartKind, PartTruth};
 // Settling bodies before they are drawn is the cell's job (`cell::camera`): this module
 // draws snapshots and never reaches into the physics.
 
-use crate::scene::snapshot::{BodyKind, BodyPose, Snapshot};
 use crate::scene::Scene;
+use crate::scene::snapshot::{BodyKind, BodyPose, Snapshot};
 use glam::{Quat, Vec3};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;

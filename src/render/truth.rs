@@ -109,7 +109,13 @@ pub fn ground_truth(
     zone: &Zone,
     snapshot: &Snapshot,
 ) -> GroundTruth {
-    ground_truth_from(scene, zone_no, zone, &CameraModel::at_zone(scene, zone), snapshot)
+    ground_truth_from(
+        scene,
+        zone_no,
+        zone,
+        &CameraModel::at_zone(scene, zone),
+        snapshot,
+    )
 }
 
 /// Computes the ground truth of `zone` (1-based) for the bodies of `snapshot` as `cam`
