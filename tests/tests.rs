@@ -13,6 +13,8 @@ mod artmap_validation;
 mod cell_cycles;
 mod determinism;
 mod examples_in_assets;
+mod experiment_plans;
+mod experiment_stats;
 mod golden;
 mod ground_truth;
 mod insert_cli;
