@@ -413,11 +413,12 @@ fn an_injected_offset_reaches_the_insertion() {
         assert!((d - 3.0).abs() < 1e-9, "{id}: the insertion moved {d} mm");
         assert_eq!(a.insert_angle_deg, b.insert_angle_deg, "{id}");
         eprintln!(
-            "{id}: start {:.2} mm off (clean {:.2}), inserted {} (clean {})",
+            "{id}: start {:.2} mm off (clean {:.2}), inserted {} (clean {}) {}",
             pa[0].hypot(pa[1]),
             pb[0].hypot(pb[1]),
             a.inserted,
-            b.inserted
+            b.inserted,
+            a.failure.as_deref().unwrap_or("")
         );
     }
 }

@@ -79,14 +79,14 @@ impl ZoneMap {
         }
     }
 
-    fn to_world(&self, p: [f64; 2]) -> [f64; 2] {
+    fn to_world(self, p: [f64; 2]) -> [f64; 2] {
         [
             self.origin[0] + p[0] * self.ex[0] + p[1] * self.ey[0],
             self.origin[1] + p[0] * self.ex[1] + p[1] * self.ey[1],
         ]
     }
 
-    fn to_zone(&self, w: [f64; 2]) -> [f64; 2] {
+    fn to_zone(self, w: [f64; 2]) -> [f64; 2] {
         let d = [w[0] - self.origin[0], w[1] - self.origin[1]];
         [
             d[0] * self.ex[0] + d[1] * self.ex[1],

@@ -331,6 +331,9 @@ pub fn from_toml(
     Ok(specs)
 }
 
+/// A key, its value in an entry, its range and why.
+type RangeCheck<'a> = (&'a str, &'a Option<Spanned<f64>>, RangeInclusive<f64>, &'a str);
+
 /// Checks the values an entry sets against their ranges.
 fn check_entry(
     e: &Entry,
@@ -348,7 +351,7 @@ fn check_entry(
             ));
         }
     }
-    let checks: [(&str, &Option<Spanned<f64>>, RangeInclusive<f64>, &str); 4] = [
+    let checks: [RangeCheck; 4] = [
         (
             "placed_deg",
             &e.placed_deg,
