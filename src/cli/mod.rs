@@ -1,9 +1,76 @@
 //! The command line: argument parsing, file I/O and printing, over the library.
+//!
+//! Commands print through [`Stdout`] (with [`outln!`] and [`out!`]), never `println!`,
+//! which panics when the reader of a pipe has gone (`twin classify ... | head -1`). A
+//! broken pipe is no error: what a command writes to stdout after it is dropped, the
+//! command still finishes its files (a model, a dataset) unless its output is all it makes
+//! (it may stop early, see [`stdout_gone`]), and it exits with code 0 and nothing on stderr.
+
+use std::io::Write;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// `println!` to [`Stdout`]; other I/O errors return with `?`.
+macro_rules! outln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        writeln!($crate::cli::Stdout, $($arg)*)?
+    }};
+}
+
+/// `print!` to [`Stdout`]; other I/O errors return with `?`.
+macro_rules! out {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        write!($crate::cli::Stdout, $($arg)*)?
+    }};
+}
+
+static STDOUT_GONE: AtomicBool = AtomicBool::new(false);
+
+/// The process's stdout for commands: once the reader has closed the pipe, writes are
+/// dropped without an error (and [`stdout_gone`] says so); other errors are returned.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Stdout;
+
+impl Stdout {
+    fn absorb(result: std::io::Result<usize>, len: usize) -> std::io::Result<usize> {
+        match result {
+            Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => {
+                STDOUT_GONE.store(true, Ordering::Relaxed);
+                Ok(len)
+            }
+            r => r,
+        }
+    }
+}
+
+impl Write for Stdout {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        if stdout_gone() {
+            return Ok(buf.len());
+        }
+        Stdout::absorb(std::io::stdout().write(buf), buf.len())
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        if stdout_gone() {
+            return Ok(());
+        }
+        Stdout::absorb(std::io::stdout().flush().map(|()| 0), 0).map(|_| ())
+    }
+}
+
+/// Whether the reader of stdout has gone: a command whose only product is its output
+/// can stop.
+pub fn stdout_gone() -> bool {
+    STDOUT_GONE.load(Ordering::Relaxed)
+}
 
 mod insert;
 mod learn;
 mod recognize;
 mod render;
+mod run;
 mod serve;
 
 use clap::{Parser, Subcommand};
@@ -53,6 +120,13 @@ pub enum Command {
     /// --frames from files. The wire format is in docs/protocol.md. Stops cleanly on
     /// SIGINT or SIGTERM (exit code 0).
     Serve(serve::Args),
+    /// Run a batch of assembly cycles in the simulated cell and write its Table 1.
+    ///
+    /// The chapter's protocol (7.2) by default: the conveyor brings a peg, the vision
+    /// service finds it (Fuzzy ARTMAP names it), the robot picks it and inserts it into
+    /// its hole. Writes table1.csv, table1.json, figures 20-22 and report.html to --out
+    /// and prints Table 1 with the summary beside the chapter's figures.
+    Run(run::Args),
 }
 
 /// An error caused by an input file (unreadable, malformed): exit code 2.
@@ -74,9 +148,12 @@ pub fn main() -> i32 {
         Command::Train(args) => learn::run_train(&args),
         Command::Classify(args) => learn::run_classify(&args),
         Command::Serve(args) => serve::run(&args),
+        Command::Run(args) => run::run(&args),
     };
     match result {
         Ok(code) => code,
+        // The reader went away (`| head`): nothing is wrong, and nobody is listening.
+        Err(e) if is_broken_pipe(&e) => 0,
         Err(e) => {
             eprintln!("twin: {e:#}");
             if e.is::<InputError>() {
@@ -86,4 +163,13 @@ pub fn main() -> i32 {
             }
         }
     }
+}
+
+/// Whether an error comes from writing to a pipe whose reader has closed it.
+pub fn is_broken_pipe(e: &anyhow::Error) -> bool {
+    e.chain().any(|cause| {
+        cause
+            .downcast_ref::<std::io::Error>()
+            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+    })
 }

@@ -79,14 +79,14 @@ impl ZoneMap {
         }
     }
 
-    fn to_world(self, p: [f64; 2]) -> [f64; 2] {
+    fn world_of(&self, p: [f64; 2]) -> [f64; 2] {
         [
             self.origin[0] + p[0] * self.ex[0] + p[1] * self.ey[0],
             self.origin[1] + p[0] * self.ex[1] + p[1] * self.ey[1],
         ]
     }
 
-    fn to_zone(self, w: [f64; 2]) -> [f64; 2] {
+    fn zone_of(&self, w: [f64; 2]) -> [f64; 2] {
         let d = [w[0] - self.origin[0], w[1] - self.origin[1]];
         [
             d[0] * self.ex[0] + d[1] * self.ex[1],
@@ -355,7 +355,7 @@ impl Cell {
         let parts1 = parts1.map_err(|e| anyhow::anyhow!("vision, zone 1: {e}"))?;
         let acq1 = acq1.context("vision, zone 1: no frame was taken")?;
         // One peg on the belt: the reply's part nearest the peg's stop.
-        let expect = map1.to_zone([stop_x, cam1[1] + loc[1]]);
+        let expect = map1.zone_of([stop_x, cam1[1] + loc[1]]);
         let peg = parts1
             .iter()
             .min_by(|a, b| {
@@ -372,7 +372,7 @@ impl Cell {
 
         // The pick, from the pose the controller was sent.
         let t = Instant::now();
-        let peg_w = map1.to_world([peg.x_mm, peg.y_mm]);
+        let peg_w = map1.world_of([peg.x_mm, peg.y_mm]);
         let peg_yaw = peg.phi_deg.map_or(0.0, |phi| map1.yaw_deg(phi));
         let pose = pick::VisionPose {
             centroid_mm: peg_w,
@@ -418,7 +418,7 @@ impl Cell {
                     if spec.chamfer { "with" } else { "without" }
                 )
             })?;
-        let nominal = map2.to_zone([block.centre_xy_mm[0].0, block.centre_xy_mm[1].0]);
+        let nominal = map2.zone_of([block.centre_xy_mm[0].0, block.centre_xy_mm[1].0]);
         let hole = parts2
             .iter()
             .filter(|p| p.class == peg.class)
@@ -450,7 +450,7 @@ impl Cell {
         // Where the peg really arrives over the hole: the hole's place as the controller
         // has it, plus the grasp offset turned with the gripper, against the bore's true
         // centroid.
-        let hole_w = map2.to_world([hole.x_mm, hole.y_mm]);
+        let hole_w = map2.world_of([hole.x_mm, hole.y_mm]);
         let yaw_b = block.yaw_deg.0;
         let c = scene.hole_shape(block).centroid_mm();
         let c = rotate(c, yaw_b);

@@ -6,6 +6,10 @@
 //! | the list of cycles (the chapter's protocol) | [`plan`] |
 //! | one cycle, belt to hole | [`cycle`] |
 //! | what a cycle leaves behind | [`record`] |
+//! | Table 1 as CSV, JSON and text | [`table`] |
+//! | the 7.2 summary beside the chapter's | [`summary`] |
+//! | figures 20-22 | [`plots`] |
+//! | the HTML report and the frames' overlays | [`report`] |
 //! | a batch cut into shards, and the check that parts belong together | [`shard`] |
 //! | the statistics of a large batch | [`stats`] |
 //!
@@ -15,9 +19,13 @@
 
 pub mod cycle;
 pub mod plan;
+pub mod plots;
 pub mod record;
+pub mod report;
 pub mod shard;
 pub mod stats;
+pub mod summary;
+pub mod table;
 
 pub use cycle::{Cell, CycleOutcome, ZoneFrame};
 pub use plan::CycleSpec;

@@ -332,7 +332,12 @@ pub fn from_toml(
 }
 
 /// A key, its value in an entry, its range and why.
-type RangeCheck<'a> = (&'a str, &'a Option<Spanned<f64>>, RangeInclusive<f64>, &'a str);
+type RangeCheck<'a> = (
+    &'a str,
+    &'a Option<Spanned<f64>>,
+    RangeInclusive<f64>,
+    &'a str,
+);
 
 /// Checks the values an entry sets against their ranges.
 fn check_entry(
