@@ -15,6 +15,8 @@ mod cell_cycles;
 mod determinism;
 mod examples_in_assets;
 mod experiment_outputs;
+mod experiment_plans;
+mod experiment_stats;
 mod golden;
 mod ground_truth;
 mod insert_cli;

@@ -10,6 +10,8 @@
 //! | the 7.2 summary beside the chapter's | [`summary`] |
 //! | figures 20-22 | [`plots`] |
 //! | the HTML report and the frames' overlays | [`report`] |
+//! | a batch cut into shards, and the check that parts belong together | [`shard`] |
+//! | the statistics of a large batch | [`stats`] |
 //!
 //! [`run_batch`] runs a list of cycles on any number of job threads, each cycle in its
 //! own world and with its own seed, and hands the outcomes over in cycle order, so that
@@ -20,6 +22,8 @@ pub mod plan;
 pub mod plots;
 pub mod record;
 pub mod report;
+pub mod shard;
+pub mod stats;
 pub mod summary;
 pub mod table;
 
