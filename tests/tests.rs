@@ -34,6 +34,7 @@ mod robot_pick;
 mod robot_refuse;
 mod robot_sensor;
 mod round_hole_against_convex_sectors;
+mod run_cli;
 mod scene_errors;
 mod scene_fuzz;
 mod sensor;

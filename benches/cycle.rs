@@ -1,0 +1,94 @@
+//! Benchmarks of the assembly cell: one cycle of the chapter's protocol per peg class
+//! (belt, both camera visits with their frames, recognition, pick, insertion), on a cell
+//! whose renderer is already made, and the whole 18-cycle batch with `run_batch` at 1 and 2
+//! jobs (each batch makes its own cells and renderers, as `twin run` does). Issue 9's
+//! target for the batch: <= 5 s in release.
+//!
+//! Flat sampling, 10 samples: a cycle takes a few hundred ms and a batch seconds, so
+//! criterion's default linear sampling (55 iterations at least) would take many minutes.
+
+use criterion::{Criterion, SamplingMode, criterion_group, criterion_main};
+use std::hint::black_box;
+use std::sync::Arc;
+use std::time::Duration;
+use twin::experiment::{Cell, plan, run_batch};
+use twin::render::Renderer;
+use twin::scene::Scene;
+use twin::vision::Classifier;
+
+fn classifier() -> Arc<dyn Classifier + Send + Sync> {
+    Arc::new(twin::network::cell_classifier().expect("the built-in model"))
+}
+
+/// Whether a graphics adapter is there; without one the benchmarks are skipped.
+fn have_adapter() -> bool {
+    match Renderer::new() {
+        Ok(_) => true,
+        Err(e) => {
+            eprintln!("skipping the cycle benchmarks: {e}");
+            false
+        }
+    }
+}
+
+fn one_cycle(c: &mut Criterion) {
+    if !have_adapter() {
+        return;
+    }
+    let specs = plan::chapter(18, 1);
+    let mut group = c.benchmark_group("cycle");
+    group
+        .sampling_mode(SamplingMode::Flat)
+        .sample_size(10)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(5));
+    // Cycles 1, 4 and 7: the first square, radiused square and circle (chamfered holes).
+    for index in [0usize, 3, 6] {
+        let spec = &specs[index];
+        let mut cell = Cell::new(Scene::default(), classifier());
+        // The first cycle makes the renderer and compiles its pipelines; it must succeed,
+        // or the benchmark would time a failure's shortcut.
+        let first = cell.run(spec).expect("the cell runs");
+        assert!(
+            first.record.failure.is_none() && first.record.inserted,
+            "cycle {}: {:?}",
+            spec.cycle,
+            first.record.failure
+        );
+        group.bench_function(format!("{}_{}", spec.piece.name(), spec.cycle), |b| {
+            b.iter(|| black_box(cell.run(spec).expect("the cell runs")))
+        });
+    }
+    group.finish();
+}
+
+fn batch(c: &mut Criterion) {
+    if !have_adapter() {
+        return;
+    }
+    let scene = Scene::default();
+    let specs = plan::chapter(18, 1);
+    let mut group = c.benchmark_group("batch18");
+    group
+        .sampling_mode(SamplingMode::Flat)
+        .sample_size(10)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(20));
+    for jobs in [1usize, 2] {
+        group.bench_function(format!("jobs{jobs}"), |b| {
+            b.iter(|| {
+                let records = run_batch(&scene, classifier(), &specs, jobs, |o| {
+                    black_box(o);
+                    Ok(())
+                })
+                .expect("the batch runs");
+                assert_eq!(records.len(), 18);
+                records
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, one_cycle, batch);
+criterion_main!(benches);
