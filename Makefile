@@ -1,5 +1,6 @@
 # The two entry points of the README. Each installs what is missing (the Rust check,
-# Mesa's software Vulkan driver for the headless renderer), builds and runs.
+# Mesa's software Vulkan driver for the headless renderer, pycocotools for the test of the
+# COCO files), builds and runs.
 
 CARGO ?= cargo
 OUT ?= target/run
@@ -9,6 +10,7 @@ OUT ?= target/run
 deps:
 	@scripts/ensure-rust.sh
 	@sh scripts/install-vulkan.sh
+	@sh scripts/install-pycocotools.sh
 
 # The main job: render both zones of the default cell and recognise them (perspective
 # corrected with the scene's camera), then recognise the drawn example frames in assets/.

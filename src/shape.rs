@@ -206,6 +206,36 @@ impl Shape {
         0.5 * (inside + outside)
     }
 
+    /// The outline as a polygon in the shape frame, counter-clockwise: the exact corners
+    /// of the squares, and `arc_points` segments on each quarter of the circle or of the
+    /// rounded corner (the vertices lie on the curve, so the polygon is slightly inside).
+    pub fn outline_mm(&self, arc_points: usize) -> Vec<[f64; 2]> {
+        let h = self.size_mm / 2.0;
+        let n = arc_points.max(1);
+        let arc = |centre: [f64; 2], r: f64, from_rad: f64, quarters: usize| {
+            (0..=quarters * n).map(move |k| {
+                let a = from_rad + k as f64 * (PI / 2.0) / n as f64;
+                [centre[0] + r * a.cos(), centre[1] + r * a.sin()]
+            })
+        };
+        match self.class {
+            Class::Circle => {
+                let mut pts: Vec<[f64; 2]> = arc([0.0, 0.0], h, 0.0, 4).collect();
+                pts.pop(); // the full turn ends where it began
+                pts
+            }
+            Class::Square => vec![[h, -h], [h, h], [-h, h], [-h, -h]],
+            Class::RadiusedSquare => {
+                let r = self.corner_radius_mm();
+                let mut pts = vec![[h, -h]];
+                pts.extend(arc([h - r, h - r], r, 0.0, 1));
+                pts.extend([[-h, h], [-h, -h]]);
+                pts.dedup();
+                pts
+            }
+        }
+    }
+
     /// The direction (shape frame, radians) from the centroid towards the corner that
     /// the vision stage starts its boundary object function at: the rounded corner of
     /// the radiused square, the (+x, +y) corner of a square, +45 degrees for a circle.
@@ -217,6 +247,36 @@ impl Shape {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn outline_polygon_has_the_area_and_centroid_of_the_shape() {
+        for class in Class::ALL {
+            let shape = Shape::new(class, 25.0);
+            let pts = shape.outline_mm(32);
+            // Shoelace area and centroid of the polygon.
+            let (mut a, mut cx, mut cy) = (0.0, 0.0, 0.0);
+            for i in 0..pts.len() {
+                let (p, q) = (pts[i], pts[(i + 1) % pts.len()]);
+                let cross = p[0] * q[1] - q[0] * p[1];
+                a += cross / 2.0;
+                cx += (p[0] + q[0]) * cross / 6.0;
+                cy += (p[1] + q[1]) * cross / 6.0;
+            }
+            assert!(a > 0.0, "{class:?}: counter-clockwise");
+            assert!(
+                (a - shape.area_mm2()).abs() / shape.area_mm2() < 1e-3,
+                "{class:?} {a}"
+            );
+            let g = shape.centroid_mm();
+            assert!(
+                (cx / a - g[0]).abs() < 0.02 && (cy / a - g[1]).abs() < 0.02,
+                "{class:?}"
+            );
+            for p in &pts {
+                assert!(shape.signed_distance_mm(*p).abs() < 1e-9, "{class:?} {p:?}");
+            }
+        }
+    }
 
     fn numeric_area_and_centroid(shape: &Shape) -> (f64, [f64; 2]) {
         let n = 1000;

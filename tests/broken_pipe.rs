@@ -111,8 +111,8 @@ fn every_command_exits_quietly_with_stdout_closed() {
         ),
         (strings(&["insert", "--shape", "circle", "--chamfer"]), None),
         (
-            strings(&["dataset", "--count", "30", "--out", &p("ds.csv")]),
-            Some(p("ds.csv")),
+            strings(&["dataset", "--patterns", "30", "--out", &p("ds")]),
+            Some(p("ds/manifest.json")),
         ),
     ];
     for (args, made) in cases {

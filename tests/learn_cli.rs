@@ -1,5 +1,5 @@
 //! Guards the learning commands end to end: `twin dataset` is byte-identical for one seed
-//! whatever the thread count, `twin train` prints per-epoch accuracy and categories and
+//! whatever the number of jobs, `twin train` prints per-epoch accuracy and categories and
 //! writes a model that `twin classify` and `twin recognize --classifier artmap` use, and
 //! bad data or model files give exit code 2 with the file named.
 
@@ -22,56 +22,36 @@ fn ok(args: &[&str]) -> String {
 fn dataset_train_classify_recognize() {
     let dir = scratch("learn_cli");
     let p = |n: &str| dir.join(n).to_str().unwrap().to_string();
-    ok(&[
-        "dataset",
-        "--count",
-        "150",
-        "--seed",
-        "8",
-        "--threads",
-        "1",
-        "--out",
-        &p("a.csv"),
-    ]);
-    ok(&[
-        "dataset",
-        "--count",
-        "150",
-        "--seed",
-        "8",
-        "--threads",
-        "2",
-        "--out",
-        &p("b.csv"),
-    ]);
-    assert_eq!(
-        std::fs::read(p("a.csv")).unwrap(),
-        std::fs::read(p("b.csv")).unwrap()
-    );
-    let csv = std::fs::read_to_string(p("a.csv")).unwrap();
+    let set = |name: &str, patterns: &str, seed: &str, jobs: &str| {
+        ok(&[
+            "dataset",
+            "--source",
+            "drawn",
+            "--format",
+            "csv",
+            "--patterns",
+            patterns,
+            "--seed",
+            seed,
+            "--jobs",
+            jobs,
+            "--out",
+            &p(name),
+        ]);
+        p(&format!("{name}/patterns.csv"))
+    };
+    let a = set("a", "150", "8", "1");
+    let b = set("b", "150", "8", "2");
+    assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+    let csv = std::fs::read_to_string(&a).unwrap();
     assert_eq!(csv.lines().count(), 151);
     assert!(csv.lines().next().unwrap().ends_with(",xc,yc,phi,z,label"));
 
-    let train = ok(&[
-        "train",
-        &p("a.csv"),
-        "--out",
-        &p("model.json"),
-        "--seed",
-        "3",
-    ]);
+    let train = ok(&["train", &a, "--out", &p("model.json"), "--seed", "3"]);
     assert!(train.contains("epoch   1: training accuracy"), "{train}");
     assert!(train.contains("categories"), "{train}");
-    ok(&[
-        "dataset",
-        "--count",
-        "90",
-        "--seed",
-        "9",
-        "--out",
-        &p("test.csv"),
-    ]);
-    let classify = ok(&["classify", &p("test.csv"), "--model", &p("model.json")]);
+    let test = set("test", "90", "9", "2");
+    let classify = ok(&["classify", &test, "--model", &p("model.json")]);
     assert!(
         classify.starts_with("accuracy: 100.000% (90 of 90 patterns)"),
         "{classify}"

@@ -11,6 +11,7 @@ mod artmap_properties;
 mod artmap_stability;
 mod artmap_validation;
 mod broken_pipe;
+mod dataset_cli;
 mod determinism;
 mod examples_in_assets;
 mod golden;

@@ -2,27 +2,112 @@
 
 use super::InputError;
 use crate::artmap::{Dataset, FuzzyArtmap, Params};
-use crate::dataset;
-use crate::network::FeatureScale;
+use crate::dataset::store::{self, Arguments, Formats};
+use crate::dataset::{DatasetSpec, Source};
 use crate::output::write_atomic;
+use crate::scene::{DEFAULT_SCENE_TOML, Scene};
+use crate::shape::Class;
 use anyhow::Context;
+use indicatif::{ProgressBar, ProgressStyle};
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Where `twin dataset` takes its frames from.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SourceArg {
+    /// Frames of the scene, rendered (headless wgpu) with parts placed on the belt.
+    Render,
+    /// Analytic frames drawn without a renderer (the vision tests' frames).
+    Drawn,
+}
+
+/// The files `twin dataset` writes.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FormatArg {
+    /// patterns.csv, the descriptor CSV that `twin train` reads.
+    Csv,
+    /// coco.json, COCO annotations of the frames.
+    Coco,
+    /// frames/NNNNNN.png and their ground truth frames/NNNNNN.json.
+    Png,
+}
 
 /// Arguments of `twin dataset`.
 #[derive(clap::Args, Debug)]
 pub struct DatasetArgs {
-    /// Number of patterns (rounded up to whole frames of three parts, one per class).
+    /// Number of labelled patterns (one per recognised part).
     #[arg(long, default_value_t = 2808)]
-    pub count: usize,
-    /// Seed of every random choice (poses, sizes, light, noise).
+    pub patterns: usize,
+    /// The directory to write (created; an unfinished one of the same arguments is
+    /// resumed, one of other arguments refused).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Where the frames come from.
+    #[arg(long, value_enum, default_value_t = SourceArg::Render)]
+    pub source: SourceArg,
+    /// Seed of every random choice (poses, sizes, positions, light, noise).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Threads drawing and recognising frames (the output does not depend on it).
+    /// The vision zone: 1, pegs on the belt, or 2, the holes of female blocks.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u8).range(1..=2))]
+    pub zone: u8,
+    /// The classes, one part of each per frame.
+    #[arg(
+        long,
+        value_enum,
+        value_delimiter = ',',
+        default_value = "circle,square,radiused-square"
+    )]
+    pub shapes: Vec<super::insert::ShapeArg>,
+    /// Part sizes (diameter or side), drawn uniformly: MIN..MAX, or one size, mm.
+    #[arg(long, value_name = "MIN..MAX", default_value = "20..30", value_parser = parse_range)]
+    pub sizes_mm: [f64; 2],
+    /// Light level (1 = the scene's lights), drawn uniformly: MIN..MAX, or one level
+    /// [default: 0.5..1.4 rendered, 0.4..1.4 drawn].
+    #[arg(long, value_name = "GAIN_MIN..GAIN_MAX", value_parser = parse_range)]
+    pub light: Option<[f64; 2]>,
+    /// Orientations to cycle through frame by frame, degrees (default: uniform).
+    #[arg(
+        long,
+        value_name = "DEG,...",
+        value_delimiter = ',',
+        allow_hyphen_values = true
+    )]
+    pub orientations_deg: Vec<f64>,
+    /// The files to write.
+    #[arg(
+        long,
+        value_enum,
+        value_delimiter = ',',
+        default_value = "csv,coco,png"
+    )]
+    pub format: Vec<FormatArg>,
+    /// Threads making frames, each with its own renderer (the output does not depend on it).
     #[arg(long, default_value_t = 2)]
-    pub threads: usize,
-    /// The CSV file to write.
+    pub jobs: usize,
+    /// The cell (TOML); the built-in default cell without it.
     #[arg(long, value_name = "FILE")]
-    pub out: PathBuf,
+    pub scene: Option<PathBuf>,
+}
+
+/// Parses `MIN..MAX` or a single number (both bounds).
+fn parse_range(s: &str) -> Result<[f64; 2], String> {
+    let num = |t: &str| {
+        t.trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .ok_or_else(|| format!("`{t}` is not a number"))
+    };
+    let v = match s.split_once("..") {
+        Some((a, b)) => [num(a)?, num(b)?],
+        None => [num(s)?; 2],
+    };
+    if v[0] > v[1] {
+        return Err(format!("expected MIN..MAX with MIN <= MAX, got `{s}`"));
+    }
+    Ok(v)
 }
 
 /// Arguments of `twin train`.
@@ -80,25 +165,134 @@ pub(super) fn read_model(path: &Path) -> anyhow::Result<FuzzyArtmap> {
         .map_err(|e| InputError(anyhow::anyhow!("{}: {e}", path.display())).into())
 }
 
-/// Generates a training set and writes it as CSV.
+/// The scene a command names (or the built-in one) and its TOML text.
+pub(super) fn load_scene_text(path: Option<&Path>) -> anyhow::Result<(Scene, String)> {
+    match path {
+        None => Ok((Scene::default(), DEFAULT_SCENE_TOML.to_string())),
+        Some(p) => {
+            let text = read_text(p)?;
+            let scene = Scene::from_toml_str(&text, &p.display().to_string())
+                .map_err(|e| InputError(anyhow::anyhow!("{e}")))?;
+            Ok((scene, text))
+        }
+    }
+}
+
+/// A progress bar on stderr, or a hidden one when stderr is not a terminal (a log, a
+/// pipe): nothing but the results goes there then.
+pub(super) fn progress_bar(len: u64, what: &str) -> ProgressBar {
+    if !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::new(len);
+    let style = ProgressStyle::with_template(&format!(
+        "{{elapsed_precise}} [{{bar:40}}] {{pos}}/{{len}} {what} ({{per_sec}}, {{eta}} left)"
+    ))
+    .unwrap_or_else(|_| ProgressStyle::default_bar());
+    bar.set_style(style.progress_chars("=> "));
+    bar
+}
+
+/// Makes (or finishes, or checks) a training set directory.
 pub fn run_dataset(args: &DatasetArgs) -> anyhow::Result<i32> {
-    let samples = dataset::generate(args.count, args.seed, args.threads)?;
-    let data = FeatureScale::default().dataset(&samples)?;
-    write_atomic(&args.out, data.to_csv_string().as_bytes())
-        .with_context(|| format!("cannot write {}", args.out.display()))?;
+    let source = match args.source {
+        SourceArg::Render => Source::Render,
+        SourceArg::Drawn => Source::Drawn,
+    };
+    let defaults = DatasetSpec::new(source);
+    let spec = DatasetSpec {
+        patterns: args.patterns,
+        seed: args.seed,
+        zone: args.zone as usize,
+        shapes: args.shapes.iter().map(|&s| Class::from(s)).collect(),
+        sizes_mm: args.sizes_mm,
+        light_gain: args.light.unwrap_or(defaults.light_gain),
+        orientations_deg: args.orientations_deg.clone(),
+        ..defaults
+    };
+    spec.validate()
+        .map_err(|e| anyhow::anyhow!("twin dataset: {e}"))?;
+    let formats = Formats {
+        csv: args.format.contains(&FormatArg::Csv),
+        coco: args.format.contains(&FormatArg::Coco),
+        png: args.format.contains(&FormatArg::Png),
+    };
+    let (scene, text) = load_scene_text(args.scene.as_deref())?;
+    let arguments = Arguments::new(&spec, formats, &text);
+    let bar = progress_bar(spec.patterns as u64, "patterns");
+    let started = Instant::now();
+    let outcome = store::build(&args.out, &arguments, &scene, args.jobs, &|p| {
+        bar.set_position(p.patterns.min(p.target) as u64)
+    });
+    bar.finish_and_clear();
+    let outcome = outcome?;
+    let elapsed_s = started.elapsed().as_secs_f64();
+    let m = &outcome.manifest;
+    let c = &m.counts;
+    let dir = args.out.display();
+    if outcome.already_finished {
+        outln!(
+            "{dir}: already a finished dataset of these arguments ({} patterns, {} frames; \
+             the {} files of manifest.json are intact)",
+            c.patterns,
+            c.frames,
+            m.files.len()
+        );
+        return Ok(0);
+    }
+    let classes: Vec<String> = c
+        .per_class
+        .iter()
+        .map(|(k, v)| format!("{k} {v}"))
+        .collect();
     outln!(
-        "wrote {} patterns of {} features ({}) to {}",
-        data.len(),
-        data.dimension(),
-        data.classes().join(", "),
-        args.out.display()
+        "wrote {} patterns ({}) from {} {} frames of zone {} to {dir}",
+        c.patterns,
+        classes.join(", "),
+        c.frames,
+        match source {
+            Source::Render => "rendered",
+            Source::Drawn => "drawn",
+        },
+        spec.zone
+    );
+    let mut files = Vec::new();
+    if formats.csv {
+        files.push("patterns.csv".to_string());
+    }
+    if formats.coco {
+        files.push(format!("coco.json ({} annotations)", c.annotations));
+    }
+    if formats.png {
+        files.push(format!(
+            "frames/ ({} PNG frames and their truth JSON)",
+            c.frames
+        ));
+    }
+    files.push("manifest.json".into());
+    outln!("  files: {}", files.join(", "));
+    outln!(
+        "  recognition: {} pieces matched no part, {} parts in view were missed",
+        c.unmatched_pieces,
+        c.missed_parts
+    );
+    let made_patterns = c.patterns as f64 * outcome.frames_made as f64 / c.frames.max(1) as f64;
+    outln!(
+        "  {} frames made, {} kept from an earlier run, in {:.2} s ({:.1} patterns/s, {} jobs)",
+        outcome.frames_made,
+        outcome.frames_kept,
+        elapsed_s,
+        made_patterns / elapsed_s.max(1e-9),
+        args.jobs
     );
     Ok(0)
 }
 
 /// Trains a network epoch by epoch, printing each epoch's figures, and saves it.
 pub fn run_train(args: &TrainArgs) -> anyhow::Result<i32> {
+    let read_started = Instant::now();
     let data = read_dataset(&args.data)?;
+    let read_s = read_started.elapsed().as_secs_f64();
     let params = Params::with_vigilance(args.vigilance);
     let mut net = FuzzyArtmap::new(data.dimension(), params)?;
     outln!(
@@ -108,8 +302,14 @@ pub fn run_train(args: &TrainArgs) -> anyhow::Result<i32> {
         data.classes().len(),
         args.vigilance
     );
+    // The network's own time: the epochs' presentations, not the CSV nor the accuracy
+    // evaluations printed between them.
+    let (mut train_s, mut presentations) = (0.0, 0usize);
     for epoch in 0..args.epochs {
+        let started = Instant::now();
         let stats = net.train_epoch_shuffled(&data, args.seed.wrapping_add(epoch as u64))?;
+        train_s += started.elapsed().as_secs_f64();
+        presentations += stats.patterns;
         let fit = net.evaluate(&data)?;
         outln!(
             "epoch {:>3}: training accuracy {:>7.3}% (on-line {:>7.3}%), categories {}",
@@ -123,6 +323,14 @@ pub fn run_train(args: &TrainArgs) -> anyhow::Result<i32> {
             break;
         }
     }
+    outln!(
+        "training time: {:.3} ms in all, {:.3} µs per pattern ({} presentations; the CSV \
+         took {:.1} ms to read, not counted)",
+        1e3 * train_s,
+        1e6 * train_s / presentations.max(1) as f64,
+        presentations,
+        1e3 * read_s
+    );
     write_atomic(&args.out, net.to_json_string().as_bytes())
         .with_context(|| format!("cannot write {}", args.out.display()))?;
     outln!("wrote {}", args.out.display());
@@ -131,8 +339,10 @@ pub fn run_train(args: &TrainArgs) -> anyhow::Result<i32> {
 
 /// Classifies labelled patterns and prints the accuracy and the confusion matrix.
 pub fn run_classify(args: &ClassifyArgs) -> anyhow::Result<i32> {
+    let read_started = Instant::now();
     let net = read_model(&args.model)?;
     let data = read_dataset(&args.data)?;
+    let read_s = read_started.elapsed().as_secs_f64();
     net.check_dimension(data.dimension())
         .map_err(|e| InputError(anyhow::anyhow!("{}: {e}", args.data.display())))?;
     // Rows: the true class (the data's classes); columns: the network's classes, then
@@ -141,8 +351,13 @@ pub fn run_classify(args: &ClassifyArgs) -> anyhow::Result<i32> {
     let rows: Vec<String> = data.classes().to_vec();
     let mut matrix = vec![vec![0usize; cols.len() + 1]; rows.len()];
     let mut correct = 0;
-    for i in 0..data.len() {
-        let predicted = net.predict(data.row(i)).map(|p| p.label);
+    // The network's own time, apart from reading the files and counting.
+    let started = Instant::now();
+    let predictions: Vec<Option<usize>> = (0..data.len())
+        .map(|i| net.predict(data.row(i)).map(|p| p.label))
+        .collect();
+    let classify_s = started.elapsed().as_secs_f64();
+    for (i, &predicted) in predictions.iter().enumerate() {
         let col = predicted.unwrap_or(cols.len());
         matrix[data.target(i)][col] += 1;
         if predicted.map(|l| cols[l].as_str()) == Some(data.class_of(i)) {
@@ -180,5 +395,13 @@ pub fn run_classify(args: &ClassifyArgs) -> anyhow::Result<i32> {
         }
         outln!();
     }
+    outln!(
+        "classification time: {:.3} ms in all, {:.3} µs per pattern ({} categories; the \
+         files took {:.1} ms to read, not counted)",
+        1e3 * classify_s,
+        1e6 * classify_s / data.len().max(1) as f64,
+        net.categories(),
+        1e3 * read_s
+    );
     Ok(0)
 }

@@ -104,7 +104,11 @@ pub enum Command {
     /// Prints success, the insertion time TA (simulated seconds), the motion steps, the
     /// peak forces and the peak penetration; exit code 1 when the insertion fails.
     Insert(insert::Args),
-    /// Generate a CFD&POSE training set (CSV) from drawn frames of the three shapes.
+    /// Make a CFD&POSE training set from rendered (or drawn) frames of the three shapes.
+    ///
+    /// Writes DIR/patterns.csv (for `twin train`), the frames and their ground truth,
+    /// COCO annotations and a manifest with the SHA-256 of every file; an interrupted run
+    /// started again with the same arguments finishes with the same bytes.
     Dataset(learn::DatasetArgs),
     /// Train a Fuzzy ARTMAP network on a CSV training set and save the model (JSON).
     ///

@@ -49,34 +49,26 @@ pub enum ClassifierKind {
 
 /// Recognises every frame; returns exit code 2 if any could not be read.
 pub fn run(args: &Args) -> anyhow::Result<i32> {
-    let (camera, scene_height_mm) = match &args.scene {
-        None => (None, 0.0),
+    let polarity = if args.zone == 2 {
+        vision::Polarity::DarkHoles
+    } else {
+        vision::Polarity::BrightPieces
+    };
+    let calibration = match &args.scene {
+        None => Calibration {
+            part_height_mm: args.height_mm.unwrap_or(0.0),
+            polarity,
+            ..Calibration::default()
+        },
         Some(path) => {
             let scene = super::render::load_scene(Some(path))?;
-            let zone = scene
-                .zone(args.zone as usize)
+            let mut c = crate::dataset::zone_calibration(&scene, args.zone as usize)
                 .map_err(|e| super::InputError(anyhow::anyhow!("{e}")))?;
-            let cam = crate::render::camera::CameraModel::at_zone(&scene, zone);
-            let height = match zone.surface {
-                crate::scene::Surface::Conveyor => scene.pegs.length_mm.0,
-                crate::scene::Surface::Table => scene.block_geometry.height_mm.0,
-            };
-            let model = vision::perspective::CameraModel {
-                focal_px: cam.focal_px,
-                principal_px: cam.principal_point_px,
-            };
-            (Some(model), height)
+            if let Some(h) = args.height_mm {
+                c.part_height_mm = h;
+            }
+            c
         }
-    };
-    let calibration = Calibration {
-        camera,
-        part_height_mm: args.height_mm.unwrap_or(scene_height_mm),
-        polarity: if args.zone == 2 {
-            vision::Polarity::DarkHoles
-        } else {
-            vision::Polarity::BrightPieces
-        },
-        ..Calibration::default()
     };
     let network;
     let classifier: &dyn vision::Classifier = match (args.classifier, &args.model) {
