@@ -14,6 +14,7 @@ pub mod cli;
 pub mod dataset;
 pub mod experiment;
 pub mod frame;
+pub mod learning;
 pub mod network;
 pub mod output;
 pub mod physics;

@@ -14,6 +14,7 @@ mod broken_pipe;
 mod dataset_cli;
 mod determinism;
 mod examples_in_assets;
+mod experiment_learning_cli;
 mod golden;
 mod ground_truth;
 mod insert_cli;

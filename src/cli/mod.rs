@@ -66,6 +66,7 @@ pub fn stdout_gone() -> bool {
     STDOUT_GONE.load(Ordering::Relaxed)
 }
 
+mod experiment_learning;
 mod insert;
 mod learn;
 mod recognize;
@@ -116,6 +117,12 @@ pub enum Command {
     Train(learn::TrainArgs),
     /// Classify a labelled CSV set with a trained model: accuracy and confusion matrix.
     Classify(learn::ClassifyArgs),
+    /// Run one of the chapter's experiments and print its figures beside ours.
+    Experiment {
+        /// Which experiment.
+        #[command(subcommand)]
+        which: experiment_learning::Experiment,
+    },
 }
 
 /// An error caused by an input file (unreadable, malformed): exit code 2.
@@ -136,6 +143,7 @@ pub fn main() -> i32 {
         Command::Dataset(args) => learn::run_dataset(&args),
         Command::Train(args) => learn::run_train(&args),
         Command::Classify(args) => learn::run_classify(&args),
+        Command::Experiment { which } => experiment_learning::run(&which),
     };
     match result {
         Ok(code) => code,
