@@ -66,6 +66,7 @@ pub fn stdout_gone() -> bool {
     STDOUT_GONE.load(Ordering::Relaxed)
 }
 
+mod experiment_learning;
 mod insert;
 mod learn;
 mod recognize;
@@ -106,7 +107,11 @@ pub enum Command {
     /// Prints success, the insertion time TA (simulated seconds), the motion steps, the
     /// peak forces and the peak penetration; exit code 1 when the insertion fails.
     Insert(insert::Args),
-    /// Generate a CFD&POSE training set (CSV) from drawn frames of the three shapes.
+    /// Make a CFD&POSE training set from rendered (or drawn) frames of the three shapes.
+    ///
+    /// Writes DIR/patterns.csv (for `twin train`), the frames and their ground truth,
+    /// COCO annotations and a manifest with the SHA-256 of every file; an interrupted run
+    /// started again with the same arguments finishes with the same bytes.
     Dataset(learn::DatasetArgs),
     /// Train a Fuzzy ARTMAP network on a CSV training set and save the model (JSON).
     ///
@@ -127,6 +132,12 @@ pub enum Command {
     /// its hole. Writes table1.csv, table1.json, figures 20-22 and report.html to --out
     /// and prints Table 1 with the summary beside the chapter's figures.
     Run(run::Args),
+    /// Run one of the chapter's experiments and print its figures beside ours.
+    Experiment {
+        /// Which experiment.
+        #[command(subcommand)]
+        which: experiment_learning::Experiment,
+    },
 }
 
 /// An error caused by an input file (unreadable, malformed): exit code 2.
@@ -149,6 +160,7 @@ pub fn main() -> i32 {
         Command::Classify(args) => learn::run_classify(&args),
         Command::Serve(args) => serve::run(&args),
         Command::Run(args) => run::run(&args),
+        Command::Experiment { which } => experiment_learning::run(&which),
     };
     match result {
         Ok(code) => code,
