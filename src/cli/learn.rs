@@ -165,6 +165,25 @@ pub(super) fn read_model(path: &Path) -> anyhow::Result<FuzzyArtmap> {
         .map_err(|e| InputError(anyhow::anyhow!("{}: {e}", path.display())).into())
 }
 
+/// The network that names the parts in the cell (`twin run`, `twin serve`): the built-in
+/// model, or a model file (an input error naming the file when it is not one).
+pub(super) fn cell_classifier(
+    model: Option<&Path>,
+) -> anyhow::Result<std::sync::Arc<dyn crate::vision::Classifier + Send + Sync>> {
+    Ok(match model {
+        None => std::sync::Arc::new(
+            crate::network::cell_classifier().context("the built-in model")?,
+        ),
+        Some(path) => std::sync::Arc::new(
+            crate::network::ArtmapClassifier::new(
+                read_model(path)?,
+                crate::network::FeatureScale::default(),
+            )
+            .map_err(|e| InputError(anyhow::anyhow!("{}: {e}", path.display())))?,
+        ),
+    })
+}
+
 /// The scene a command names (or the built-in one) and its TOML text.
 pub(super) fn load_scene_text(path: Option<&Path>) -> anyhow::Result<(Scene, String)> {
     match path {

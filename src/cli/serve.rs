@@ -6,8 +6,6 @@ use crate::cell::camera::RenderedCamera;
 use crate::cell::frames::FileFrames;
 use crate::cell::server::{self, Server, ServerConfig};
 use crate::cell::service::{VisionService, calibrations_for};
-use crate::network::{ArtmapClassifier, FeatureScale};
-use crate::vision::{self, Classifier};
 use anyhow::Context;
 use std::io::Write;
 use std::path::PathBuf;
@@ -30,8 +28,8 @@ pub struct Args {
     /// taken as orthographic and Z is 0.
     #[arg(long, value_name = "DIR")]
     pub frames: Option<PathBuf>,
-    /// A trained Fuzzy ARTMAP model (JSON, from `twin train`) names the parts instead of
-    /// the prototype classifier.
+    /// The Fuzzy ARTMAP model that names the parts (JSON, from `twin train`); the cell's
+    /// built-in model (models/cell-artmap.json) without it.
     #[arg(long, value_name = "FILE")]
     pub model: Option<PathBuf>,
     /// Seed of every random choice of the rendered camera: the pegs of each zone-1 frame
@@ -53,16 +51,7 @@ pub struct Args {
 
 /// Runs the service until SIGINT or SIGTERM; exit code 0 after a clean stop.
 pub fn run(args: &Args) -> anyhow::Result<i32> {
-    let classifier: Arc<dyn Classifier + Send + Sync> = match &args.model {
-        None => Arc::new(vision::PrototypeClassifier::new()),
-        Some(path) => {
-            let net = super::learn::read_model(path)?;
-            Arc::new(
-                ArtmapClassifier::new(net, FeatureScale::default())
-                    .map_err(|e| InputError(anyhow::anyhow!("{}: {e}", path.display())))?,
-            )
-        }
-    };
+    let classifier = super::learn::cell_classifier(args.model.as_deref())?;
     let scene = match (&args.scene, &args.frames) {
         // Real frames of an unknown cell: no intrinsics, no part heights.
         (None, Some(_)) => None,

@@ -382,7 +382,14 @@ impl Cell {
         let seen_at_s = world.time_s();
         let picked = pick::pick(&mut world, &one, &pose, seen_at_s);
         times.pick_ms = t.elapsed().as_secs_f64() * 1e3;
-        let picked = picked.context("pick")?;
+        // The pick's own errors say "pick: ..." already.
+        let picked = picked.map_err(|e| {
+            if e.to_string().starts_with("pick") {
+                e
+            } else {
+                e.context("pick")
+            }
+        })?;
         let grasp = [picked.grasp_offset_mm[0], picked.grasp_offset_mm[1]];
         record.grasp_offset_mm = Some(grasp);
         record.grasp_angle_deg = Some(picked.grasp_angle_deg);
