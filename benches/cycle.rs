@@ -7,7 +7,7 @@
 //! Flat sampling, 10 samples: a cycle takes a few hundred ms and a batch seconds, so
 //! criterion's default linear sampling (55 iterations at least) would take many minutes.
 
-use criterion::{Criterion, SamplingMode, criterion_group, criterion_main};
+use criterion::{Criterion, SamplingMode, criterion_group};
 use std::hint::black_box;
 use std::sync::Arc;
 use std::time::Duration;
@@ -91,4 +91,15 @@ fn batch(c: &mut Criterion) {
 }
 
 criterion_group!(benches, one_cycle, batch);
-criterion_main!(benches);
+
+/// `criterion_main!`, with Mesa's device-select layer off first, as `twin` itself does
+/// (src/main.rs): on a headless machine it prints "XDG_RUNTIME_DIR is invalid" for every
+/// renderer made, which buries criterion's report.
+fn main() {
+    if std::env::var_os("NODEVICE_SELECT").is_none() {
+        // SAFETY: no thread has been spawned yet.
+        unsafe { std::env::set_var("NODEVICE_SELECT", "1") };
+    }
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+}

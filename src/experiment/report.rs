@@ -222,16 +222,24 @@ th{background:#eee}td.l,th.l{text-align:left}\
 tr.failed td{background:#fde8e8}\
 .figs{display:flex;flex-wrap:wrap;gap:12px}\
 .figs figure,.frames figure{margin:0}\
-.figs figure{flex:1 1 420px;max-width:720px}\
+.figs figure{flex:1 1 560px;max-width:720px}\
 .figs svg{width:100%;height:auto;border:1px solid #ddd}\
 .frames{display:grid;grid-template-columns:repeat(auto-fill,minmax(330px,1fr));gap:10px}\
 .frames img{width:100%;height:auto;border:1px solid #ccc}\
 figcaption{font-size:13px;color:#333}\
 .note{color:#444;font-size:14px}";
 
+/// A value with `decimals` decimals, "-" when there is none; a value that rounds to zero
+/// is written "0.00", never "-0.00" (as table1.csv does).
 fn value(v: Option<f64>, decimals: usize) -> String {
     match v {
-        Some(v) if v.is_finite() => format!("{v:.decimals$}"),
+        Some(v) if v.is_finite() => {
+            let s = format!("{v:.decimals$}");
+            match s.strip_prefix('-') {
+                Some(rest) if rest.bytes().all(|b| b == b'0' || b == b'.') => rest.to_string(),
+                _ => s,
+            }
+        }
         _ => "-".to_string(),
     }
 }
@@ -412,6 +420,17 @@ pub fn html(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn html_table_never_shows_negative_zero() {
+        // Cycle 3 of the default batch showed an RZ error of "-0.00" (-0.004 deg).
+        assert_eq!(value(Some(-0.004), 2), "0.00");
+        assert_eq!(value(Some(-0.0), 1), "0.0");
+        assert_eq!(value(Some(-0.006), 2), "-0.01");
+        assert_eq!(value(Some(-19.82), 2), "-19.82");
+        assert_eq!(value(Some(f64::INFINITY), 2), "-");
+        assert_eq!(value(None, 2), "-");
+    }
 
     #[test]
     fn text_and_paths_are_escaped() {
