@@ -73,6 +73,8 @@ fn batch(c: &mut Criterion) {
         .sampling_mode(SamplingMode::Flat)
         .sample_size(10)
         .warm_up_time(Duration::from_secs(1))
+        // A batch takes 3 to 5 s here: one per sample, 10 in all (criterion warns that
+        // they overrun 20 s; more per sample would double the time for nothing).
         .measurement_time(Duration::from_secs(20));
     for jobs in [1usize, 2] {
         group.bench_function(format!("jobs{jobs}"), |b| {
