@@ -18,8 +18,6 @@ mod experiment_outputs;
 mod experiment_plans;
 mod experiment_stats;
 mod dataset_cli;
-mod determinism;
-mod examples_in_assets;
 mod experiment_learning_cli;
 mod golden;
 mod ground_truth;
