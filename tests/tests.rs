@@ -34,6 +34,7 @@ mod scene_fuzz;
 mod sensor;
 mod shadows;
 mod vision_bof_invariance;
+mod vision_camera_frames;
 mod vision_cross_checks;
 mod vision_drawn_frames;
 mod vision_never_panics;

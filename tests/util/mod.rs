@@ -2,6 +2,8 @@
 //! `twin` binary, and scratch files.
 #![allow(dead_code)]
 
+pub mod camera;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use twin::shape::{Class, Shape};
