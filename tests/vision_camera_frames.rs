@@ -243,3 +243,62 @@ fn dump_frames() {
     }
     eprintln!("{}", dir.display());
 }
+
+#[test]
+#[ignore]
+fn debug_leds() {
+    let cal = Calibration::default();
+    for seed in 9500..9560 {
+        let (img, truth) = camera::frame(&Look::hard(), seed);
+        let rec = recognize(&img, &cal);
+        if rec.zone.is_none() {
+            let leds = twin::vision::zone::find_leds(&img, &cal);
+            eprintln!("seed {seed} scale {:.2} {:?} truth {:?} c {:?}", truth.placement.scale, rec.led_search, truth.leds_px, truth.conditions);
+            for l in leds {
+                eprintln!("   {:?} d {:.2} cov d {:.2} want {:.2}", l, l.equivalent_diameter_px(), l.coverage_diameter_px(), 3.0 * truth.placement.scale);
+            }
+        }
+    }
+}
+
+#[test]
+#[ignore]
+fn debug_outliers() {
+    let cal = Calibration::default();
+    for (look, seeds) in [(Look::normal(), 9000..9120u64), (Look::hard(), 9500..9620)] {
+        for seed in seeds {
+            let (img, truth) = camera::frame(&look, seed);
+            let rec = recognize(&img, &cal);
+            let mut f = Figures::default();
+            f.add(&rec, &truth);
+            let bad = f.missed > 0
+                || f.spurious > 0
+                || f.class_right + f.missed < f.parts
+                || max(&f.centroid_mm) > 0.15
+                || f.cut_rejected < f.cut;
+            if bad {
+                eprintln!("seed {seed}: {} | {:?}", f.line(), truth.conditions);
+                for t in &truth.parts {
+                    eprintln!("   truth {:?} {:.1} mm at {:?} contrast {:.0}", t.class, t.size_mm, t.centroid_px, t.contrast_gl);
+                }
+                for p in &rec.pieces {
+                    eprintln!("   piece {:?} at {:?} area {}", p.class, p.centroid_px, p.area_px);
+                }
+                for c in &truth.cut {
+                    eprintln!("   cut at {:?}", c.centroid_px);
+                }
+            }
+        }
+    }
+}
+
+#[test]
+#[ignore]
+fn dump_one() {
+    let seed: u64 = std::env::var("SEED").unwrap().parse().unwrap();
+    let look = if seed >= 9500 { Look::hard() } else { Look::normal() };
+    let (img, truth) = camera::frame(&look, seed);
+    let dir = crate::util::scratch("camera_one");
+    img.save(dir.join("frame.png")).unwrap();
+    eprintln!("{:?}", truth.leds_px);
+}

@@ -139,6 +139,53 @@ pub fn brightest_mode_threshold(hist: &Histogram) -> Option<Threshold> {
     valley_between(&h, lo, hi)
 }
 
+/// Otsu's threshold: the level that maximises the between-class variance of the
+/// histogram split into darker and brighter pixels. The fallback when the histogram has
+/// no clear second mode (a part or two of a frame's pixels, a low contrast), where the
+/// valley rule finds nothing; `None` for an empty or one-level histogram.
+pub fn otsu_threshold(hist: &Histogram) -> Option<Threshold> {
+    let total: f64 = hist.counts.iter().map(|&c| c as f64).sum();
+    if total <= 0.0 {
+        return None;
+    }
+    let sum_all: f64 = hist.counts.iter().enumerate().map(|(g, &c)| g as f64 * c as f64).sum();
+    let (mut w0, mut s0) = (0.0, 0.0);
+    let mut best: Option<(usize, f64, f64, f64)> = None;
+    for g in 0..255 {
+        w0 += hist.counts[g] as f64;
+        s0 += g as f64 * hist.counts[g] as f64;
+        let w1 = total - w0;
+        if w0 <= 0.0 || w1 <= 0.0 {
+            continue;
+        }
+        let (m0, m1) = (s0 / w0, (sum_all - s0) / w1);
+        let between = w0 * w1 * (m0 - m1).powi(2);
+        if best.is_none_or(|b| between > b.1) {
+            best = Some((g, between, m0, m1));
+        }
+    }
+    let (g, _, m0, m1) = best?;
+    Some(Threshold {
+        level: g as u8,
+        background: m0.round() as u8,
+        foreground: m1.round() as u8,
+    })
+}
+
+/// The noise of the histogram's mode at `peak`: the narrower of its two half-widths at
+/// exp(-1/2) of its height, which is one sigma for a Gaussian mode (the other side may
+/// be widened by shadows or by the pieces).
+pub fn mode_sigma(hist: &Histogram, peak: u8) -> f64 {
+    let h = &hist.counts;
+    let p = (peak as usize).saturating_sub(2)..=(peak as usize + 2).min(255);
+    let top = p.clone().map(|g| h[g]).max().unwrap_or(0) as f64;
+    let at = p.clone().max_by_key(|&g| h[g]).unwrap_or(peak as usize);
+    let cut = top * (-0.5f64).exp();
+    let left = (0..=at).rev().find(|&g| (h[g] as f64) < cut).map_or(at, |g| at - g);
+    let right = (at..256).find(|&g| (h[g] as f64) < cut).map_or(255 - at, |g| g - at);
+    left.min(right).max(1) as f64
+}
+
 /// How far either side of a grey level its neighbourhood reaches, in levels.
 const NEAR: usize = 8;
 

@@ -4,9 +4,9 @@
 //! | step (chapter)                  | module          |
 //! |---------------------------------|-----------------|
 //! | 6.3.2 region of interest (LEDs) | [`zone`]        |
-//! | 6.3.3 histogram, threshold      | [`histogram`]   |
+//! | 6.3.3 histogram, threshold      | [`histogram`], on the frame flattened by [`illumination`] |
 //! | 6.3.4 search for pieces         | [`search`]      |
-//! | 6.3.5 centroid                  | [`search`] (accumulated while filling, eq. 1) |
+//! | 6.3.5 centroid                  | [`search`] (accumulated while filling, eq. 1), [`edges`] (sub-pixel, zone 1) |
 //! | 6.3.6 orientation               | [`orientation`] |
 //! | 6.3.7 boundary object function  | [`bof`]         |
 //! | 6.3.8-9 CFD&POSE vector         | [`descriptor`]  |
@@ -18,7 +18,9 @@
 pub mod bof;
 pub mod classify;
 pub mod descriptor;
+pub mod edges;
 pub mod histogram;
+pub mod illumination;
 pub mod orientation;
 pub mod perspective;
 pub mod search;
@@ -37,7 +39,8 @@ use image::GrayImage;
 pub struct Calibration {
     /// An LED pixel is brighter than this grey level (the chapter's GL > 245).
     pub led_grey_min: u8,
-    /// The LED perimeter range in px, measured as 2 sqrt(pi A) (the chapter's 25-35 px).
+    /// The LED perimeter range in px, measured as 2 sqrt(pi A): the chapter's 25-35 px
+    /// widened to 24-37.5 px, so that 3 mm LEDs pass from 2.55 to 3.98 px/mm.
     pub led_perimeter_px: [f64; 2],
     /// The LED diameter, mm: before the scale is known it turns an LED's size into a scale.
     pub led_diameter_mm: f64,
@@ -77,7 +80,7 @@ impl Default for Calibration {
     fn default() -> Self {
         Calibration {
             led_grey_min: 245,
-            led_perimeter_px: [25.0, 35.0],
+            led_perimeter_px: [24.0, 37.5],
             led_diameter_mm: 3.0,
             led_spacing_mm: 50.0,
             led_spacing_tolerance_mm: 3.0,
@@ -195,6 +198,9 @@ pub fn recognize_with(
     let leds = zone::find_leds(frame, calibration);
     let led_search = zone::pair_leds(&leds, calibration);
     let zone = led_search.frame();
+    if calibration.polarity == Polarity::BrightPieces {
+        return recognize_bright(frame, calibration, classifier, &leds, led_search);
+    }
     let hist = histogram::Histogram::of(frame, calibration.histogram_stride_px);
     let threshold = match calibration.polarity {
         Polarity::BrightPieces => histogram::two_peak_threshold(&hist),
@@ -276,7 +282,13 @@ pub fn recognize_with(
                 blob
             }
         };
-        pieces.push(describe(&blob, zone.as_ref(), calibration, classifier));
+        pieces.push(describe(
+            &blob,
+            blob.centroid_px(),
+            zone.as_ref(),
+            calibration,
+            classifier,
+        ));
     }
     Recognition {
         width_px: frame.width(),
@@ -289,14 +301,152 @@ pub fn recognize_with(
     }
 }
 
+/// Zone 1: bright pieces on the belt. The frame is halved (the mean of the middle two of
+/// each 2x2 block) and flattened by its background ([`illumination`]); the chapter's
+/// two-peak threshold (6.3.3) on the flattened histogram, or Otsu's when it has no clear
+/// valley, bounds the level at which pieces are found, just above the belt's noise; each
+/// piece is then cut again at full resolution at its own halfway level
+/// ([`search::refine_at_levels`]).
+fn recognize_bright(
+    frame: &GrayImage,
+    calibration: &Calibration,
+    classifier: &dyn Classifier,
+    leds: &[zone::Led],
+    led_search: zone::LedSearch,
+) -> Recognition {
+    let zone = led_search.frame();
+    let mut rec = Recognition {
+        width_px: frame.width(),
+        height_px: frame.height(),
+        zone,
+        led_search,
+        threshold: None,
+        pieces: Vec::new(),
+        rejected: Vec::new(),
+    };
+    let half = illumination::half_resolution(frame);
+    let Some(bg) = illumination::Background::fit(&half) else {
+        return rec;
+    };
+    let (hw, hh) = (half.width() as usize, half.height() as usize);
+    let table = illumination::LevelTable::of(&bg, hw, hh);
+    let stride = (calibration.histogram_stride_px / 2).max(1);
+    let hist = illumination::flattened_histogram(&half, &table, stride);
+    let Some(threshold) =
+        histogram::two_peak_threshold(&hist).or_else(|| histogram::otsu_threshold(&hist))
+    else {
+        return rec;
+    };
+    rec.threshold = Some(threshold);
+    let belt_sigma = histogram::mode_sigma(&hist, threshold.background) as f32;
+    let valley = threshold.level as f32 - illumination::FLAT_BELT;
+    // Just above the belt's noise, so that a dim piece is found whole; never above the
+    // chapter's valley.
+    let above = (4.5 * belt_sigma).max(6.0).min(valley.max(6.0));
+    let mask = illumination::binarise(&half, &table, above);
+    let min_area_px = match &zone {
+        Some(z) => (calibration.min_piece_area_mm2 * z.scale_px_per_mm.powi(2)).ceil() as u64,
+        None => calibration.min_piece_area_px,
+    };
+    let sees_walls = calibration.camera.is_some() && calibration.part_height_mm > 0.0;
+    let (w, h) = frame.dimensions();
+    let hraw = half.as_raw();
+    for blob in search::find_blobs(&mask, 127) {
+        let [bx0, by0, bx1, by1] = blob.bbox_px;
+        let bbox_px = [2 * bx0, 2 * by0, (2 * bx1).min(w), (2 * by1).min(h)];
+        let is_led = leds.iter().any(|led| {
+            let [cx, cy] = led.centre_px;
+            (blob.area_px as f64 * 4.0) < 8.0 * led.coverage_area_px.max(led.area_px)
+                && cx >= bbox_px[0] as f64
+                && cx <= bbox_px[2] as f64
+                && cy >= bbox_px[1] as f64
+                && cy <= bbox_px[3] as f64
+        });
+        if is_led {
+            continue;
+        }
+        // Specks of a few sensor pixels are noise of the camera, not blobs to report.
+        if blob.area_px * 64 < min_area_px {
+            continue;
+        }
+        let touches = bx0 == 0 || by0 == 0 || bx1 as usize >= hw || by1 as usize >= hh;
+        let reason = if touches {
+            Some(RejectReason::TouchesBorder)
+        } else if blob.area_px * 4 < min_area_px {
+            Some(RejectReason::Noise)
+        } else {
+            None
+        };
+        if let Some(reason) = reason {
+            rec.rejected.push(Rejected {
+                reason,
+                bbox_px,
+                area_px: blob.area_px * 4,
+            });
+            continue;
+        }
+        // The piece's top level: the median of its half-resolution pixels.
+        let mut counts = [0u32; 256];
+        let mut n = 0u32;
+        for y in by0 as usize..by1 as usize {
+            for x in bx0 as usize..bx1 as usize {
+                if mask.as_raw()[y * hw + x] != 0 {
+                    counts[hraw[y * hw + x] as usize] += 1;
+                    n += 1;
+                }
+            }
+        }
+        let mut seen = 0;
+        let top = (0..256).find(|&g| {
+            seen += counts[g];
+            2 * seen >= n
+        });
+        let belt = bg.at(
+            0.5 * (bx0 + bx1) as f64,
+            0.5 * (by0 + by1) as f64,
+        );
+        let share = if sees_walls { 0.75 } else { 0.5 };
+        let region = [
+            bbox_px[0].saturating_sub(4),
+            bbox_px[1].saturating_sub(4),
+            bbox_px[2] + 4,
+            bbox_px[3] + 4,
+        ];
+        let refined = top.and_then(|t| {
+            search::refine_at_levels(frame, region, belt, t as f64, share)
+        });
+        let Some(piece) = refined else {
+            continue;
+        };
+        if piece.touches_border(w, h) {
+            rec.rejected.push(Rejected {
+                reason: RejectReason::TouchesBorder,
+                bbox_px: piece.bbox_px,
+                area_px: piece.area_px,
+            });
+            continue;
+        }
+        let centroid_px = edges::subpixel_centroid(frame, &piece.boundary)
+            .map_or(piece.centroid_px(), |(c, _)| c);
+        rec.pieces.push(describe(
+            &piece,
+            centroid_px,
+            zone.as_ref(),
+            calibration,
+            classifier,
+        ));
+    }
+    rec
+}
+
 /// Steps 6.3.5-7.1 for one blob: centroid, orientation, BOF, descriptor, class.
 fn describe(
     blob: &search::Blob,
+    centroid_px: [f64; 2],
     zone: Option<&ZoneFrame>,
     calibration: &Calibration,
     classifier: &dyn Classifier,
 ) -> Piece {
-    let centroid_px = blob.centroid_px();
     let profile = bof::RadialProfile::of(&blob.boundary, centroid_px, bof::PROFILE_SAMPLES);
     let start_rad = orientation::canonical_direction_rad(&profile);
     let bof = bof::from_profile(&profile, start_rad);

@@ -498,3 +498,81 @@ pub fn fill(frame: &GrayImage, blob: &Blob, fg: Foreground) -> Filled {
         sum_y,
     }
 }
+
+/// Re-segments a bright piece at full resolution inside `region` (`[x0, y0, x1, y1)`,
+/// px) at its own level, `share` of the way from its local belt level `belt` to its top
+/// level `top`, and returns the largest piece found there; `None` when nothing is left.
+///
+/// Beyond the chapter: a blurred edge lies where the grey level is halfway between the
+/// piece's level and the belt's, wherever the frame threshold falls, so each piece is cut
+/// at its own halfway level. Before that the crop is clipped to half the contrast beyond
+/// either level (an impulse pixel then weighs no more than a sixth of the contrast in
+/// its neighbours' mean) and smoothed by a 3x3 mean, which a straight edge keeps in place
+/// while the sensor noise drops threefold.
+pub fn refine_at_levels(
+    frame: &GrayImage,
+    region: [u32; 4],
+    belt: f64,
+    top: f64,
+    share: f64,
+) -> Option<Blob> {
+    let (w, h) = frame.dimensions();
+    let [x0, y0, x1, y1] = [region[0], region[1], region[2].min(w), region[3].min(h)];
+    if x1 <= x0 + 2 || y1 <= y0 + 2 || top <= belt {
+        return None;
+    }
+    let (cw, ch) = ((x1 - x0) as usize, (y1 - y0) as usize);
+    let c = top - belt;
+    let lo = (belt - 0.5 * c).clamp(0.0, 255.0) as u8;
+    let hi = (top + 0.5 * c).clamp(0.0, 255.0) as u8;
+    let fw = w as usize;
+    let px = frame.as_raw();
+    // Row sums of three, then column sums of three: the 3x3 sum (at most 9 * 255).
+    let mut rows3 = vec![0u16; cw * ch];
+    for j in 0..ch {
+        let src = &px[(y0 as usize + j) * fw + x0 as usize..(y0 as usize + j) * fw + x1 as usize];
+        let dst = &mut rows3[j * cw..(j + 1) * cw];
+        let clip = |i: usize| src[i].clamp(lo, hi) as u16;
+        for i in 0..cw {
+            let l = clip(i.saturating_sub(1));
+            let r = clip((i + 1).min(cw - 1));
+            dst[i] = l + clip(i) + r;
+        }
+    }
+    let level = belt + share * c;
+    let level9 = (9.0 * level).round().clamp(0.0, u16::MAX as f64) as u16;
+    // Binary crop (255 where the 3x3 mean is above the level), one pixel of background
+    // round it so that the piece never touches the crop's edge.
+    let (bw, bh) = (cw + 2, ch + 2);
+    let mut bin = vec![0u8; bw * bh];
+    for j in 0..ch {
+        let up = &rows3[j.saturating_sub(1) * cw..(j.saturating_sub(1) + 1) * cw];
+        let mid = &rows3[j * cw..(j + 1) * cw];
+        let dn = &rows3[(j + 1).min(ch - 1) * cw..((j + 1).min(ch - 1) + 1) * cw];
+        let out = &mut bin[(j + 1) * bw + 1..(j + 1) * bw + 1 + cw];
+        for i in 0..cw {
+            out[i] = if up[i] + mid[i] + dn[i] > level9 { 255 } else { 0 };
+        }
+    }
+    let crop = GrayImage::from_raw(bw as u32, bh as u32, bin)?;
+    let best = find_blobs(&crop, 127).into_iter().max_by_key(|b| b.area_px)?;
+    // Crop pixel (i, j) is frame pixel (x0 + i - 1, y0 + j - 1).
+    let (ox, oy) = (x0 as i64 - 1, y0 as i64 - 1);
+    let shift = |v: u32, o: i64| (v as i64 + o).max(0) as u32;
+    Some(Blob {
+        boundary: best
+            .boundary
+            .iter()
+            .map(|&[x, y]| [shift(x, ox), shift(y, oy)])
+            .collect(),
+        bbox_px: [
+            shift(best.bbox_px[0], ox),
+            shift(best.bbox_px[1], oy),
+            shift(best.bbox_px[2], ox),
+            shift(best.bbox_px[3], oy),
+        ],
+        area_px: best.area_px,
+        sum_x: (best.sum_x as i64 + ox * best.area_px as i64).max(0) as u64,
+        sum_y: (best.sum_y as i64 + oy * best.area_px as i64).max(0) as u64,
+    })
+}

@@ -1,12 +1,16 @@
 //! Step 6.3.2: the region of interest from the two calibration LEDs, which define the zone
-//! frame and the millimetre scale (`../shared/spec/frames-and-poses.md`).
+//! frame and the millimetre scale (`docs/frames-and-poses.md`).
 //!
 //! An LED is a blob brighter than GL 245 whose perimeter, measured as 2 sqrt(pi A), lies
-//! in 25-35 px. Its area is measured with sub-pixel coverage from the grey levels around
-//! the saturated core, so that the LED's equivalent diameter can stand for its 3 mm before
-//! the scale is known; a pair passes when its centres are 50 +/- 3 mm apart by that
-//! measure. A specular highlight on a part may pass the first two criteria; the spacing
-//! rule is what rejects it.
+//! in 24-37.5 px (the chapter's 25-35 px, widened so that 3 mm LEDs pass at any scale
+//! from 2.6 to 3.8 px/mm with a margin for the measurement), on a surround darker all
+//! round. A real LED blooms: a halo raises the pixels round its saturated core, so its
+//! size is the spec's, the area of the pixels above GL 245, and its surround is read
+//! past the halo. A sharp-edged LED (no optics, as `synthetic` draws it) loses its partly
+//! covered rim under that rule, so its coverage area is kept as a second measure. Before
+//! the scale is known the LED's equivalent diameter stands for its 3 mm; a pair passes
+//! when its centres are 50 +/- 3 mm apart by either measure. A specular highlight on a
+//! part may pass the first two criteria; the spacing rule is what rejects it.
 
 use super::Calibration;
 use super::search::Blob;
@@ -78,27 +82,38 @@ impl ZoneFrame {
 /// A bright blob that meets the LED's grey-level and perimeter criteria.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Led {
-    /// Coverage-weighted centre, px.
+    /// Centre, px: the centroid of the LED's light above the level halfway between its
+    /// saturated core and its far surround (a halo is symmetric, so it does not move it).
     pub centre_px: [f64; 2],
-    /// Area with sub-pixel coverage, px².
+    /// The spec's size: the area of the pixels above the LED grey level (GL 245), px².
     pub area_px: f64,
-    /// Perimeter of the disc of equal area, 2 sqrt(pi A), px.
+    /// The size by coverage: the core, plus each pixel touching it by its share of the
+    /// way from the far surround to the core's level, px². Right for a sharp-edged LED,
+    /// whose rim pixels the spec's rule loses; too big under a halo.
+    pub coverage_area_px: f64,
+    /// Perimeter of the disc of equal area, 2 sqrt(pi A), px (from `area_px`).
     pub perimeter_px: f64,
     /// Bounding box of the saturated core, `[x0, y0, x1, y1)`, px.
     pub core_bbox_px: [u32; 4],
 }
 
 impl Led {
-    /// The diameter of the disc of equal area, px.
+    /// The diameter of the disc of the spec's area, px.
     pub fn equivalent_diameter_px(&self) -> f64 {
         2.0 * (self.area_px / PI).sqrt()
     }
 
-    /// Whether a blob of the piece search is this LED rather than a part.
+    /// The diameter of the disc of the coverage area, px.
+    pub fn coverage_diameter_px(&self) -> f64 {
+        2.0 * (self.coverage_area_px / PI).sqrt()
+    }
+
+    /// Whether a blob of the piece search is this LED (with its halo) rather than a part.
     pub fn is_blob(&self, blob: &Blob) -> bool {
         let [x0, y0, x1, y1] = blob.bbox_px;
         let [cx, cy] = self.centre_px;
-        (blob.area_px as f64) < 2.0 * self.area_px
+        // A halo several pixels wide can triple the blob the piece threshold sees.
+        (blob.area_px as f64) < 8.0 * self.coverage_area_px.max(self.area_px)
             && cx >= x0 as f64
             && cx <= x1 as f64
             && cy >= y0 as f64
@@ -133,52 +148,67 @@ impl LedSearch {
     }
 }
 
-/// Finds the blobs brighter than `led_grey_min` whose perimeter lies in the LED range.
+/// Finds the blobs brighter than `led_grey_min` whose perimeter lies in the LED range
+/// (by the spec's area, or by coverage for a sharp-edged LED).
 pub fn find_leds(frame: &GrayImage, calibration: &Calibration) -> Vec<Led> {
     let gl = calibration.led_grey_min;
     let [pmin, pmax] = calibration.led_perimeter_px;
+    let in_band = |p: f64| p >= pmin && p <= pmax;
     // A core bigger than the largest LED disc cannot be an LED: skip its refinement.
     let max_core_px = (pmax * pmax / (4.0 * PI)).ceil() as u64;
+    let min_core_px = (0.5 * pmin * pmin / (4.0 * PI)).floor() as u64;
     super::search::find_blobs(frame, gl)
         .into_iter()
-        .filter(|b| b.area_px <= max_core_px)
+        .filter(|b| b.area_px <= max_core_px && b.area_px >= min_core_px)
         .filter_map(|b| refine_led(frame, &b, gl))
-        .filter(|led| led.perimeter_px >= pmin && led.perimeter_px <= pmax)
+        .filter(|led| {
+            in_band(led.perimeter_px) || in_band(2.0 * (PI * led.coverage_area_px).sqrt())
+        })
         .collect()
 }
 
-/// How far (grey levels) an LED must stand above its surround.
+/// How far (grey levels) an LED's core must stand above its far surround.
 const MIN_LED_CONTRAST: f64 = 64.0;
 
 /// The least share of its bounding box that an LED's saturated core fills.
 const MIN_CORE_FILL: f64 = 0.55;
 
-/// Measures an LED-like core with sub-pixel coverage: the core's pixels count whole, the
-/// pixels touching it by c = (I - bg) / (255 - bg), bg the median of the ring around the
-/// core's box grown by 2 px.
+/// How far out (px, from the core's box) the far surround is read: beyond a halo.
+const FAR_RING_PX: u32 = 5;
+
+/// Measures an LED-like core: the spec's area (its pixels above `gl`), the coverage
+/// area, and the centre. The surround is read on a ring `FAR_RING_PX` outside the core's
+/// box, past the halo that a real LED throws round its core.
 fn refine_led(frame: &GrayImage, core: &Blob, gl: u8) -> Option<Led> {
-    const GROW: u32 = 2;
     let (w, h) = frame.dimensions();
     let [cx0, cy0, cx1, cy1] = core.bbox_px;
-    let x0 = cx0.saturating_sub(GROW + 1);
-    let y0 = cy0.saturating_sub(GROW + 1);
-    let x1 = (cx1 + GROW + 1).min(w);
-    let y1 = (cy1 + GROW + 1).min(h);
+    let x0 = cx0.saturating_sub(FAR_RING_PX);
+    let y0 = cy0.saturating_sub(FAR_RING_PX);
+    let x1 = (cx1 + FAR_RING_PX).min(w);
+    let y1 = (cy1 + FAR_RING_PX).min(h);
+    let at = |x: u32, y: u32| frame.get_pixel(x, y).0[0];
     let mut ring = Vec::new();
     for y in y0..y1 {
         for x in x0..x1 {
             if x == x0 || y == y0 || x + 1 == x1 || y + 1 == y1 {
-                ring.push(frame.get_pixel(x, y).0[0]);
+                ring.push(at(x, y));
             }
         }
     }
     ring.sort_unstable();
     let bg = *ring.get(ring.len() / 2)? as f64;
     let upper = *ring.get(ring.len() * 3 / 4)? as f64;
-    let span = 255.0 - bg;
+    // The core's saturation level (250-255 on real sensors).
+    let mut top = gl;
+    for y in cy0..cy1 {
+        for x in cx0..cx1 {
+            top = top.max(at(x, y));
+        }
+    }
+    let top = top as f64;
     // An LED is a bright disc on a darker surround all round; a cluster of saturated
     // pixels on a bright part, or at its edge, has bright pixels around it.
-    if 255.0 - upper < MIN_LED_CONTRAST {
+    if top - upper < MIN_LED_CONTRAST {
         return None;
     }
     // The saturated core of a disc fills about pi/4 of its box; noise clusters do not.
@@ -186,38 +216,37 @@ fn refine_led(frame: &GrayImage, core: &Blob, gl: u8) -> Option<Led> {
     if (core.area_px as f64) < MIN_CORE_FILL * box_px {
         return None;
     }
-    // The saturated core counts whole; the band of pixels touching it counts by its
-    // coverage. Farther pixels are surround, whatever they hold (a shadow, a part edge).
-    let (ww, wh) = ((x1 - x0) as usize, (y1 - y0) as usize);
-    let core_mask: Vec<bool> = (0..ww * wh)
-        .map(|i| {
-            let (x, y) = (x0 + (i % ww) as u32, y0 + (i / ww) as u32);
-            x >= cx0 && y >= cy0 && x < cx1 && y < cy1 && frame.get_pixel(x, y).0[0] > gl
-        })
-        .collect();
-    let (mut area, mut sx, mut sy) = (0.0, 0.0, 0.0);
-    for j in 1..wh.saturating_sub(1) {
-        for i in 1..ww.saturating_sub(1) {
-            let c = if core_mask[j * ww + i] {
-                1.0
-            } else if (j - 1..=j + 1).any(|nj| (i - 1..=i + 1).any(|ni| core_mask[nj * ww + ni])) {
-                let v = frame.get_pixel(x0 + i as u32, y0 + j as u32).0[0] as f64;
-                ((v - bg) / span).clamp(0.0, 1.0)
-            } else {
+    let is_core = |x: u32, y: u32| x >= cx0 && y >= cy0 && x < cx1 && y < cy1 && at(x, y) > gl;
+    let span = (top - bg).max(1.0);
+    let mid = 0.5 * (top + bg);
+    let (mut cover, mut sw, mut sx, mut sy) = (core.area_px as f64, 0.0, 0.0, 0.0);
+    let (gx0, gy0) = (cx0.saturating_sub(3), cy0.saturating_sub(3));
+    let (gx1, gy1) = ((cx1 + 3).min(w), (cy1 + 3).min(h));
+    for y in gy0..gy1 {
+        for x in gx0..gx1 {
+            let v = at(x, y) as f64;
+            let wgt = ((v - mid) / (top - mid).max(1.0)).clamp(0.0, 1.0);
+            sw += wgt;
+            sx += wgt * (x as f64 + 0.5);
+            sy += wgt * (y as f64 + 0.5);
+            if is_core(x, y) {
                 continue;
-            };
-            area += c;
-            sx += c * ((x0 + i as u32) as f64 + 0.5);
-            sy += c * ((y0 + j as u32) as f64 + 0.5);
+            }
+            let touches = (y.saturating_sub(1)..=(y + 1).min(h - 1))
+                .any(|ny| (x.saturating_sub(1)..=(x + 1).min(w - 1)).any(|nx| is_core(nx, ny)));
+            if touches {
+                cover += ((v - bg) / span).clamp(0.0, 1.0);
+            }
         }
     }
-    let sw = area;
-    if area <= 0.0 || sw <= 0.0 {
+    if sw <= 0.0 {
         return None;
     }
+    let area = core.area_px as f64;
     Some(Led {
         centre_px: [sx / sw, sy / sw],
         area_px: area,
+        coverage_area_px: cover,
         perimeter_px: 2.0 * (PI * area).sqrt(),
         core_bbox_px: core.bbox_px,
     })
@@ -231,11 +260,16 @@ pub fn pair_leds(leds: &[Led], calibration: &Calibration) -> LedSearch {
             let d_px = ((a.centre_px[0] - b.centre_px[0]).powi(2)
                 + (a.centre_px[1] - b.centre_px[1]).powi(2))
             .sqrt();
-            // Before the scale is known, the LEDs' own size stands for their diameter.
-            let est_scale = 0.5 * (a.equivalent_diameter_px() + b.equivalent_diameter_px())
-                / calibration.led_diameter_mm;
-            let d_mm = d_px / est_scale;
-            if (d_mm - calibration.led_spacing_mm).abs() <= calibration.led_spacing_tolerance_mm {
+            // Before the scale is known, the LEDs' own size stands for their diameter:
+            // the spec's size (above GL 245), or for sharp-edged LEDs their coverage.
+            let fits = |da: f64, db: f64| {
+                let est_scale = 0.5 * (da + db) / calibration.led_diameter_mm;
+                let d_mm = d_px / est_scale;
+                (d_mm - calibration.led_spacing_mm).abs() <= calibration.led_spacing_tolerance_mm
+            };
+            if fits(a.equivalent_diameter_px(), b.equivalent_diameter_px())
+                || fits(a.coverage_diameter_px(), b.coverage_diameter_px())
+            {
                 passing.push((a.centre_px, b.centre_px));
             }
         }

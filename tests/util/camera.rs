@@ -725,11 +725,12 @@ pub fn frame(look: &Look, seed: u64) -> (GrayImage, Truth) {
     };
     // Contrast of part k: (top_k - belt) * light_k, with top_k = belt + span * rel_k.
     let all: Vec<Part> = parts.iter().chain(&cut).copied().collect();
-    let mut span = f64::INFINITY;
+    // The part that looks dimmest gets exactly the least contrast, the others more.
+    let mut span: f64 = 0.0;
     for (p, r) in all.iter().zip(&rel) {
-        span = span.min(least_contrast / (r * light_at(p)));
+        span = span.max(least_contrast / (r * light_at(p)));
     }
-    if !span.is_finite() {
+    if !span.is_finite() || span <= 0.0 {
         span = least_contrast;
     }
     let tops: Vec<f64> = rel
@@ -770,8 +771,18 @@ pub fn frame(look: &Look, seed: u64) -> (GrayImage, Truth) {
     let n_dirt = rng.random_range(look.dirt[0]..=look.dirt[1]);
     // Dirt: specks 0.3-3 mm across, darker or brighter than the belt (up to a part's
     // level: metal swarf), never big enough to be a part (< 10 mm²).
+    // Specks lie on the free belt, at least 1 mm clear of every part: a speck touching a
+    // part is part of its silhouette to any camera.
+    let clear = |q: [f64; 2], r_px: f64| {
+        let m = pl.to_mm(q);
+        let r_mm = r_px / scale + 1.0;
+        outlines.iter().all(|o| gap_mm(&[m], o) > r_mm)
+            && parts.iter().chain(&cut).all(|p| {
+                (m[0] - p.centroid_mm[0]).hypot(m[1] - p.centroid_mm[1]) > p.size_mm / 2.0
+            })
+    };
     let dirt: Vec<([f64; 2], f64, f64)> = (0..n_dirt)
-        .map(|_| {
+        .filter_map(|_| {
             let q = [
                 uniform(&mut rng, [0.0, WIDTH as f64]),
                 uniform(&mut rng, [0.0, HEIGHT as f64]),
@@ -782,7 +793,7 @@ pub fn frame(look: &Look, seed: u64) -> (GrayImage, Truth) {
             } else {
                 uniform(&mut rng, [1.2, 2.5])
             };
-            (q, r, f)
+            clear(q, r).then_some((q, r, f))
         })
         .collect();
 
@@ -848,32 +859,62 @@ pub fn frame(look: &Look, seed: u64) -> (GrayImage, Truth) {
             radiance[y * w + x] = lit * l;
         }
     }
-    // LED emission: the blurred disc's rim (about half its emission) plus the halo plus
-    // the surround lands at GL 245 + delta.
+    // LED emission: the blurred disc's rim (the share `reach` of the emission that the
+    // optics leave there) plus the halo plus the surround lands at GL 245 + delta.
     let halo_gl = uniform(&mut rng, look.halo_gl);
     let halo_px = uniform(&mut rng, look.halo_px);
     let blur_px = uniform(&mut rng, look.blur_px);
     let motion_px = uniform(&mut rng, look.motion_px);
     let mut halos = [0.0; 2];
+    // The LEDs' coverage through the same optics, to find what share of the emission
+    // reaches the rim (under half: blur rounds a small disc off).
+    let mut led_layer = vec![0.0f64; w * h];
+    for c in &led_cov {
+        for j in 0..c.h {
+            for i in 0..c.w {
+                led_layer[((c.y0 + j) * w as i64 + c.x0 + i) as usize] += c.v[(j * c.w + i) as usize] as f64;
+            }
+        }
+    }
+    gaussian_blur(&mut led_layer, blur_px);
+    motion_blur(&mut led_layer, motion_px);
+    let bilinear = |img: &[f64], x: f64, y: f64| {
+        let (u, v) = (x - 0.5, y - 0.5);
+        let (i, j) = (u.floor() as usize, v.floor() as usize);
+        let (fu, fv) = (u - u.floor(), v - v.floor());
+        let p = |a: usize, b: usize| img[b.min(h - 1) * w + a.min(w - 1)];
+        (p(i, j) * (1.0 - fu) + p(i + 1, j) * fu) * (1.0 - fv)
+            + (p(i, j + 1) * (1.0 - fu) + p(i + 1, j + 1) * fu) * fv
+    };
+    gaussian_blur(&mut radiance, blur_px);
+    motion_blur(&mut radiance, motion_px);
     for (k, c) in leds_px.iter().enumerate() {
-        let (xi, yi) = (c[0] as usize, c[1] as usize);
-        let surround = radiance[yi * w + xi];
+        let rim = |img: &[f64]| {
+            (0..32)
+                .map(|m| {
+                    let a = m as f64 * PI / 16.0;
+                    bilinear(img, c[0] + led_r_px * a.cos(), c[1] + led_r_px * a.sin())
+                })
+                .sum::<f64>()
+                / 32.0
+        };
+        let surround = rim(&radiance);
+        let reach = rim(&led_layer);
         let delta = uniform(&mut rng, [-6.0, 6.0]);
         // The halo is kept low enough that the emission stays >= 160 GL: a well
         // saturated core, as a real LED gives.
         let halo = halo_gl.min(245.0 - surround - 80.0).max(0.0);
         halos[k] = halo;
-        let emission = 2.0 * (245.0 + delta - halo - surround);
-        let c = &led_cov[k];
-        for j in 0..c.h {
-            for i in 0..c.w {
-                let v = c.v[(j * c.w + i) as usize] as f64;
-                radiance[((c.y0 + j) * w as i64 + c.x0 + i) as usize] += emission * v;
+        let emission = (245.0 + delta - halo - surround) / reach.max(0.05);
+        let r = (led_r_px + 4.0 * blur_px + motion_px + 2.0) as i64;
+        for y in (c[1] as i64 - r).max(0)..(c[1] as i64 + r).min(h as i64) {
+            for x in (c[0] as i64 - r).max(0)..(c[0] as i64 + r).min(w as i64) {
+                let i = y as usize * w + x as usize;
+                // Only this LED's share of the blurred layer (the LEDs are far apart).
+                radiance[i] += emission * led_layer[i];
             }
         }
     }
-    gaussian_blur(&mut radiance, blur_px);
-    motion_blur(&mut radiance, motion_px);
     // Bloom: the halo around each LED, after the optics.
     for (c, &halo) in leds_px.iter().zip(&halos) {
         let reach = (led_r_px + 8.0 * halo_px) as i64;

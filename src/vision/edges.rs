@@ -1,0 +1,158 @@
+//! Beyond the chapter: the sub-pixel boundary of a piece, and the centroid of the area it
+//! encloses.
+//!
+//! A blurred edge moves with the threshold unless the threshold is halfway between the
+//! piece's level and its surround *there*, and the surround differs round one part (its
+//! own shadow on one side, bright belt on the other). So each traced boundary pixel is
+//! moved along the boundary's normal to where the edge lies against its local levels:
+//! the grey levels are sampled across the edge, the inner and outer levels are taken a
+//! few pixels inside and as the lowest level just outside (the part's own shadow when
+//! there is one, however thin), smoothed along the boundary against noise, and the edge
+//! sits where the profile crosses halfway between them: the edge of a step under any
+//! symmetric blur. The area centroid of the polygon of the moved points replaces eq.
+//! (1)'s pixel count.
+
+use image::GrayImage;
+
+/// How far across the edge the profile reaches either side, px.
+const REACH_PX: i32 = 7;
+/// The samples at either end of the profile that give the inner and outer levels.
+const LEVEL_SAMPLES: i32 = 3;
+/// Boundary points either side whose levels are averaged with a point's own.
+const LEVEL_SMOOTHING: usize = 8;
+/// Boundary points either side that the tangent is taken between.
+const TANGENT_SPAN: usize = 3;
+
+/// The area centroid (px) and area (px²) of the sub-pixel boundary of a piece whose
+/// clockwise boundary pixels are `boundary`; `None` when the boundary is too short or
+/// the levels give no edge (no contrast).
+pub fn subpixel_centroid(frame: &GrayImage, boundary: &[[u32; 2]]) -> Option<([f64; 2], f64)> {
+    let n = boundary.len();
+    if n < 4 * TANGENT_SPAN {
+        return None;
+    }
+    let (w, h) = (frame.width() as i64, frame.height() as i64);
+    let px = frame.as_raw();
+    let at = |x: f64, y: f64| -> f64 {
+        // Bilinear on pixel centres, clamped to the frame.
+        let (u, v) = (x - 0.5, y - 0.5);
+        let (i, j) = (u.floor() as i64, v.floor() as i64);
+        let (fu, fv) = (u - i as f64, v - j as f64);
+        let p = |a: i64, b: i64| px[(b.clamp(0, h - 1) * w + a.clamp(0, w - 1)) as usize] as f64;
+        (p(i, j) * (1.0 - fu) + p(i + 1, j) * fu) * (1.0 - fv)
+            + (p(i, j + 1) * (1.0 - fu) + p(i + 1, j + 1) * fu) * fv
+    };
+    let len = (2 * REACH_PX + 1) as usize;
+    let mut normals = Vec::with_capacity(n);
+    let mut profiles = vec![0.0f64; n * len];
+    let mut inner = vec![0.0f64; n];
+    let mut outer = vec![0.0f64; n];
+    for i in 0..n {
+        let a = boundary[(i + n - TANGENT_SPAN) % n];
+        let b = boundary[(i + TANGENT_SPAN) % n];
+        let t = [b[0] as f64 - a[0] as f64, b[1] as f64 - a[1] as f64];
+        let tl = t[0].hypot(t[1]);
+        // Clockwise on screen (y down): the outward normal is the tangent turned -90°.
+        let nrm = if tl > 0.0 {
+            [t[1] / tl, -t[0] / tl]
+        } else {
+            [0.0, 0.0]
+        };
+        normals.push(nrm);
+        let c = [boundary[i][0] as f64 + 0.5, boundary[i][1] as f64 + 0.5];
+        let prof = &mut profiles[i * len..(i + 1) * len];
+        for (k, v) in prof.iter_mut().enumerate() {
+            let s = k as f64 - REACH_PX as f64;
+            *v = at(c[0] + s * nrm[0], c[1] + s * nrm[1]);
+        }
+        let m = LEVEL_SAMPLES as usize;
+        inner[i] = prof[..m].iter().sum::<f64>() / m as f64;
+        // The nearest surround: the lowest level just outside (a shadow when there is
+        // one, however thin), read on the profile smoothed over three samples.
+        let mid = REACH_PX as usize;
+        outer[i] = (mid..len - 1)
+            .map(|k| (prof[k - 1] + prof[k] + prof[k + 1]) / 3.0)
+            .fold(f64::INFINITY, f64::min);
+    }
+    let smooth = |v: &[f64]| -> Vec<f64> {
+        let k = LEVEL_SMOOTHING.min((n - 1) / 2);
+        (0..n)
+            .map(|i| (0..=2 * k).map(|d| v[(i + n + d - k) % n]).sum::<f64>() / (2 * k + 1) as f64)
+            .collect()
+    };
+    let (inner, outer) = (smooth(&inner), smooth(&outer));
+    let mut pts = Vec::with_capacity(n);
+    for i in 0..n {
+        let c = [boundary[i][0] as f64 + 0.5, boundary[i][1] as f64 + 0.5];
+        let nrm = normals[i];
+        let level = 0.5 * (inner[i] + outer[i]);
+        let prof = &profiles[i * len..(i + 1) * len];
+        // The first crossing of the halfway level outward from well inside the edge.
+        let start = (REACH_PX - 4).max(1) as usize;
+        let crossing = (start..len).find(|&k| prof[k] < level && prof[k - 1] >= level);
+        match crossing {
+            Some(k) if inner[i] - outer[i] >= 1.0 && nrm != [0.0, 0.0] => {
+                let f = (prof[k - 1] - level) / (prof[k - 1] - prof[k]);
+                let s0 = (k - 1) as f64 + f - REACH_PX as f64;
+                pts.push([c[0] + s0 * nrm[0], c[1] + s0 * nrm[1]]);
+            }
+            _ => pts.push(c),
+        }
+    }
+    polygon_centroid(&pts)
+}
+
+/// The area centroid and area of a closed polygon (shoelace).
+fn polygon_centroid(pts: &[[f64; 2]]) -> Option<([f64; 2], f64)> {
+    let (mut a, mut cx, mut cy) = (0.0, 0.0, 0.0);
+    let o = pts[0];
+    for k in 0..pts.len() {
+        let p = [pts[k][0] - o[0], pts[k][1] - o[1]];
+        let q = pts[(k + 1) % pts.len()];
+        let q = [q[0] - o[0], q[1] - o[1]];
+        let cross = p[0] * q[1] - q[0] * p[1];
+        a += cross;
+        cx += (p[0] + q[0]) * cross;
+        cy += (p[1] + q[1]) * cross;
+    }
+    if a.abs() < 1e-9 {
+        return None;
+    }
+    Some(([o[0] + cx / (3.0 * a), o[1] + cy / (3.0 * a)], (a / 2.0).abs()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_blurred_square_with_a_shadow_on_one_side_keeps_its_centroid() {
+        // A 40 px square at [30, 70) x [30, 70), level 160, on a belt of 60 with a dark
+        // shadow (25) along its right side, blurred by a 3-px box.
+        let sharp = |x: f64, y: f64| {
+            if (30.0..70.0).contains(&x) && (30.0..70.0).contains(&y) {
+                160.0
+            } else if (70.0..76.0).contains(&x) && (34.0..76.0).contains(&y) {
+                25.0
+            } else {
+                60.0
+            }
+        };
+        let img = GrayImage::from_fn(100, 100, |x, y| {
+            let mut s = 0.0f64;
+            for dy in -1..=1 {
+                for dx in -1..=1 {
+                    s += sharp(x as f64 + 0.5 + dx as f64, y as f64 + 0.5 + dy as f64);
+                }
+            }
+            image::Luma([(s / 9.0).round() as u8])
+        });
+        let blob = crate::vision::search::find_blobs(&img, 110)
+            .into_iter()
+            .max_by_key(|b| b.area_px)
+            .unwrap();
+        let (c, a) = subpixel_centroid(&img, &blob.boundary).unwrap();
+        assert!((c[0] - 50.0).abs() < 0.08 && (c[1] - 50.0).abs() < 0.08, "{c:?}");
+        assert!((a - 1600.0).abs() < 40.0, "{a}");
+    }
+}

@@ -1,0 +1,297 @@
+//! Beyond the chapter: flattening the illumination before the 6.3.3 threshold.
+//!
+//! One frame can hold parts that differ in brightness by 2x under a light gradient whose
+//! bright side is 3x the dark side, with vignetting of 40% in the corners: no single grey
+//! level separates every part from the belt there. So the background (the belt's level
+//! under the light) is estimated first, as a smooth surface, and the chapter's histogram
+//! threshold is taken on the frame less that surface, where the belt is one narrow peak.
+//!
+//! The work is done on a half-resolution frame whose pixels are the mean of the middle
+//! two of each 2x2 block: that halves the sensor noise and drops single impulse
+//! (salt-and-pepper) pixels, at a quarter of the pixels to scan. The background is a
+//! cubic surface in x and y fitted to the medians of 16 x 16 cells of that frame, with
+//! the cells that parts, shadows or seams pull off it dropped in three rounds of fitting.
+
+use image::GrayImage;
+
+/// The half-resolution frame: each pixel the mean of the middle two grey levels of the
+/// 2x2 block it stands for (a frame of odd size loses its last row or column).
+pub fn half_resolution(frame: &GrayImage) -> GrayImage {
+    let (w, h) = (frame.width() as usize / 2, frame.height() as usize / 2);
+    let fw = frame.width() as usize;
+    let px = frame.as_raw();
+    let mut out = vec![0u8; w * h];
+    for y in 0..h {
+        let r0 = &px[2 * y * fw..2 * y * fw + 2 * w];
+        let r1 = &px[(2 * y + 1) * fw..(2 * y + 1) * fw + 2 * w];
+        let o = &mut out[y * w..(y + 1) * w];
+        for (x, o) in o.iter_mut().enumerate() {
+            let (a, b, c, d) = (r0[2 * x], r0[2 * x + 1], r1[2 * x], r1[2 * x + 1]);
+            let sum = a as u16 + b as u16 + c as u16 + d as u16;
+            let lo = a.min(b).min(c.min(d)) as u16;
+            let hi = a.max(b).max(c.max(d)) as u16;
+            *o = ((sum - lo - hi + 1) / 2) as u8;
+        }
+    }
+    GrayImage::from_raw(w as u32, h as u32, out).unwrap_or_default()
+}
+
+/// The cell size of the background fit, half-resolution px.
+const CELL: usize = 16;
+
+/// The belt's level under the light, a cubic surface over the half-resolution frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Background {
+    /// The coefficients of the ten monomials x^i y^j (i + j <= 3), in normalised
+    /// coordinates u = 2x/w - 1, v = 2y/h - 1.
+    coef: [f64; 10],
+    width: f64,
+    height: f64,
+    /// How far the cells that fit scatter about the surface, grey levels (robust sigma).
+    pub scatter_gl: f64,
+}
+
+fn monomials(u: f64, v: f64) -> [f64; 10] {
+    [
+        1.0,
+        u,
+        v,
+        u * u,
+        u * v,
+        v * v,
+        u * u * u,
+        u * u * v,
+        u * v * v,
+        v * v * v,
+    ]
+}
+
+impl Background {
+    /// Fits the background to a half-resolution frame; `None` when it is too small to
+    /// hold enough cells.
+    pub fn fit(half: &GrayImage) -> Option<Self> {
+        let (w, h) = (half.width() as usize, half.height() as usize);
+        let (nx, ny) = (w / CELL, h / CELL);
+        if nx * ny < 20 {
+            return None;
+        }
+        let px = half.as_raw();
+        let mut cells: Vec<([f64; 10], f64)> = Vec::with_capacity(nx * ny);
+        let mut samples: Vec<u8> = Vec::with_capacity(CELL * CELL / 4);
+        for cy in 0..ny {
+            for cx in 0..nx {
+                samples.clear();
+                for y in (cy * CELL..(cy + 1) * CELL).step_by(2) {
+                    let row = &px[y * w + cx * CELL..y * w + (cx + 1) * CELL];
+                    samples.extend(row.iter().step_by(2));
+                }
+                let mid = samples.len() / 2;
+                let median = *samples.select_nth_unstable(mid).1 as f64;
+                let u = 2.0 * ((cx as f64 + 0.5) * CELL as f64) / w as f64 - 1.0;
+                let v = 2.0 * ((cy as f64 + 0.5) * CELL as f64) / h as f64 - 1.0;
+                cells.push((monomials(u, v), median));
+            }
+        }
+        let mut keep = vec![true; cells.len()];
+        let mut coef = [0.0; 10];
+        let mut scatter = 0.0;
+        // Start from the darker half of the cells' levels: the belt is most of the frame
+        // and never brighter than the parts.
+        let mut levels: Vec<f64> = cells.iter().map(|c| c.1).collect();
+        levels.sort_by(f64::total_cmp);
+        let median_level = levels[levels.len() / 2];
+        for (k, c) in cells.iter().enumerate() {
+            keep[k] = c.1 <= median_level + 8.0;
+        }
+        for round in 0..4 {
+            coef = least_squares(&cells, &keep)?;
+            let mut res: Vec<f64> = cells
+                .iter()
+                .zip(&keep)
+                .filter(|(_, k)| **k)
+                .map(|(c, _)| (c.1 - dot(&coef, &c.0)).abs())
+                .collect();
+            if res.len() < 12 {
+                return None;
+            }
+            let mid = res.len() / 2;
+            scatter = 1.4826 * *res.select_nth_unstable_by(mid, f64::total_cmp).1;
+            if round == 3 {
+                break;
+            }
+            let limit = 3.0 * scatter.max(1.0);
+            for (k, c) in cells.iter().enumerate() {
+                keep[k] = (c.1 - dot(&coef, &c.0)).abs() <= limit;
+            }
+        }
+        Some(Background {
+            coef,
+            width: w as f64,
+            height: h as f64,
+            scatter_gl: scatter,
+        })
+    }
+
+    /// The background level at a half-resolution point.
+    pub fn at(&self, x: f64, y: f64) -> f64 {
+        let u = 2.0 * x / self.width - 1.0;
+        let v = 2.0 * y / self.height - 1.0;
+        dot(&self.coef, &monomials(u, v))
+    }
+}
+
+fn dot(a: &[f64; 10], b: &[f64; 10]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// The least-squares coefficients over the kept cells (normal equations, Gaussian
+/// elimination with partial pivoting); `None` when they are singular.
+fn least_squares(cells: &[([f64; 10], f64)], keep: &[bool]) -> Option<[f64; 10]> {
+    let mut a = [[0.0f64; 11]; 10];
+    for ((m, z), _) in cells.iter().zip(keep).filter(|(_, k)| **k) {
+        for i in 0..10 {
+            for j in 0..10 {
+                a[i][j] += m[i] * m[j];
+            }
+            a[i][10] += m[i] * z;
+        }
+    }
+    for col in 0..10 {
+        let pivot = (col..10).max_by(|&p, &q| a[p][col].abs().total_cmp(&a[q][col].abs()))?;
+        if a[pivot][col].abs() < 1e-9 {
+            return None;
+        }
+        a.swap(col, pivot);
+        for row in 0..10 {
+            if row != col {
+                let f = a[row][col] / a[col][col];
+                for k in col..11 {
+                    a[row][k] -= f * a[col][k];
+                }
+            }
+        }
+    }
+    let mut out = [0.0; 10];
+    for i in 0..10 {
+        out[i] = a[i][10] / a[i][i];
+    }
+    Some(out)
+}
+
+/// Rows of the half-resolution frame that share one row of the level table.
+pub const TABLE_ROWS: usize = 4;
+/// Columns that share one entry of the level table.
+pub const TABLE_COLS: usize = 16;
+
+/// The background sampled on a coarse table (one value per 16 columns and 4 rows of the
+/// half-resolution frame): across one entry the light changes by well under a grey
+/// level, and the scan compares whole runs against one value.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LevelTable {
+    /// Entries per row.
+    pub cols: usize,
+    /// The background per entry, row-major.
+    pub level: Vec<f32>,
+}
+
+impl LevelTable {
+    /// Samples `bg` over a half-resolution frame of `w` x `h`.
+    pub fn of(bg: &Background, w: usize, h: usize) -> Self {
+        let cols = w.div_ceil(TABLE_COLS);
+        let rows = h.div_ceil(TABLE_ROWS);
+        let mut level = Vec::with_capacity(cols * rows);
+        for r in 0..rows {
+            let y = (r * TABLE_ROWS) as f64 + TABLE_ROWS as f64 / 2.0;
+            for c in 0..cols {
+                let x = (c * TABLE_COLS) as f64 + TABLE_COLS as f64 / 2.0;
+                level.push(bg.at(x, y) as f32);
+            }
+        }
+        LevelTable { cols, level }
+    }
+
+    /// The background at half-resolution pixel (x, y).
+    pub fn at(&self, x: usize, y: usize) -> f32 {
+        self.level[(y / TABLE_ROWS) * self.cols + x / TABLE_COLS]
+    }
+}
+
+/// The flattened level every background pixel is moved to.
+pub const FLAT_BELT: f32 = 64.0;
+
+/// The histogram of the flattened half-resolution frame (the belt at [`FLAT_BELT`]),
+/// every `stride`-th pixel of every `stride`-th row.
+pub fn flattened_histogram(
+    half: &GrayImage,
+    table: &LevelTable,
+    stride: usize,
+) -> super::histogram::Histogram {
+    let stride = stride.max(1);
+    let w = half.width() as usize;
+    let mut counts = [0u32; 256];
+    for (y, row) in half.as_raw().chunks_exact(w.max(1)).enumerate().step_by(stride) {
+        for x in (0..w).step_by(stride) {
+            let f = row[x] as f32 - table.at(x, y) + FLAT_BELT;
+            counts[f.clamp(0.0, 255.0) as usize] += 1;
+        }
+    }
+    super::histogram::Histogram { counts }
+}
+
+/// The binary frame of the pixels above the background by more than `above_gl`
+/// (255 foreground, 0 background).
+pub fn binarise(half: &GrayImage, table: &LevelTable, above_gl: f32) -> GrayImage {
+    let w = half.width() as usize;
+    let mut out = vec![0u8; half.as_raw().len()];
+    for (y, (row, o)) in half
+        .as_raw()
+        .chunks_exact(w.max(1))
+        .zip(out.chunks_exact_mut(w.max(1)))
+        .enumerate()
+    {
+        for (c, (seg, oseg)) in row
+            .chunks(TABLE_COLS)
+            .zip(o.chunks_mut(TABLE_COLS))
+            .enumerate()
+        {
+            let t = (table.at(c * TABLE_COLS, y) + above_gl).clamp(0.0, 255.0) as u8;
+            for (p, q) in seg.iter().zip(oseg) {
+                *q = if *p > t { 255 } else { 0 };
+            }
+        }
+    }
+    GrayImage::from_raw(half.width(), half.height(), out).unwrap_or_default()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_gradient_and_vignetting_are_fitted_under_bright_parts() {
+        let (w, h) = (320u32, 240u32);
+        let light = |x: f64, y: f64| {
+            let g = 0.5 + x / w as f64;
+            let r2 = ((x - 160.0).powi(2) + (y - 120.0).powi(2)) / (200.0f64 * 200.0);
+            60.0 * g * (1.0 - 0.4 * r2)
+        };
+        let img = GrayImage::from_fn(w, h, |x, y| {
+            let (fx, fy) = (x as f64, y as f64);
+            let part = (fx - 100.0).hypot(fy - 100.0) < 30.0 || (fx - 230.0).abs() < 25.0;
+            image::Luma([(light(fx, fy) * if part { 2.5 } else { 1.0 }).round() as u8])
+        });
+        let bg = Background::fit(&img).unwrap();
+        for (x, y) in [(10.0, 10.0), (160.0, 120.0), (300.0, 230.0), (100.0, 100.0)] {
+            assert!((bg.at(x, y) - light(x, y)).abs() < 2.5, "at {x},{y}: {} vs {}", bg.at(x, y), light(x, y));
+        }
+    }
+
+    #[test]
+    fn half_resolution_drops_single_impulses() {
+        let mut img = GrayImage::from_pixel(8, 8, image::Luma([60]));
+        img.put_pixel(3, 3, image::Luma([255]));
+        img.put_pixel(4, 4, image::Luma([0]));
+        let half = half_resolution(&img);
+        assert!(half.pixels().all(|p| p.0[0] == 60));
+    }
+}
