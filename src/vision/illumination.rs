@@ -25,12 +25,14 @@ pub fn half_resolution(frame: &GrayImage) -> GrayImage {
         let r0 = &px[2 * y * fw..2 * y * fw + 2 * w];
         let r1 = &px[(2 * y + 1) * fw..(2 * y + 1) * fw + 2 * w];
         let o = &mut out[y * w..(y + 1) * w];
-        for (x, o) in o.iter_mut().enumerate() {
-            let (a, b, c, d) = (r0[2 * x], r0[2 * x + 1], r1[2 * x], r1[2 * x + 1]);
+        for ((p, q), o) in r0.chunks_exact(2).zip(r1.chunks_exact(2)).zip(o.iter_mut()) {
+            let (a, b, c, d) = (p[0], p[1], q[0], q[1]);
+            // The middle two of four: the sum less the lowest and the highest.
+            let (lo_ab, hi_ab) = (a.min(b), a.max(b));
+            let (lo_cd, hi_cd) = (c.min(d), c.max(d));
             let sum = a as u16 + b as u16 + c as u16 + d as u16;
-            let lo = a.min(b).min(c.min(d)) as u16;
-            let hi = a.max(b).max(c.max(d)) as u16;
-            *o = ((sum - lo - hi + 1) / 2) as u8;
+            let middle = sum - lo_ab.min(lo_cd) as u16 - hi_ab.max(hi_cd) as u16;
+            *o = ((middle + 1) / 2) as u8;
         }
     }
     GrayImage::from_raw(w as u32, h as u32, out).unwrap_or_default()
@@ -81,9 +83,10 @@ impl Background {
         for cy in 0..ny {
             for cx in 0..nx {
                 samples.clear();
-                for y in (cy * CELL..(cy + 1) * CELL).step_by(2) {
+                // Every 4th pixel of every 4th row: 16 samples, enough for a median.
+                for y in (cy * CELL + 1..(cy + 1) * CELL).step_by(4) {
                     let row = &px[y * w + cx * CELL..y * w + (cx + 1) * CELL];
-                    samples.extend(row.iter().step_by(2));
+                    samples.extend(row.iter().skip(1).step_by(4));
                 }
                 let mid = samples.len() / 2;
                 let median = *samples.select_nth_unstable(mid).1 as f64;
