@@ -33,23 +33,34 @@ pub fn subpixel_centroid(frame: &GrayImage, boundary: &[[u32; 2]]) -> Option<([f
     }
     let (w, h) = (frame.width() as i64, frame.height() as i64);
     let px = frame.as_raw();
-    let at = |x: f64, y: f64| -> f64 {
+    let at = |x: f32, y: f32| -> f32 {
         // Bilinear on pixel centres, clamped to the frame.
         let (u, v) = (x - 0.5, y - 0.5);
         let (i, j) = (u.floor() as i64, v.floor() as i64);
-        let (fu, fv) = (u - i as f64, v - j as f64);
-        let p = |a: i64, b: i64| px[(b.clamp(0, h - 1) * w + a.clamp(0, w - 1)) as usize] as f64;
+        let (fu, fv) = (u - i as f32, v - j as f32);
+        if i >= 0 && j >= 0 && i + 1 < w && j + 1 < h {
+            let k = (j * w + i) as usize;
+            let (p00, p10) = (px[k] as f32, px[k + 1] as f32);
+            let (p01, p11) = (px[k + w as usize] as f32, px[k + w as usize + 1] as f32);
+            return (p00 + (p10 - p00) * fu) * (1.0 - fv) + (p01 + (p11 - p01) * fu) * fv;
+        }
+        let p = |a: i64, b: i64| px[(b.clamp(0, h - 1) * w + a.clamp(0, w - 1)) as usize] as f32;
         (p(i, j) * (1.0 - fu) + p(i + 1, j) * fu) * (1.0 - fv)
             + (p(i, j + 1) * (1.0 - fu) + p(i + 1, j + 1) * fu) * fv
     };
+    // Every other boundary pixel: neighbours see nearly the same edge, and half the
+    // profiles cost half as much.
+    let picks: Vec<usize> = (0..n).step_by(2).collect();
+    let n = picks.len();
+    let all = boundary.len();
     let len = (2 * REACH_PX + 1) as usize;
     let mut normals = Vec::with_capacity(n);
-    let mut profiles = vec![0.0f64; n * len];
+    let mut profiles = vec![0.0f32; n * len];
     let mut inner = vec![0.0f64; n];
     let mut outer = vec![0.0f64; n];
-    for i in 0..n {
-        let a = boundary[(i + n - TANGENT_SPAN) % n];
-        let b = boundary[(i + TANGENT_SPAN) % n];
+    for (j, &i) in picks.iter().enumerate() {
+        let a = boundary[(i + all - TANGENT_SPAN) % all];
+        let b = boundary[(i + TANGENT_SPAN) % all];
         let t = [b[0] as f64 - a[0] as f64, b[1] as f64 - a[1] as f64];
         let tl = t[0].hypot(t[1]);
         // Clockwise on screen (y down): the outward normal is the tangent turned -90°.
@@ -60,39 +71,47 @@ pub fn subpixel_centroid(frame: &GrayImage, boundary: &[[u32; 2]]) -> Option<([f
         };
         normals.push(nrm);
         let c = [boundary[i][0] as f64 + 0.5, boundary[i][1] as f64 + 0.5];
-        let prof = &mut profiles[i * len..(i + 1) * len];
+        let prof = &mut profiles[j * len..(j + 1) * len];
+        let (cx, cy, nx, ny) = (c[0] as f32, c[1] as f32, nrm[0] as f32, nrm[1] as f32);
         for (k, v) in prof.iter_mut().enumerate() {
-            let s = k as f64 - REACH_PX as f64;
-            *v = at(c[0] + s * nrm[0], c[1] + s * nrm[1]);
+            let s = k as f32 - REACH_PX as f32;
+            *v = at(cx + s * nx, cy + s * ny);
         }
         let m = LEVEL_SAMPLES as usize;
-        inner[i] = prof[..m].iter().sum::<f64>() / m as f64;
+        inner[j] = prof[..m].iter().sum::<f32>() as f64 / m as f64;
         // The nearest surround: the lowest level just outside (a shadow when there is
         // one, however thin), read on the profile smoothed over three samples.
         let mid = REACH_PX as usize;
-        outer[i] = (mid..len - 1)
+        outer[j] = (mid..len - 1)
             .map(|k| (prof[k - 1] + prof[k] + prof[k + 1]) / 3.0)
-            .fold(f64::INFINITY, f64::min);
+            .fold(f32::INFINITY, f32::min) as f64;
     }
     let smooth = |v: &[f64]| -> Vec<f64> {
-        let k = LEVEL_SMOOTHING.min((n - 1) / 2);
-        (0..n)
-            .map(|i| (0..=2 * k).map(|d| v[(i + n + d - k) % n]).sum::<f64>() / (2 * k + 1) as f64)
-            .collect()
+        // A running mean over 2k + 1 points round the closed boundary.
+        let m = v.len();
+        let k = LEVEL_SMOOTHING.min((m - 1) / 2);
+        let mut acc: f64 = (0..=2 * k).map(|d| v[(m + d - k) % m]).sum();
+        let mut out = Vec::with_capacity(m);
+        for i in 0..m {
+            out.push(acc / (2 * k + 1) as f64);
+            acc += v[(i + k + 1) % m] - v[(i + m - k) % m];
+        }
+        out
     };
     let (inner, outer) = (smooth(&inner), smooth(&outer));
     let mut pts = Vec::with_capacity(n);
-    for i in 0..n {
+    for (j, &i) in picks.iter().enumerate() {
         let c = [boundary[i][0] as f64 + 0.5, boundary[i][1] as f64 + 0.5];
-        let nrm = normals[i];
-        let level = 0.5 * (inner[i] + outer[i]);
-        let prof = &profiles[i * len..(i + 1) * len];
+        let nrm = normals[j];
+        let level = 0.5 * (inner[j] + outer[j]);
+        let prof = &profiles[j * len..(j + 1) * len];
+        let lv = level as f32;
         // The first crossing of the halfway level outward from well inside the edge.
         let start = (REACH_PX - 4).max(1) as usize;
-        let crossing = (start..len).find(|&k| prof[k] < level && prof[k - 1] >= level);
+        let crossing = (start..len).find(|&k| prof[k] < lv && prof[k - 1] >= lv);
         match crossing {
-            Some(k) if inner[i] - outer[i] >= 1.0 && nrm != [0.0, 0.0] => {
-                let f = (prof[k - 1] - level) / (prof[k - 1] - prof[k]);
+            Some(k) if inner[j] - outer[j] >= 1.0 && nrm != [0.0, 0.0] => {
+                let f = ((prof[k - 1] - lv) / (prof[k - 1] - prof[k])) as f64;
                 let s0 = (k - 1) as f64 + f - REACH_PX as f64;
                 pts.push([c[0] + s0 * nrm[0], c[1] + s0 * nrm[1]]);
             }

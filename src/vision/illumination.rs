@@ -17,22 +17,36 @@ use image::GrayImage;
 /// The half-resolution frame: each pixel the mean of the middle two grey levels of the
 /// 2x2 block it stands for (a frame of odd size loses its last row or column).
 pub fn half_resolution(frame: &GrayImage) -> GrayImage {
+    const LANES: usize = 16;
     let (w, h) = (frame.width() as usize / 2, frame.height() as usize / 2);
     let fw = frame.width() as usize;
     let px = frame.as_raw();
     let mut out = vec![0u8; w * h];
+    // The middle two of four: the sum less the lowest and the highest. The pairs of a
+    // row pair are reduced vertically first (contiguous, vectorised), then across.
+    let mut lo = [0u8; 2 * LANES];
+    let mut hi = [0u8; 2 * LANES];
+    let mut sum = [0u16; 2 * LANES];
     for y in 0..h {
         let r0 = &px[2 * y * fw..2 * y * fw + 2 * w];
         let r1 = &px[(2 * y + 1) * fw..(2 * y + 1) * fw + 2 * w];
         let o = &mut out[y * w..(y + 1) * w];
-        for ((p, q), o) in r0.chunks_exact(2).zip(r1.chunks_exact(2)).zip(o.iter_mut()) {
-            let (a, b, c, d) = (p[0], p[1], q[0], q[1]);
-            // The middle two of four: the sum less the lowest and the highest.
-            let (lo_ab, hi_ab) = (a.min(b), a.max(b));
-            let (lo_cd, hi_cd) = (c.min(d), c.max(d));
-            let sum = a as u16 + b as u16 + c as u16 + d as u16;
-            let middle = sum - lo_ab.min(lo_cd) as u16 - hi_ab.max(hi_cd) as u16;
-            *o = ((middle + 1) / 2) as u8;
+        let mut x = 0;
+        while x < w {
+            let n = LANES.min(w - x);
+            let (a, b) = (&r0[2 * x..2 * (x + n)], &r1[2 * x..2 * (x + n)]);
+            for k in 0..2 * n {
+                lo[k] = a[k].min(b[k]);
+                hi[k] = a[k].max(b[k]);
+                sum[k] = a[k] as u16 + b[k] as u16;
+            }
+            for k in 0..n {
+                let l = lo[2 * k].min(lo[2 * k + 1]) as u16;
+                let u = hi[2 * k].max(hi[2 * k + 1]) as u16;
+                let middle = sum[2 * k] + sum[2 * k + 1] - l - u;
+                o[x + k] = ((middle + 1) / 2) as u8;
+            }
+            x += n;
         }
     }
     GrayImage::from_raw(w as u32, h as u32, out).unwrap_or_default()
@@ -231,12 +245,22 @@ pub fn flattened_histogram(
 ) -> super::histogram::Histogram {
     let stride = stride.max(1);
     let w = half.width() as usize;
-    let mut counts = [0u32; 256];
+    // Offset by 256 so that every shifted level indexes in range; folded back below.
+    let mut wide = [0u32; 768];
     for (y, row) in half.as_raw().chunks_exact(w.max(1)).enumerate().step_by(stride) {
-        for x in (0..w).step_by(stride) {
-            let f = row[x] as f32 - table.at(x, y) + FLAT_BELT;
-            counts[f.clamp(0.0, 255.0) as usize] += 1;
+        let mut x = 0;
+        while x < w {
+            let end = ((x / TABLE_COLS + 1) * TABLE_COLS).min(w);
+            let shift = (FLAT_BELT - table.at(x, y)).round().clamp(-256.0, 256.0) as i32 + 256;
+            while x < end {
+                wide[(row[x] as i32 + shift) as usize] += 1;
+                x += stride;
+            }
         }
+    }
+    let mut counts = [0u32; 256];
+    for (g, &c) in wide.iter().enumerate() {
+        counts[g.saturating_sub(256).min(255)] += c;
     }
     super::histogram::Histogram { counts }
 }
