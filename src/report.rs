@@ -1,4 +1,4 @@
-//! The JSON of `../shared/spec/frames-and-poses.md`: what `twin recognize --json` prints,
+//! The JSON of `docs/frames-and-poses.md`: what `twin recognize --json` prints,
 //! and the ground truth of drawn (and later rendered) frames in the same schema.
 
 use crate::render::truth::GroundTruth;

@@ -7,7 +7,7 @@
 //! A shape lives in its own frame, in millimetres: the centre of its bounding square at the
 //! origin, edges along the axes, and (for the radiused square) the rounded corner at the
 //! (+x, +y) corner. That is the pose `orientation_deg = 0` of
-//! `../shared/spec/frames-and-poses.md`. Poses refer to the *area centroid*, which for the
+//! `docs/frames-and-poses.md`. Poses refer to the *area centroid*, which for the
 //! radiused square lies off the origin (see [`Shape::centroid_mm`]).
 
 use serde::{Deserialize, Serialize};

@@ -1,5 +1,5 @@
 //! Ground truth of a frame: where every visible part truly is, in the zone frame of
-//! `shared/spec/frames-and-poses.md` (origin at LED A, +X towards LED B, +Y = +X turned
+//! `docs/frames-and-poses.md` (origin at LED A, +X towards LED B, +Y = +X turned
 //! +90 degrees in image coordinates, lengths in mm on the zone's surface plane).
 
 use super::camera::CameraModel;
