@@ -19,7 +19,7 @@ const REACH_PX: i32 = 7;
 /// The samples at either end of the profile that give the inner and outer levels.
 const LEVEL_SAMPLES: i32 = 3;
 /// Boundary points either side whose levels are averaged with a point's own.
-const LEVEL_SMOOTHING: usize = 8;
+const LEVEL_SMOOTHING: usize = 5;
 /// Boundary points either side that the tangent is taken between.
 const TANGENT_SPAN: usize = 3;
 
@@ -48,9 +48,9 @@ pub fn subpixel_centroid(frame: &GrayImage, boundary: &[[u32; 2]]) -> Option<([f
         (p(i, j) * (1.0 - fu) + p(i + 1, j) * fu) * (1.0 - fv)
             + (p(i, j + 1) * (1.0 - fu) + p(i + 1, j + 1) * fu) * fv
     };
-    // Every other boundary pixel: neighbours see nearly the same edge, and half the
-    // profiles cost half as much.
-    let picks: Vec<usize> = (0..n).step_by(2).collect();
+    // Every third boundary pixel: neighbours see nearly the same edge, and a third of
+    // the profiles cost a third as much.
+    let picks: Vec<usize> = (0..n).step_by(3).collect();
     let n = picks.len();
     let all = boundary.len();
     let len = (2 * REACH_PX + 1) as usize;

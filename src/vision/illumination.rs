@@ -10,7 +10,7 @@
 //! two of each 2x2 block: that halves the sensor noise and drops single impulse
 //! (salt-and-pepper) pixels, at a quarter of the pixels to scan. The background is a
 //! cubic surface in x and y fitted to the medians of 16 x 16 cells of that frame, with
-//! the cells that parts, shadows or seams pull off it dropped in three rounds of fitting.
+//! the cells that parts, shadows or seams pull off it dropped in two rounds of refitting.
 
 use image::GrayImage;
 
@@ -22,34 +22,54 @@ pub fn half_resolution(frame: &GrayImage) -> GrayImage {
     let fw = frame.width() as usize;
     let px = frame.as_raw();
     let mut out = vec![0u8; w * h];
-    // The middle two of four: the sum less the lowest and the highest. The pairs of a
-    // row pair are reduced vertically first (contiguous, vectorised), then across.
-    let mut lo = [0u8; 2 * LANES];
-    let mut hi = [0u8; 2 * LANES];
-    let mut sum = [0u16; 2 * LANES];
     for y in 0..h {
         let r0 = &px[2 * y * fw..2 * y * fw + 2 * w];
         let r1 = &px[(2 * y + 1) * fw..(2 * y + 1) * fw + 2 * w];
         let o = &mut out[y * w..(y + 1) * w];
-        let mut x = 0;
-        while x < w {
-            let n = LANES.min(w - x);
-            let (a, b) = (&r0[2 * x..2 * (x + n)], &r1[2 * x..2 * (x + n)]);
-            for k in 0..2 * n {
-                lo[k] = a[k].min(b[k]);
-                hi[k] = a[k].max(b[k]);
-                sum[k] = a[k] as u16 + b[k] as u16;
+        let full = w / LANES * LANES;
+        for x in (0..full).step_by(LANES) {
+            let mut block = [0u8; LANES];
+            if let (Ok(a), Ok(b)) = (
+                <&[u8; 2 * LANES]>::try_from(&r0[2 * x..2 * x + 2 * LANES]),
+                <&[u8; 2 * LANES]>::try_from(&r1[2 * x..2 * x + 2 * LANES]),
+            ) {
+                middle_two(a, b, &mut block);
             }
-            for k in 0..n {
-                let l = lo[2 * k].min(lo[2 * k + 1]) as u16;
-                let u = hi[2 * k].max(hi[2 * k + 1]) as u16;
-                let middle = sum[2 * k] + sum[2 * k + 1] - l - u;
-                o[x + k] = ((middle + 1) / 2) as u8;
-            }
-            x += n;
+            o[x..x + LANES].copy_from_slice(&block);
+        }
+        for x in full..w {
+            let q = [r0[2 * x], r0[2 * x + 1], r1[2 * x], r1[2 * x + 1]];
+            o[x] = middle_of_four(q);
         }
     }
     GrayImage::from_raw(w as u32, h as u32, out).unwrap_or_default()
+}
+
+/// The mean of the middle two of four: the sum less the lowest and the highest.
+fn middle_of_four(q: [u8; 4]) -> u8 {
+    let sum: u16 = q.iter().map(|&v| v as u16).sum();
+    let lo = q.iter().copied().min().unwrap_or(0) as u16;
+    let hi = q.iter().copied().max().unwrap_or(0) as u16;
+    ((sum - lo - hi + 1) / 2) as u8
+}
+
+/// [`middle_of_four`] for 16 blocks at once (two rows of 32 pixels), in fixed-size
+/// arrays that compile to vector instructions.
+#[inline(always)]
+fn middle_two(a: &[u8; 32], b: &[u8; 32], out: &mut [u8; 16]) {
+    let mut lo = [0u8; 32];
+    let mut hi = [0u8; 32];
+    let mut sum = [0u16; 32];
+    for k in 0..32 {
+        lo[k] = a[k].min(b[k]);
+        hi[k] = a[k].max(b[k]);
+        sum[k] = a[k] as u16 + b[k] as u16;
+    }
+    for k in 0..16 {
+        let l = lo[2 * k].min(lo[2 * k + 1]) as u16;
+        let u = hi[2 * k].max(hi[2 * k + 1]) as u16;
+        out[k] = ((sum[2 * k] + sum[2 * k + 1] - l - u + 1) / 2) as u8;
+    }
 }
 
 /// The cell size of the background fit, half-resolution px.
@@ -120,7 +140,7 @@ impl Background {
         for (k, c) in cells.iter().enumerate() {
             keep[k] = c.1 <= median_level + 8.0;
         }
-        for round in 0..4 {
+        for round in 0..3 {
             coef = least_squares(&cells, &keep)?;
             let mut res: Vec<f64> = cells
                 .iter()
@@ -133,7 +153,7 @@ impl Background {
             }
             let mid = res.len() / 2;
             scatter = 1.4826 * *res.select_nth_unstable_by(mid, f64::total_cmp).1;
-            if round == 3 {
+            if round == 2 {
                 break;
             }
             let limit = 3.0 * scatter.max(1.0);
@@ -167,10 +187,15 @@ fn least_squares(cells: &[([f64; 10], f64)], keep: &[bool]) -> Option<[f64; 10]>
     let mut a = [[0.0f64; 11]; 10];
     for ((m, z), _) in cells.iter().zip(keep).filter(|(_, k)| **k) {
         for i in 0..10 {
-            for j in 0..10 {
+            for j in i..10 {
                 a[i][j] += m[i] * m[j];
             }
             a[i][10] += m[i] * z;
+        }
+    }
+    for i in 0..10 {
+        for j in 0..i {
+            a[i][j] = a[j][i];
         }
     }
     for col in 0..10 {

@@ -426,8 +426,11 @@ fn recognize_bright(
             });
             continue;
         }
-        let centroid_px = edges::subpixel_centroid(frame, &piece.boundary)
-            .map_or(piece.centroid_px(), |(c, _)| c);
+        let (centroid_px, area_px) = match edges::subpixel_centroid(frame, &piece.boundary) {
+            Some((c, a)) => (c, a.round().max(1.0) as u64),
+            None => (piece.centroid_px(), piece.area_px),
+        };
+        let piece = search::Blob { area_px, ..piece };
         rec.pieces.push(describe(
             &piece,
             centroid_px,

@@ -529,15 +529,18 @@ pub fn refine_at_levels(
     let px = frame.as_raw();
     // Row sums of three, then column sums of three: the 3x3 sum (at most 9 * 255).
     let mut rows3 = vec![0u16; cw * ch];
+    let mut clipped = vec![0u16; cw];
     for j in 0..ch {
         let src = &px[(y0 as usize + j) * fw + x0 as usize..(y0 as usize + j) * fw + x1 as usize];
-        let dst = &mut rows3[j * cw..(j + 1) * cw];
-        let clip = |i: usize| src[i].clamp(lo, hi) as u16;
-        for i in 0..cw {
-            let l = clip(i.saturating_sub(1));
-            let r = clip((i + 1).min(cw - 1));
-            dst[i] = l + clip(i) + r;
+        for (c, &v) in clipped.iter_mut().zip(src) {
+            *c = v.clamp(lo, hi) as u16;
         }
+        let dst = &mut rows3[j * cw..(j + 1) * cw];
+        for (i, d) in dst[1..cw - 1].iter_mut().enumerate() {
+            *d = clipped[i] + clipped[i + 1] + clipped[i + 2];
+        }
+        dst[0] = 2 * clipped[0] + clipped[1];
+        dst[cw - 1] = clipped[cw - 2] + 2 * clipped[cw - 1];
     }
     let level = belt + share * c;
     let level9 = (9.0 * level).round().clamp(0.0, u16::MAX as f64) as u16;
@@ -554,8 +557,10 @@ pub fn refine_at_levels(
             out[i] = if up[i] + mid[i] + dn[i] > level9 { 255 } else { 0 };
         }
     }
-    let crop = GrayImage::from_raw(bw as u32, bh as u32, bin)?;
-    let best = find_blobs(&crop, 127).into_iter().max_by_key(|b| b.area_px)?;
+    let best = trace_from_centre(&bin, bw, bh).or_else(|| {
+        let crop = GrayImage::from_raw(bw as u32, bh as u32, bin.clone())?;
+        find_blobs(&crop, 127).into_iter().max_by_key(|b| b.area_px)
+    })?;
     // Crop pixel (i, j) is frame pixel (x0 + i - 1, y0 + j - 1).
     let (ox, oy) = (x0 as i64 - 1, y0 as i64 - 1);
     let shift = |v: u32, o: i64| (v as i64 + o).max(0) as u32;
@@ -574,5 +579,55 @@ pub fn refine_at_levels(
         area_px: best.area_px,
         sum_x: (best.sum_x as i64 + ox * best.area_px as i64).max(0) as u64,
         sum_y: (best.sum_y as i64 + oy * best.area_px as i64).max(0) as u64,
+    })
+}
+
+/// The piece of a binary crop (255 foreground) that holds the crop's centre, traced from
+/// the first pixel left of the centre whose west neighbour is background, without the
+/// fill: its area and sums are those of the polygon through the boundary pixels' centres,
+/// which is what the pixel count of eq. (1) gives less half a pixel per unit of perimeter
+/// (only the fallback for the sub-pixel centroid needs them). `None` when the centre is
+/// background or what is traced there is not the outer boundary of most of the crop.
+fn trace_from_centre(bin: &[u8], w: usize, h: usize) -> Option<Blob> {
+    let (cx, cy) = (w / 2, h / 2);
+    let row = &bin[cy * w..(cy + 1) * w];
+    if row[cx] == 0 {
+        return None;
+    }
+    let mut x = cx;
+    while x > 0 && row[x - 1] != 0 {
+        x -= 1;
+    }
+    let boundary = trace_boundary(bin, w, h, Test::<false>(127), x, cy);
+    let bbox_px = bounding_box(&boundary);
+    let [x0, y0, x1, y1] = bbox_px;
+    // An inner hole's boundary, or a piece that is not the crop's part, is small.
+    if ((x1 - x0) as usize) * 2 < w || ((y1 - y0) as usize) * 2 < h {
+        return None;
+    }
+    let (mut a, mut sx, mut sy) = (0i64, 0i64, 0i64);
+    let n = boundary.len();
+    for k in 0..n {
+        let [px, py] = boundary[k];
+        let [qx, qy] = boundary[(k + 1) % n];
+        let (px, py, qx, qy) = (px as i64, py as i64, qx as i64, qy as i64);
+        let cross = px * qy - qx * py;
+        a += cross;
+        sx += (px + qx) * cross;
+        sy += (py + qy) * cross;
+    }
+    if a == 0 {
+        return None;
+    }
+    // Shoelace over pixel indices; the polygon's centroid in pixel-index units.
+    let area = (a.abs() as f64) / 2.0;
+    let (gx, gy) = (sx as f64 / (3.0 * a as f64), sy as f64 / (3.0 * a as f64));
+    let area_px = area.round().max(1.0) as u64;
+    Some(Blob {
+        bbox_px,
+        boundary,
+        area_px,
+        sum_x: (gx * area_px as f64).round().max(0.0) as u64,
+        sum_y: (gy * area_px as f64).round().max(0.0) as u64,
     })
 }
