@@ -17,7 +17,6 @@ use image::GrayImage;
 /// The half-resolution frame: each pixel the mean of the middle two grey levels of the
 /// 2x2 block it stands for (a frame of odd size loses its last row or column).
 pub fn half_resolution(frame: &GrayImage) -> GrayImage {
-    const LANES: usize = 16;
     let (w, h) = (frame.width() as usize / 2, frame.height() as usize / 2);
     let fw = frame.width() as usize;
     let px = frame.as_raw();
@@ -26,50 +25,35 @@ pub fn half_resolution(frame: &GrayImage) -> GrayImage {
         let r0 = &px[2 * y * fw..2 * y * fw + 2 * w];
         let r1 = &px[(2 * y + 1) * fw..(2 * y + 1) * fw + 2 * w];
         let o = &mut out[y * w..(y + 1) * w];
-        let full = w / LANES * LANES;
-        for x in (0..full).step_by(LANES) {
-            let mut block = [0u8; LANES];
-            if let (Ok(a), Ok(b)) = (
-                <&[u8; 2 * LANES]>::try_from(&r0[2 * x..2 * x + 2 * LANES]),
-                <&[u8; 2 * LANES]>::try_from(&r1[2 * x..2 * x + 2 * LANES]),
-            ) {
-                middle_two(a, b, &mut block);
+        // Each horizontal pair read as one 16-bit lane (eight at a time, one unaligned
+        // load per row), so that the row is reduced in vector lanes without gathering.
+        let full = w / 8 * 8;
+        for x in (0..full).step_by(8) {
+            let u: [u16; 8] = bytemuck::pod_read_unaligned(&r0[2 * x..2 * x + 16]);
+            let v: [u16; 8] = bytemuck::pod_read_unaligned(&r1[2 * x..2 * x + 16]);
+            let mut m = [0u8; 8];
+            for k in 0..8 {
+                m[k] = middle_of_lanes(u16::from_le(u[k]), u16::from_le(v[k]));
             }
-            o[x..x + LANES].copy_from_slice(&block);
+            o[x..x + 8].copy_from_slice(&m);
         }
         for x in full..w {
-            let q = [r0[2 * x], r0[2 * x + 1], r1[2 * x], r1[2 * x + 1]];
-            o[x] = middle_of_four(q);
+            let u = u16::from_le_bytes([r0[2 * x], r0[2 * x + 1]]);
+            let v = u16::from_le_bytes([r1[2 * x], r1[2 * x + 1]]);
+            o[x] = middle_of_lanes(u, v);
         }
     }
     GrayImage::from_raw(w as u32, h as u32, out).unwrap_or_default()
 }
 
-/// The mean of the middle two of four: the sum less the lowest and the highest.
-fn middle_of_four(q: [u8; 4]) -> u8 {
-    let sum: u16 = q.iter().map(|&v| v as u16).sum();
-    let lo = q.iter().copied().min().unwrap_or(0) as u16;
-    let hi = q.iter().copied().max().unwrap_or(0) as u16;
-    ((sum - lo - hi + 1) / 2) as u8
-}
-
-/// [`middle_of_four`] for 16 blocks at once (two rows of 32 pixels), in fixed-size
-/// arrays that compile to vector instructions.
+/// The mean of the middle two of a 2x2 block given as two 16-bit lanes (low byte the
+/// left pixel): the sum less the lowest and the highest.
 #[inline(always)]
-fn middle_two(a: &[u8; 32], b: &[u8; 32], out: &mut [u8; 16]) {
-    let mut lo = [0u8; 32];
-    let mut hi = [0u8; 32];
-    let mut sum = [0u16; 32];
-    for k in 0..32 {
-        lo[k] = a[k].min(b[k]);
-        hi[k] = a[k].max(b[k]);
-        sum[k] = a[k] as u16 + b[k] as u16;
-    }
-    for k in 0..16 {
-        let l = lo[2 * k].min(lo[2 * k + 1]) as u16;
-        let u = hi[2 * k].max(hi[2 * k + 1]) as u16;
-        out[k] = ((sum[2 * k] + sum[2 * k + 1] - l - u + 1) / 2) as u8;
-    }
+fn middle_of_lanes(u: u16, v: u16) -> u8 {
+    let (a, b, c, d) = (u & 0xff, u >> 8, v & 0xff, v >> 8);
+    let lo = a.min(b).min(c.min(d));
+    let hi = a.max(b).max(c.max(d));
+    ((a + b + c + d - lo - hi + 1) >> 1) as u8
 }
 
 /// The cell size of the background fit, half-resolution px.
