@@ -77,9 +77,9 @@ fn pipeline(c: &mut Criterion) {
     let region = [2 * x0 - 4, 2 * y0 - 4, 2 * x1 + 4, 2 * y1 + 4];
     let belt = bg.at(0.5 * (x0 + x1) as f64, 0.5 * (y0 + y1) as f64);
     g.bench_function("refine at own level (one part)", |b| {
-        b.iter(|| search::refine_at_levels(black_box(&img), region, belt, 160.0, 0.5))
+        b.iter(|| search::refine_at_levels(black_box(&img), region, belt, 160.0, 0.5, false))
     });
-    let blob = search::refine_at_levels(&img, region, belt, 160.0, 0.5).unwrap();
+    let blob = search::refine_at_levels(&img, region, belt, 160.0, 0.5, false).unwrap();
     g.bench_function("sub-pixel centroid (one part)", |b| {
         b.iter(|| edges::subpixel_centroid(black_box(&img), &blob.boundary))
     });

@@ -197,107 +197,137 @@ pub fn recognize_with(
 ) -> Recognition {
     let leds = zone::find_leds(frame, calibration);
     let led_search = zone::pair_leds(&leds, calibration);
-    let zone = led_search.frame();
     if calibration.polarity == Polarity::BrightPieces {
         return recognize_bright(frame, calibration, classifier, &leds, led_search);
     }
+    recognize_holes(frame, calibration, classifier, &leds, led_search)
+}
+
+/// Zone 2: the holes of the female blocks, dark pieces in bright block tops. The frame's
+/// threshold is the valley below its brightest mode (the tops); the tops are found on
+/// the half-resolution frame, and the holes are searched at full resolution only inside
+/// each top's box, so that the dark surround of the blocks (most of the frame) is never
+/// traced or filled.
+fn recognize_holes(
+    frame: &GrayImage,
+    calibration: &Calibration,
+    classifier: &dyn Classifier,
+    leds: &[zone::Led],
+    led_search: zone::LedSearch,
+) -> Recognition {
+    let zone = led_search.frame();
     let hist = histogram::Histogram::of(frame, calibration.histogram_stride_px);
-    let threshold = match calibration.polarity {
-        Polarity::BrightPieces => histogram::two_peak_threshold(&hist),
-        Polarity::DarkHoles => histogram::brightest_mode_threshold(&hist),
+    let threshold = histogram::brightest_mode_threshold(&hist);
+    let mut rec = Recognition {
+        width_px: frame.width(),
+        height_px: frame.height(),
+        zone,
+        led_search,
+        threshold,
+        pieces: Vec::new(),
+        rejected: Vec::new(),
     };
-    let mut pieces = Vec::new();
-    let mut rejected = Vec::new();
     let Some(threshold) = threshold else {
-        return Recognition {
-            width_px: frame.width(),
-            height_px: frame.height(),
-            zone,
-            led_search,
-            threshold,
-            pieces,
-            rejected,
-        };
+        return rec;
     };
     let min_area_px = match &zone {
         Some(z) => (calibration.min_piece_area_mm2 * z.scale_px_per_mm.powi(2)).ceil() as u64,
         None => calibration.min_piece_area_px,
     };
-    let foreground = match calibration.polarity {
-        Polarity::BrightPieces => search::Foreground::Brighter(threshold.level),
-        // The level itself is background on both sides: pieces are strictly darker.
-        Polarity::DarkHoles => search::Foreground::Darker(threshold.level.saturating_add(1)),
-    };
-    let sees_walls = calibration.camera.is_some() && calibration.part_height_mm > 0.0;
-    let mut holes: Vec<search::Filled> = Vec::new();
-    let frame_px = frame.width() as u64 * frame.height() as u64;
-    for blob in search::find_blobs_of(frame, foreground) {
-        if leds.iter().any(|led| led.is_blob(&blob)) {
+    // The level itself is background on both sides: pieces are strictly darker.
+    let foreground = search::Foreground::Darker(threshold.level.saturating_add(1));
+    let (w, h) = frame.dimensions();
+    let half = illumination::half_resolution(frame);
+    let mut found: Vec<(u32, u32, Piece)> = Vec::new();
+    let mut left_out: Vec<(u32, u32, Rejected)> = Vec::new();
+    for top in search::find_blobs(&half, threshold.level) {
+        // A block top is bigger than any hole it holds.
+        if top.area_px * 4 < min_area_px {
             continue;
         }
-        if calibration.polarity == Polarity::DarkHoles {
-            let touches = blob.touches_border(frame.width(), frame.height());
-            // The dark surround of the blocks (table, belt) is background, not a cut hole.
-            if touches && blob.area_px * 4 >= frame_px {
+        let enclosed = search::fill(&half, &top, search::Foreground::Brighter(threshold.level));
+        let [tx0, ty0, tx1, ty1] = top.bbox_px;
+        let (cx0, cy0) = ((2 * tx0).saturating_sub(3), (2 * ty0).saturating_sub(3));
+        let (cx1, cy1) = ((2 * tx1 + 3).min(w), (2 * ty1 + 3).min(h));
+        let crop = image::imageops::crop_imm(frame, cx0, cy0, cx1 - cx0, cy1 - cy0).to_image();
+        let (crw, crh) = crop.dimensions();
+        let crop_px = crw as u64 * crh as u64;
+        let mut holes: Vec<search::Filled> = Vec::new();
+        for blob in search::find_blobs_of(&crop, foreground) {
+            let [fx, fy] = blob.boundary[0];
+            let (gx, gy) = (fx + cx0, fy + cy0);
+            // Each hole belongs to the top that encloses it (crops of close blocks overlap).
+            if !enclosed.contains(gx / 2, gy / 2) {
                 continue;
             }
             // A dark piece inside a hole already found is part of that hole.
-            let [fx, fy] = blob.boundary[0];
-            if holes.iter().any(|h| h.contains(fx, fy)) {
+            if holes.iter().any(|f| f.contains(fx, fy)) {
                 continue;
             }
-        }
-        let reason = if blob.touches_border(frame.width(), frame.height()) {
-            Some(RejectReason::TouchesBorder)
-        } else if blob.area_px < min_area_px {
-            Some(RejectReason::Noise)
-        } else {
-            None
-        };
-        if let Some(reason) = reason {
-            rejected.push(Rejected {
-                reason,
-                bbox_px: blob.bbox_px,
-                area_px: blob.area_px,
-            });
-            continue;
-        }
-        let blob = match calibration.polarity {
-            // Side walls show only in perspective, around parts that stand up: there the
-            // piece's own level keeps them out (`search::refine_bright`). In an
-            // orthographic view the frame's valley is the better edge.
-            Polarity::BrightPieces if sees_walls => {
-                search::refine_bright(frame, &blob, threshold.level).unwrap_or(blob)
+            let moved = shift_blob(&blob, cx0, cy0);
+            if leds.iter().any(|led| led.is_blob(&moved)) {
+                continue;
             }
-            Polarity::BrightPieces => blob,
-            Polarity::DarkHoles => {
-                let filled = search::fill(frame, &blob, foreground);
-                let blob = search::Blob {
-                    area_px: filled.area_px,
-                    sum_x: filled.sum_x,
-                    sum_y: filled.sum_y,
-                    ..blob
-                };
-                holes.push(filled);
-                blob
+            let at_frame_edge = moved.touches_border(w, h);
+            if blob.touches_border(crw, crh) && (!at_frame_edge || blob.area_px * 4 >= crop_px) {
+                // The dark surround of the block, seen in the corners of its box.
+                continue;
             }
-        };
-        pieces.push(describe(
-            &blob,
-            blob.centroid_px(),
-            zone.as_ref(),
-            calibration,
-            classifier,
-        ));
+            let reason = if at_frame_edge {
+                Some(RejectReason::TouchesBorder)
+            } else if blob.area_px < min_area_px {
+                Some(RejectReason::Noise)
+            } else {
+                None
+            };
+            if let Some(reason) = reason {
+                left_out.push((
+                    gy,
+                    gx,
+                    Rejected {
+                        reason,
+                        bbox_px: moved.bbox_px,
+                        area_px: moved.area_px,
+                    },
+                ));
+                continue;
+            }
+            let filled = search::fill(&crop, &blob, foreground);
+            let piece = search::Blob {
+                area_px: filled.area_px,
+                sum_x: filled.sum_x + cx0 as u64 * filled.area_px,
+                sum_y: filled.sum_y + cy0 as u64 * filled.area_px,
+                ..moved
+            };
+            holes.push(filled);
+            let described = describe(
+                &piece,
+                piece.centroid_px(),
+                zone.as_ref(),
+                calibration,
+                classifier,
+            );
+            found.push((gy, gx, described));
+        }
     }
-    Recognition {
-        width_px: frame.width(),
-        height_px: frame.height(),
-        zone,
-        led_search,
-        threshold: Some(threshold),
-        pieces,
-        rejected,
+    // Scan order of the frame: each piece's first boundary pixel, top to bottom, then left
+    // to right.
+    found.sort_by_key(|(y, x, _)| (*y, *x));
+    left_out.sort_by_key(|(y, x, _)| (*y, *x));
+    rec.pieces = found.into_iter().map(|(_, _, p)| p).collect();
+    rec.rejected = left_out.into_iter().map(|(_, _, r)| r).collect();
+    rec
+}
+
+/// A blob of a crop whose top-left pixel is frame pixel (x0, y0), in frame coordinates.
+fn shift_blob(blob: &search::Blob, x0: u32, y0: u32) -> search::Blob {
+    let [bx0, by0, bx1, by1] = blob.bbox_px;
+    search::Blob {
+        boundary: blob.boundary.iter().map(|&[x, y]| [x + x0, y + y0]).collect(),
+        bbox_px: [bx0 + x0, by0 + y0, bx1 + x0, by1 + y0],
+        area_px: blob.area_px,
+        sum_x: blob.sum_x + x0 as u64 * blob.area_px,
+        sum_y: blob.sum_y + y0 as u64 * blob.area_px,
     }
 }
 
@@ -413,7 +443,7 @@ fn recognize_bright(
             bbox_px[3] + 4,
         ];
         let refined = top.and_then(|t| {
-            search::refine_at_levels(frame, region, belt, t as f64, share)
+            search::refine_at_levels(frame, region, belt, t as f64, share, false)
         });
         let Some(piece) = refined else {
             continue;

@@ -515,6 +515,7 @@ pub fn refine_at_levels(
     belt: f64,
     top: f64,
     share: f64,
+    count: bool,
 ) -> Option<Blob> {
     let (w, h) = frame.dimensions();
     let [x0, y0, x1, y1] = [region[0], region[1], region[2].min(w), region[3].min(h)];
@@ -557,7 +558,8 @@ pub fn refine_at_levels(
             out[i] = if up[i] + mid[i] + dn[i] > level9 { 255 } else { 0 };
         }
     }
-    let best = trace_from_centre(&bin, bw, bh).or_else(|| {
+    let traced = if count { None } else { trace_from_centre(&bin, bw, bh) };
+    let best = traced.or_else(|| {
         let crop = GrayImage::from_raw(bw as u32, bh as u32, bin.clone())?;
         find_blobs(&crop, 127).into_iter().max_by_key(|b| b.area_px)
     })?;
