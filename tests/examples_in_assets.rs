@@ -3,8 +3,6 @@
 //! recognise them as their ground truth says. `TWIN_BLESS=1 cargo test --test
 //! examples_in_assets` rewrites them after a deliberate change to the drawing code.
 
-use crate::util;
-
 use std::path::Path;
 use twin::report::FrameReport;
 use twin::synthetic::{draw, examples};

@@ -6,8 +6,6 @@
 //! renderer, the truth or the pipeline drift apart (side walls taken for tops, shadows
 //! taken for holes, LEDs missed, the perspective correction off).
 
-use crate::util;
-
 use twin::render::{render_zone, truth::GroundTruth};
 use twin::scene::{Scene, Surface};
 use twin::vision::perspective::CameraModel;

@@ -3,8 +3,6 @@
 //! off the orientation, or the normalisation stops removing scale, the same part would
 //! look different at another pose and the classifier would lose its margin.
 
-use crate::util;
-
 use twin::shape::{Class, Shape};
 use twin::synthetic::{FrameSpec, PartSpec, draw};
 use twin::vision::bof::BOF_LEN;

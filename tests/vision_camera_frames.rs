@@ -155,8 +155,14 @@ fn check(name: &str, f: &Figures, b: &Bounds) {
         "{name}: class accuracy {}",
         f.class_right as f64 / found as f64
     );
-    assert!(mean(&f.centroid_mm) <= b.centroid_mean_mm, "{name}: centroid mean");
-    assert!(max(&f.centroid_mm) <= b.centroid_max_mm, "{name}: centroid max");
+    assert!(
+        mean(&f.centroid_mm) <= b.centroid_mean_mm,
+        "{name}: centroid mean"
+    );
+    assert!(
+        max(&f.centroid_mm) <= b.centroid_max_mm,
+        "{name}: centroid max"
+    );
     assert!(mean(&f.angle_deg) <= b.angle_mean_deg, "{name}: angle mean");
     assert!(max(&f.angle_deg) <= b.angle_max_deg, "{name}: angle max");
 }
@@ -198,7 +204,10 @@ fn hard_camera_frames_meet_the_bounds() {
 #[test]
 #[ignore]
 fn tuning_report() {
-    eprintln!("tune normal: {}", measure(&Look::normal(), 9000..9060).line());
+    eprintln!(
+        "tune normal: {}",
+        measure(&Look::normal(), 9000..9060).line()
+    );
     eprintln!("tune hard:   {}", measure(&Look::hard(), 9500..9560).line());
 }
 
@@ -209,19 +218,101 @@ fn phenomena_report() {
     let n = Look::normal();
     let h = Look::hard();
     let sets: Vec<(&str, Look)> = vec![
-        ("LED line +-30 deg", Look { led_line_deg: [-30.0, 30.0], ..n }),
-        ("scale 2.6-2.8 px/mm", Look { scale: [2.6, 2.8], ..n }),
-        ("scale 3.6-3.8 px/mm", Look { scale: [3.6, 3.8], ..n }),
-        ("LED halo 120-160 GL", Look { halo_gl: [120.0, 160.0], halo_px: [2.5, 3.5], ..n }),
-        ("parts differ 2x", Look { part_ratio: [2.0, 2.0], ..n }),
-        ("gradient 3x", Look { gradient_ratio: [3.0, 3.0], ..n }),
-        ("vignetting 40%", Look { vignetting: [0.4, 0.4], ..n }),
-        ("contrast 25 GL", Look { contrast_gl: [25.0, 27.0], ..n }),
-        ("dirt and seams", Look { dirt: h.dirt, seams: h.seams, ..n }),
-        ("impulse noise", Look { impulse: h.impulse, ..n }),
-        ("blur 1.5 + motion 3", Look { blur_px: [1.5, 1.5], motion_px: [3.0, 3.0], ..n }),
-        ("4 mm apart", Look { gap_mm: 4.0, tight_pair: true, ..n }),
-        ("cut by the border", Look { cut_part_chance: 1.0, ..n }),
+        (
+            "LED line +-30 deg",
+            Look {
+                led_line_deg: [-30.0, 30.0],
+                ..n
+            },
+        ),
+        (
+            "scale 2.6-2.8 px/mm",
+            Look {
+                scale: [2.6, 2.8],
+                ..n
+            },
+        ),
+        (
+            "scale 3.6-3.8 px/mm",
+            Look {
+                scale: [3.6, 3.8],
+                ..n
+            },
+        ),
+        (
+            "LED halo 120-160 GL",
+            Look {
+                halo_gl: [120.0, 160.0],
+                halo_px: [2.5, 3.5],
+                ..n
+            },
+        ),
+        (
+            "parts differ 2x",
+            Look {
+                part_ratio: [2.0, 2.0],
+                ..n
+            },
+        ),
+        (
+            "gradient 3x",
+            Look {
+                gradient_ratio: [3.0, 3.0],
+                ..n
+            },
+        ),
+        (
+            "vignetting 40%",
+            Look {
+                vignetting: [0.4, 0.4],
+                ..n
+            },
+        ),
+        (
+            "contrast 25 GL",
+            Look {
+                contrast_gl: [25.0, 27.0],
+                ..n
+            },
+        ),
+        (
+            "dirt and seams",
+            Look {
+                dirt: h.dirt,
+                seams: h.seams,
+                ..n
+            },
+        ),
+        (
+            "impulse noise",
+            Look {
+                impulse: h.impulse,
+                ..n
+            },
+        ),
+        (
+            "blur 1.5 + motion 3",
+            Look {
+                blur_px: [1.5, 1.5],
+                motion_px: [3.0, 3.0],
+                ..n
+            },
+        ),
+        (
+            "4 mm apart",
+            Look {
+                gap_mm: 4.0,
+                tight_pair: true,
+                ..n
+            },
+        ),
+        (
+            "cut by the border",
+            Look {
+                cut_part_chance: 1.0,
+                ..n
+            },
+        ),
     ];
     for (k, (name, look)) in sets.iter().enumerate() {
         let s = 7000 + 100 * k as u64;
@@ -253,9 +344,18 @@ fn debug_leds() {
         let rec = recognize(&img, &cal);
         if rec.zone.is_none() {
             let leds = twin::vision::zone::find_leds(&img, &cal);
-            eprintln!("seed {seed} scale {:.2} {:?} truth {:?} c {:?}", truth.placement.scale, rec.led_search, truth.leds_px, truth.conditions);
+            eprintln!(
+                "seed {seed} scale {:.2} {:?} truth {:?} c {:?}",
+                truth.placement.scale, rec.led_search, truth.leds_px, truth.conditions
+            );
             for l in leds {
-                eprintln!("   {:?} d {:.2} cov d {:.2} want {:.2}", l, l.equivalent_diameter_px(), l.coverage_diameter_px(), 3.0 * truth.placement.scale);
+                eprintln!(
+                    "   {:?} d {:.2} cov d {:.2} want {:.2}",
+                    l,
+                    l.equivalent_diameter_px(),
+                    l.coverage_diameter_px(),
+                    3.0 * truth.placement.scale
+                );
             }
         }
     }
@@ -279,10 +379,16 @@ fn debug_outliers() {
             if bad {
                 eprintln!("seed {seed}: {} | {:?}", f.line(), truth.conditions);
                 for t in &truth.parts {
-                    eprintln!("   truth {:?} {:.1} mm at {:?} contrast {:.0}", t.class, t.size_mm, t.centroid_px, t.contrast_gl);
+                    eprintln!(
+                        "   truth {:?} {:.1} mm at {:?} contrast {:.0}",
+                        t.class, t.size_mm, t.centroid_px, t.contrast_gl
+                    );
                 }
                 for p in &rec.pieces {
-                    eprintln!("   piece {:?} at {:?} area {}", p.class, p.centroid_px, p.area_px);
+                    eprintln!(
+                        "   piece {:?} at {:?} area {}",
+                        p.class, p.centroid_px, p.area_px
+                    );
                 }
                 for c in &truth.cut {
                     eprintln!("   cut at {:?}", c.centroid_px);
@@ -296,7 +402,11 @@ fn debug_outliers() {
 #[ignore]
 fn dump_one() {
     let seed: u64 = std::env::var("SEED").unwrap().parse().unwrap();
-    let look = if seed >= 9500 { Look::hard() } else { Look::normal() };
+    let look = if seed >= 9500 {
+        Look::hard()
+    } else {
+        Look::normal()
+    };
     let (img, truth) = camera::frame(&look, seed);
     let dir = crate::util::scratch("camera_one");
     img.save(dir.join("frame.png")).unwrap();

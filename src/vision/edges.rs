@@ -137,7 +137,10 @@ fn polygon_centroid(pts: &[[f64; 2]]) -> Option<([f64; 2], f64)> {
     if a.abs() < 1e-9 {
         return None;
     }
-    Some(([o[0] + cx / (3.0 * a), o[1] + cy / (3.0 * a)], (a / 2.0).abs()))
+    Some((
+        [o[0] + cx / (3.0 * a), o[1] + cy / (3.0 * a)],
+        (a / 2.0).abs(),
+    ))
 }
 
 #[cfg(test)]
@@ -171,7 +174,10 @@ mod tests {
             .max_by_key(|b| b.area_px)
             .unwrap();
         let (c, a) = subpixel_centroid(&img, &blob.boundary).unwrap();
-        assert!((c[0] - 50.0).abs() < 0.08 && (c[1] - 50.0).abs() < 0.08, "{c:?}");
+        assert!(
+            (c[0] - 50.0).abs() < 0.08 && (c[1] - 50.0).abs() < 0.08,
+            "{c:?}"
+        );
         assert!((a - 1600.0).abs() < 40.0, "{a}");
     }
 }

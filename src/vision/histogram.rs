@@ -148,7 +148,12 @@ pub fn otsu_threshold(hist: &Histogram) -> Option<Threshold> {
     if total <= 0.0 {
         return None;
     }
-    let sum_all: f64 = hist.counts.iter().enumerate().map(|(g, &c)| g as f64 * c as f64).sum();
+    let sum_all: f64 = hist
+        .counts
+        .iter()
+        .enumerate()
+        .map(|(g, &c)| g as f64 * c as f64)
+        .sum();
     let (mut w0, mut s0) = (0.0, 0.0);
     let mut best: Option<(usize, f64, f64, f64)> = None;
     for g in 0..255 {
@@ -181,8 +186,13 @@ pub fn mode_sigma(hist: &Histogram, peak: u8) -> f64 {
     let top = p.clone().map(|g| h[g]).max().unwrap_or(0) as f64;
     let at = p.clone().max_by_key(|&g| h[g]).unwrap_or(peak as usize);
     let cut = top * (-0.5f64).exp();
-    let left = (0..=at).rev().find(|&g| (h[g] as f64) < cut).map_or(at, |g| at - g);
-    let right = (at..256).find(|&g| (h[g] as f64) < cut).map_or(255 - at, |g| g - at);
+    let left = (0..=at)
+        .rev()
+        .find(|&g| (h[g] as f64) < cut)
+        .map_or(at, |g| at - g);
+    let right = (at..256)
+        .find(|&g| (h[g] as f64) < cut)
+        .map_or(255 - at, |g| g - at);
     left.min(right).max(1) as f64
 }
 

@@ -167,6 +167,8 @@ fn dot(a: &[f64; 10], b: &[f64; 10]) -> f64 {
 
 /// The least-squares coefficients over the kept cells (normal equations, Gaussian
 /// elimination with partial pivoting); `None` when they are singular.
+// Row and column indices of a matrix read clearer than iterator chains here.
+#[allow(clippy::needless_range_loop)]
 fn least_squares(cells: &[([f64; 10], f64)], keep: &[bool]) -> Option<[f64; 10]> {
     let mut a = [[0.0f64; 11]; 10];
     for ((m, z), _) in cells.iter().zip(keep).filter(|(_, k)| **k) {
@@ -256,7 +258,12 @@ pub fn flattened_histogram(
     let w = half.width() as usize;
     // Offset by 256 so that every shifted level indexes in range; folded back below.
     let mut wide = [0u32; 768];
-    for (y, row) in half.as_raw().chunks_exact(w.max(1)).enumerate().step_by(stride) {
+    for (y, row) in half
+        .as_raw()
+        .chunks_exact(w.max(1))
+        .enumerate()
+        .step_by(stride)
+    {
         let mut x = 0;
         while x < w {
             let end = ((x / TABLE_COLS + 1) * TABLE_COLS).min(w);
@@ -318,7 +325,12 @@ mod tests {
         });
         let bg = Background::fit(&img).unwrap();
         for (x, y) in [(10.0, 10.0), (160.0, 120.0), (300.0, 230.0), (100.0, 100.0)] {
-            assert!((bg.at(x, y) - light(x, y)).abs() < 2.5, "at {x},{y}: {} vs {}", bg.at(x, y), light(x, y));
+            assert!(
+                (bg.at(x, y) - light(x, y)).abs() < 2.5,
+                "at {x},{y}: {} vs {}",
+                bg.at(x, y),
+                light(x, y)
+            );
         }
     }
 

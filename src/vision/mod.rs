@@ -323,7 +323,11 @@ fn recognize_holes(
 fn shift_blob(blob: &search::Blob, x0: u32, y0: u32) -> search::Blob {
     let [bx0, by0, bx1, by1] = blob.bbox_px;
     search::Blob {
-        boundary: blob.boundary.iter().map(|&[x, y]| [x + x0, y + y0]).collect(),
+        boundary: blob
+            .boundary
+            .iter()
+            .map(|&[x, y]| [x + x0, y + y0])
+            .collect(),
         bbox_px: [bx0 + x0, by0 + y0, bx1 + x0, by1 + y0],
         area_px: blob.area_px,
         sum_x: blob.sum_x + x0 as u64 * blob.area_px,
@@ -431,10 +435,7 @@ fn recognize_bright(
             seen += counts[g];
             2 * seen >= n
         });
-        let belt = bg.at(
-            0.5 * (bx0 + bx1) as f64,
-            0.5 * (by0 + by1) as f64,
-        );
+        let belt = bg.at(0.5 * (bx0 + bx1) as f64, 0.5 * (by0 + by1) as f64);
         let share = if sees_walls { 0.75 } else { 0.5 };
         let region = [
             bbox_px[0].saturating_sub(4),
@@ -442,9 +443,8 @@ fn recognize_bright(
             bbox_px[2] + 4,
             bbox_px[3] + 4,
         ];
-        let refined = top.and_then(|t| {
-            search::refine_at_levels(frame, region, belt, t as f64, share, false)
-        });
+        let refined =
+            top.and_then(|t| search::refine_at_levels(frame, region, belt, t as f64, share, false));
         let Some(piece) = refined else {
             continue;
         };

@@ -555,10 +555,18 @@ pub fn refine_at_levels(
         let dn = &rows3[(j + 1).min(ch - 1) * cw..((j + 1).min(ch - 1) + 1) * cw];
         let out = &mut bin[(j + 1) * bw + 1..(j + 1) * bw + 1 + cw];
         for i in 0..cw {
-            out[i] = if up[i] + mid[i] + dn[i] > level9 { 255 } else { 0 };
+            out[i] = if up[i] + mid[i] + dn[i] > level9 {
+                255
+            } else {
+                0
+            };
         }
     }
-    let traced = if count { None } else { trace_from_centre(&bin, bw, bh) };
+    let traced = if count {
+        None
+    } else {
+        trace_from_centre(&bin, bw, bh)
+    };
     let best = traced.or_else(|| {
         let crop = GrayImage::from_raw(bw as u32, bh as u32, bin.clone())?;
         find_blobs(&crop, 127).into_iter().max_by_key(|b| b.area_px)

@@ -229,7 +229,7 @@ impl Placement {
     }
 
     /// Zone mm to image px.
-    pub fn to_px(&self, p: [f64; 2]) -> [f64; 2] {
+    pub fn to_px(self, p: [f64; 2]) -> [f64; 2] {
         let (s, c) = self.sin_cos;
         [
             self.led_a_px[0] + self.scale * (c * p[0] - s * p[1]),
@@ -238,7 +238,7 @@ impl Placement {
     }
 
     /// Image px to zone mm.
-    pub fn to_mm(&self, q: [f64; 2]) -> [f64; 2] {
+    pub fn to_mm(self, q: [f64; 2]) -> [f64; 2] {
         let (s, c) = self.sin_cos;
         let d = [
             (q[0] - self.led_a_px[0]) / self.scale,
@@ -409,7 +409,12 @@ fn cover_part(pl: &Placement, part: &Part, offset_mm: [f64; 2]) -> Cover {
         Kind::Disc => Vec::new(),
         _ => [[h, h], [-h, h], [-h, -h], [h, -h]]
             .iter()
-            .map(|p| pl.to_px([centre_mm[0] + c * p[0] - s * p[1], centre_mm[1] + s * p[0] + c * p[1]]))
+            .map(|p| {
+                pl.to_px([
+                    centre_mm[0] + c * p[0] - s * p[1],
+                    centre_mm[1] + s * p[0] + c * p[1],
+                ])
+            })
             .collect(),
     };
     let kind = part.kind;
@@ -481,7 +486,9 @@ struct Texture {
 impl Texture {
     fn new(rng: &mut ChaCha8Rng, cell: f64) -> Self {
         let n = (WIDTH.max(HEIGHT) as f64 / cell) as usize + 3;
-        let lattice = (0..n * n).map(|_| 2.0 * rng.random::<f64>() - 1.0).collect();
+        let lattice = (0..n * n)
+            .map(|_| 2.0 * rng.random::<f64>() - 1.0)
+            .collect();
         Texture { cell, n, lattice }
     }
 
@@ -503,7 +510,9 @@ fn gaussian_blur(img: &mut [f64], sigma: f64) {
         return;
     }
     let r = (3.0 * sigma).ceil() as i64;
-    let k: Vec<f64> = (-r..=r).map(|d| (-(d * d) as f64 / (2.0 * sigma * sigma)).exp()).collect();
+    let k: Vec<f64> = (-r..=r)
+        .map(|d| (-(d * d) as f64 / (2.0 * sigma * sigma)).exp())
+        .collect();
     let sum: f64 = k.iter().sum();
     let k: Vec<f64> = k.iter().map(|v| v / sum).collect();
     convolve(img, &k, r);
@@ -595,7 +604,8 @@ pub fn frame(look: &Look, seed: u64) -> (GrayImage, Truth) {
     let half_diag = cx.hypot(cy);
     let reach = cx * gc.abs() + cy * gs.abs();
     let gradient = move |x: f64, y: f64| 1.0 + a * ((x - cx) * gc + (y - cy) * gs) / reach;
-    let vignette = move |x: f64, y: f64| 1.0 - vignetting * ((x - cx).hypot(y - cy) / half_diag).powi(2);
+    let vignette =
+        move |x: f64, y: f64| 1.0 - vignetting * ((x - cx).hypot(y - cy) / half_diag).powi(2);
     // The gradient is normalised so that the frame's mean light is 1.
     let light = move |x: f64, y: f64| gradient(x, y) * vignette(x, y);
 
@@ -708,7 +718,13 @@ pub fn frame(look: &Look, seed: u64) -> (GrayImage, Truth) {
         .iter()
         .chain(&cut)
         .enumerate()
-        .map(|(k, _)| if k == 0 { 1.0 } else { uniform(&mut rng, [1.0 / part_ratio, 1.0]) })
+        .map(|(k, _)| {
+            if k == 0 {
+                1.0
+            } else {
+                uniform(&mut rng, [1.0 / part_ratio, 1.0])
+            }
+        })
         .collect();
     let rel: Vec<f64> = if rel.len() > 1 && part_ratio > 1.0 {
         // Make the spread real: the darkest part at exactly 1 / part_ratio.
@@ -754,7 +770,10 @@ pub fn frame(look: &Look, seed: u64) -> (GrayImage, Truth) {
     // Belt: texture, seams, dirt.
     let tex_coarse = Texture::new(&mut rng, 24.0);
     let tex_fine = Texture::new(&mut rng, 4.0);
-    let tex_amp = [uniform(&mut rng, [0.02, 0.06]), uniform(&mut rng, [0.01, 0.04])];
+    let tex_amp = [
+        uniform(&mut rng, [0.02, 0.06]),
+        uniform(&mut rng, [0.01, 0.04]),
+    ];
     let n_seams = rng.random_range(look.seams[0]..=look.seams[1]);
     // A seam is a line across the belt: a dark joint 1-3 px wide, and beside it a strip
     // of belt up to 10% brighter.
@@ -777,9 +796,10 @@ pub fn frame(look: &Look, seed: u64) -> (GrayImage, Truth) {
         let m = pl.to_mm(q);
         let r_mm = r_px / scale + 1.0;
         outlines.iter().all(|o| gap_mm(&[m], o) > r_mm)
-            && parts.iter().chain(&cut).all(|p| {
-                (m[0] - p.centroid_mm[0]).hypot(m[1] - p.centroid_mm[1]) > p.size_mm / 2.0
-            })
+            && parts
+                .iter()
+                .chain(&cut)
+                .all(|p| (m[0] - p.centroid_mm[0]).hypot(m[1] - p.centroid_mm[1]) > p.size_mm / 2.0)
     };
     let dirt: Vec<([f64; 2], f64, f64)> = (0..n_dirt)
         .filter_map(|_| {
@@ -804,8 +824,12 @@ pub fn frame(look: &Look, seed: u64) -> (GrayImage, Truth) {
         [d * a.cos(), d * a.sin()]
     };
     let shadow_keep = uniform(&mut rng, [0.4, 0.7]);
-    let tops_cov: Vec<Cover> = all_parts(&parts, &cut).map(|p| cover_part(&pl, p, [0.0, 0.0])).collect();
-    let shadow_cov: Vec<Cover> = all_parts(&parts, &cut).map(|p| cover_part(&pl, p, shadow_mm)).collect();
+    let tops_cov: Vec<Cover> = all_parts(&parts, &cut)
+        .map(|p| cover_part(&pl, p, [0.0, 0.0]))
+        .collect();
+    let shadow_cov: Vec<Cover> = all_parts(&parts, &cut)
+        .map(|p| cover_part(&pl, p, shadow_mm))
+        .collect();
     let tops_gl: Vec<f64> = all_parts(&parts, &cut).map(|p| p.top_gl).collect();
     let led_cov: Vec<Cover> = leds_px
         .iter()
@@ -851,7 +875,12 @@ pub fn frame(look: &Look, seed: u64) -> (GrayImage, Truth) {
                 top_cov += k;
                 top_sum += k * t;
             }
-            let grain = 1.0 + brush_amp * tex_fine.at(fx * brush_dir.cos() * 0.2 + fy, fx + fy * brush_dir.sin() * 0.2);
+            let grain = 1.0
+                + brush_amp
+                    * tex_fine.at(
+                        fx * brush_dir.cos() * 0.2 + fy,
+                        fx + fy * brush_dir.sin() * 0.2,
+                    );
             let l = light(fx, fy);
             // Bright swarf stays below a part's brightest (no dirt passes for an LED).
             let belt = belt.min(230.0 / l);
@@ -872,7 +901,8 @@ pub fn frame(look: &Look, seed: u64) -> (GrayImage, Truth) {
     for c in &led_cov {
         for j in 0..c.h {
             for i in 0..c.w {
-                led_layer[((c.y0 + j) * w as i64 + c.x0 + i) as usize] += c.v[(j * c.w + i) as usize] as f64;
+                led_layer[((c.y0 + j) * w as i64 + c.x0 + i) as usize] +=
+                    c.v[(j * c.w + i) as usize] as f64;
             }
         }
     }
@@ -942,9 +972,15 @@ pub fn frame(look: &Look, seed: u64) -> (GrayImage, Truth) {
         for x in 0..w {
             let s = radiance[y * w + x];
             let noise = (read * read + shot_k * s.max(0.0)).sqrt() * normal(&mut rng);
-            let mut v = (s + noise + columns[x] + rows[y]).clamp(0.0, saturation).round();
+            let mut v = (s + noise + columns[x] + rows[y])
+                .clamp(0.0, saturation)
+                .round();
             if impulse > 0.0 && rng.random::<f64>() < impulse {
-                v = if rng.random::<bool>() { saturation } else { 0.0 };
+                v = if rng.random::<bool>() {
+                    saturation
+                } else {
+                    0.0
+                };
             }
             img.put_pixel(x as u32, y as u32, image::Luma([v as u8]));
         }
