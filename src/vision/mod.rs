@@ -175,7 +175,9 @@ pub struct Recognition {
     pub zone: Option<ZoneFrame>,
     /// How the LED search ended (for diagnostics when `zone` is `None`).
     pub led_search: zone::LedSearch,
-    /// The binarisation threshold, `None` when the histogram has no two peaks.
+    /// The chapter's threshold (6.3.3), `None` when the histogram gives none. In zone 1
+    /// its levels are those of the flattened frame, where the belt lies at
+    /// [`illumination::FLAT_BELT`] (64); in zone 2 they are the frame's grey levels.
     pub threshold: Option<histogram::Threshold>,
     /// The recognised parts, in scan order.
     pub pieces: Vec<Piece>,
