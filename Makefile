@@ -21,13 +21,13 @@ run: deps
 	target/release/twin run --cycles 18 --seed 1 --jobs 2 --out $(OUT)
 
 # The cell's built-in Fuzzy ARTMAP network (models/cell-artmap.json), remade from scratch:
-# 2808 CFD&POSE patterns of drawn frames, then training at vigilance 0. A test checks that
-# this gives the committed file byte for byte.
+# 2808 CFD&POSE patterns of rendered frames of the cell (pegs of 20-30 mm on the belt), then
+# training at vigilance 0. A test checks that this gives the committed file byte for byte.
 model: deps
 	$(CARGO) build --release --quiet
-	@mkdir -p target/model
-	target/release/twin dataset --count 2808 --seed 1 --out target/model/train.csv
-	target/release/twin train target/model/train.csv --out models/cell-artmap.json --vigilance 0 --seed 1
+	rm -rf target/model
+	target/release/twin dataset --source render --patterns 2808 --seed 1 --format csv --out target/model
+	target/release/twin train target/model/patterns.csv --out models/cell-artmap.json --vigilance 0 --seed 1
 
 # The whole test suite.
 test: deps

@@ -168,8 +168,8 @@ impl Classifier for ArtmapClassifier {
 }
 
 /// The Fuzzy ARTMAP model the cell's vision system uses unless told otherwise, as made by
-/// `make model` (2808 CFD&POSE patterns of drawn frames, seed 1, vigilance 0; see the
-/// README): the network names the pegs of `twin run`, so NC is its answer.
+/// `make model` (2808 CFD&POSE patterns of rendered frames of the cell, seed 1,
+/// vigilance 0; see the README): the network names the pegs of `twin run`, so NC is its answer.
 pub const CELL_MODEL_JSON: &str = include_str!("../models/cell-artmap.json");
 
 /// The cell's built-in network ([`CELL_MODEL_JSON`]) as the recognizer's classifier.

@@ -6,18 +6,21 @@ use crate::util::{run, scratch};
 #[test]
 fn the_built_in_model_is_remade_byte_for_byte() {
     let dir = scratch("cell_model");
-    let train = dir.join("train.csv");
+    let set = dir.join("set");
+    let train = set.join("patterns.csv");
     let model = dir.join("model.json");
     let out = run(&[
         "dataset",
-        "--count",
+        "--source",
+        "render",
+        "--patterns",
         "2808",
         "--seed",
         "1",
-        "--threads",
-        "2",
+        "--format",
+        "csv",
         "--out",
-        train.to_str().unwrap(),
+        set.to_str().unwrap(),
     ]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let out = run(&[

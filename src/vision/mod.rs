@@ -4,9 +4,9 @@
 //! | step (chapter)                  | module          |
 //! |---------------------------------|-----------------|
 //! | 6.3.2 region of interest (LEDs) | [`zone`]        |
-//! | 6.3.3 histogram, threshold      | [`histogram`]   |
+//! | 6.3.3 histogram, threshold      | [`histogram`], on the frame flattened by [`illumination`] |
 //! | 6.3.4 search for pieces         | [`search`]      |
-//! | 6.3.5 centroid                  | [`search`] (accumulated while filling, eq. 1) |
+//! | 6.3.5 centroid                  | [`search`] (accumulated while filling, eq. 1), [`edges`] (sub-pixel, zone 1) |
 //! | 6.3.6 orientation               | [`orientation`] |
 //! | 6.3.7 boundary object function  | [`bof`]         |
 //! | 6.3.8-9 CFD&POSE vector         | [`descriptor`]  |
@@ -18,7 +18,9 @@
 pub mod bof;
 pub mod classify;
 pub mod descriptor;
+pub mod edges;
 pub mod histogram;
+pub mod illumination;
 pub mod orientation;
 pub mod perspective;
 pub mod search;
@@ -37,7 +39,8 @@ use image::GrayImage;
 pub struct Calibration {
     /// An LED pixel is brighter than this grey level (the chapter's GL > 245).
     pub led_grey_min: u8,
-    /// The LED perimeter range in px, measured as 2 sqrt(pi A) (the chapter's 25-35 px).
+    /// The LED perimeter range in px, measured as 2 sqrt(pi A): the chapter's 25-35 px
+    /// widened to 24-37.5 px, so that 3 mm LEDs pass from 2.55 to 3.98 px/mm.
     pub led_perimeter_px: [f64; 2],
     /// The LED diameter, mm: before the scale is known it turns an LED's size into a scale.
     pub led_diameter_mm: f64,
@@ -77,7 +80,7 @@ impl Default for Calibration {
     fn default() -> Self {
         Calibration {
             led_grey_min: 245,
-            led_perimeter_px: [25.0, 35.0],
+            led_perimeter_px: [24.0, 37.5],
             led_diameter_mm: 3.0,
             led_spacing_mm: 50.0,
             led_spacing_tolerance_mm: 3.0,
@@ -172,7 +175,9 @@ pub struct Recognition {
     pub zone: Option<ZoneFrame>,
     /// How the LED search ended (for diagnostics when `zone` is `None`).
     pub led_search: zone::LedSearch,
-    /// The binarisation threshold, `None` when the histogram has no two peaks.
+    /// The chapter's threshold (6.3.3), `None` when the histogram gives none. In zone 1
+    /// its levels are those of the flattened frame, where the belt lies at
+    /// [`illumination::FLAT_BELT`] (64); in zone 2 they are the frame's grey levels.
     pub threshold: Option<histogram::Threshold>,
     /// The recognised parts, in scan order.
     pub pieces: Vec<Piece>,
@@ -194,109 +199,289 @@ pub fn recognize_with(
 ) -> Recognition {
     let leds = zone::find_leds(frame, calibration);
     let led_search = zone::pair_leds(&leds, calibration);
+    if calibration.polarity == Polarity::BrightPieces {
+        return recognize_bright(frame, calibration, classifier, &leds, led_search);
+    }
+    recognize_holes(frame, calibration, classifier, &leds, led_search)
+}
+
+/// Zone 2: the holes of the female blocks, dark pieces in bright block tops. The frame's
+/// threshold is the valley below its brightest mode (the tops); the tops are found on
+/// the half-resolution frame, and the holes are searched at full resolution only inside
+/// each top's box, so that the dark surround of the blocks (most of the frame) is never
+/// traced or filled.
+fn recognize_holes(
+    frame: &GrayImage,
+    calibration: &Calibration,
+    classifier: &dyn Classifier,
+    leds: &[zone::Led],
+    led_search: zone::LedSearch,
+) -> Recognition {
     let zone = led_search.frame();
     let hist = histogram::Histogram::of(frame, calibration.histogram_stride_px);
-    let threshold = match calibration.polarity {
-        Polarity::BrightPieces => histogram::two_peak_threshold(&hist),
-        Polarity::DarkHoles => histogram::brightest_mode_threshold(&hist),
+    let threshold = histogram::brightest_mode_threshold(&hist);
+    let mut rec = Recognition {
+        width_px: frame.width(),
+        height_px: frame.height(),
+        zone,
+        led_search,
+        threshold,
+        pieces: Vec::new(),
+        rejected: Vec::new(),
     };
-    let mut pieces = Vec::new();
-    let mut rejected = Vec::new();
     let Some(threshold) = threshold else {
-        return Recognition {
-            width_px: frame.width(),
-            height_px: frame.height(),
-            zone,
-            led_search,
-            threshold,
-            pieces,
-            rejected,
-        };
+        return rec;
     };
     let min_area_px = match &zone {
         Some(z) => (calibration.min_piece_area_mm2 * z.scale_px_per_mm.powi(2)).ceil() as u64,
         None => calibration.min_piece_area_px,
     };
-    let foreground = match calibration.polarity {
-        Polarity::BrightPieces => search::Foreground::Brighter(threshold.level),
-        // The level itself is background on both sides: pieces are strictly darker.
-        Polarity::DarkHoles => search::Foreground::Darker(threshold.level.saturating_add(1)),
-    };
-    let sees_walls = calibration.camera.is_some() && calibration.part_height_mm > 0.0;
-    let mut holes: Vec<search::Filled> = Vec::new();
-    let frame_px = frame.width() as u64 * frame.height() as u64;
-    for blob in search::find_blobs_of(frame, foreground) {
-        if leds.iter().any(|led| led.is_blob(&blob)) {
+    // The level itself is background on both sides: pieces are strictly darker.
+    let foreground = search::Foreground::Darker(threshold.level.saturating_add(1));
+    let (w, h) = frame.dimensions();
+    let half = illumination::half_resolution(frame);
+    let mut found: Vec<(u32, u32, Piece)> = Vec::new();
+    let mut left_out: Vec<(u32, u32, Rejected)> = Vec::new();
+    for top in search::find_blobs(&half, threshold.level) {
+        // A block top is bigger than any hole it holds.
+        if top.area_px * 4 < min_area_px {
             continue;
         }
-        if calibration.polarity == Polarity::DarkHoles {
-            let touches = blob.touches_border(frame.width(), frame.height());
-            // The dark surround of the blocks (table, belt) is background, not a cut hole.
-            if touches && blob.area_px * 4 >= frame_px {
+        let enclosed = search::fill(&half, &top, search::Foreground::Brighter(threshold.level));
+        let [tx0, ty0, tx1, ty1] = top.bbox_px;
+        let (cx0, cy0) = ((2 * tx0).saturating_sub(3), (2 * ty0).saturating_sub(3));
+        let (cx1, cy1) = ((2 * tx1 + 3).min(w), (2 * ty1 + 3).min(h));
+        let crop = image::imageops::crop_imm(frame, cx0, cy0, cx1 - cx0, cy1 - cy0).to_image();
+        let (crw, crh) = crop.dimensions();
+        let crop_px = crw as u64 * crh as u64;
+        let mut holes: Vec<search::Filled> = Vec::new();
+        for blob in search::find_blobs_of(&crop, foreground) {
+            let [fx, fy] = blob.boundary[0];
+            let (gx, gy) = (fx + cx0, fy + cy0);
+            // Each hole belongs to the top that encloses it (crops of close blocks overlap).
+            if !enclosed.contains(gx / 2, gy / 2) {
                 continue;
             }
             // A dark piece inside a hole already found is part of that hole.
-            let [fx, fy] = blob.boundary[0];
-            if holes.iter().any(|h| h.contains(fx, fy)) {
+            if holes.iter().any(|f| f.contains(fx, fy)) {
                 continue;
             }
+            let moved = shift_blob(&blob, cx0, cy0);
+            if leds.iter().any(|led| led.is_blob(&moved)) {
+                continue;
+            }
+            let at_frame_edge = moved.touches_border(w, h);
+            if blob.touches_border(crw, crh) && (!at_frame_edge || blob.area_px * 4 >= crop_px) {
+                // The dark surround of the block, seen in the corners of its box.
+                continue;
+            }
+            let reason = if at_frame_edge {
+                Some(RejectReason::TouchesBorder)
+            } else if blob.area_px < min_area_px {
+                Some(RejectReason::Noise)
+            } else {
+                None
+            };
+            if let Some(reason) = reason {
+                left_out.push((
+                    gy,
+                    gx,
+                    Rejected {
+                        reason,
+                        bbox_px: moved.bbox_px,
+                        area_px: moved.area_px,
+                    },
+                ));
+                continue;
+            }
+            let filled = search::fill(&crop, &blob, foreground);
+            let piece = search::Blob {
+                area_px: filled.area_px,
+                sum_x: filled.sum_x + cx0 as u64 * filled.area_px,
+                sum_y: filled.sum_y + cy0 as u64 * filled.area_px,
+                ..moved
+            };
+            holes.push(filled);
+            let described = describe(
+                &piece,
+                piece.centroid_px(),
+                zone.as_ref(),
+                calibration,
+                classifier,
+            );
+            found.push((gy, gx, described));
         }
-        let reason = if blob.touches_border(frame.width(), frame.height()) {
+    }
+    // Scan order of the frame: each piece's first boundary pixel, top to bottom, then left
+    // to right.
+    found.sort_by_key(|(y, x, _)| (*y, *x));
+    left_out.sort_by_key(|(y, x, _)| (*y, *x));
+    rec.pieces = found.into_iter().map(|(_, _, p)| p).collect();
+    rec.rejected = left_out.into_iter().map(|(_, _, r)| r).collect();
+    rec
+}
+
+/// A blob of a crop whose top-left pixel is frame pixel (x0, y0), in frame coordinates.
+fn shift_blob(blob: &search::Blob, x0: u32, y0: u32) -> search::Blob {
+    let [bx0, by0, bx1, by1] = blob.bbox_px;
+    search::Blob {
+        boundary: blob
+            .boundary
+            .iter()
+            .map(|&[x, y]| [x + x0, y + y0])
+            .collect(),
+        bbox_px: [bx0 + x0, by0 + y0, bx1 + x0, by1 + y0],
+        area_px: blob.area_px,
+        sum_x: blob.sum_x + x0 as u64 * blob.area_px,
+        sum_y: blob.sum_y + y0 as u64 * blob.area_px,
+    }
+}
+
+/// Zone 1: bright pieces on the belt. The frame is halved (the mean of the middle two of
+/// each 2x2 block) and flattened by its background ([`illumination`]); the chapter's
+/// two-peak threshold (6.3.3) on the flattened histogram, or Otsu's when it has no clear
+/// valley, bounds the level at which pieces are found, just above the belt's noise; each
+/// piece is then cut again at full resolution at its own halfway level
+/// ([`search::refine_at_levels`]).
+fn recognize_bright(
+    frame: &GrayImage,
+    calibration: &Calibration,
+    classifier: &dyn Classifier,
+    leds: &[zone::Led],
+    led_search: zone::LedSearch,
+) -> Recognition {
+    let zone = led_search.frame();
+    let mut rec = Recognition {
+        width_px: frame.width(),
+        height_px: frame.height(),
+        zone,
+        led_search,
+        threshold: None,
+        pieces: Vec::new(),
+        rejected: Vec::new(),
+    };
+    let half = illumination::half_resolution(frame);
+    let Some(bg) = illumination::Background::fit(&half) else {
+        return rec;
+    };
+    let (hw, hh) = (half.width() as usize, half.height() as usize);
+    let table = illumination::LevelTable::of(&bg, hw, hh);
+    let stride = (calibration.histogram_stride_px / 2).max(1);
+    let hist = illumination::flattened_histogram(&half, &table, stride);
+    let Some(threshold) =
+        histogram::two_peak_threshold(&hist).or_else(|| histogram::otsu_threshold(&hist))
+    else {
+        return rec;
+    };
+    rec.threshold = Some(threshold);
+    let belt_sigma = histogram::mode_sigma(&hist, threshold.background) as f32;
+    let valley = threshold.level as f32 - illumination::FLAT_BELT;
+    // Just above the belt's noise, so that a dim piece is found whole; never above the
+    // chapter's valley.
+    let above = (4.5 * belt_sigma).max(6.0).min(valley.max(6.0));
+    let mask = illumination::binarise(&half, &table, above);
+    let min_area_px = match &zone {
+        Some(z) => (calibration.min_piece_area_mm2 * z.scale_px_per_mm.powi(2)).ceil() as u64,
+        None => calibration.min_piece_area_px,
+    };
+    let sees_walls = calibration.camera.is_some() && calibration.part_height_mm > 0.0;
+    let (w, h) = frame.dimensions();
+    let hraw = half.as_raw();
+    for blob in search::find_blobs(&mask, 127) {
+        let [bx0, by0, bx1, by1] = blob.bbox_px;
+        let bbox_px = [2 * bx0, 2 * by0, (2 * bx1).min(w), (2 * by1).min(h)];
+        let is_led = leds.iter().any(|led| {
+            let [cx, cy] = led.centre_px;
+            (blob.area_px as f64 * 4.0) < 8.0 * led.coverage_area_px.max(led.area_px)
+                && cx >= bbox_px[0] as f64
+                && cx <= bbox_px[2] as f64
+                && cy >= bbox_px[1] as f64
+                && cy <= bbox_px[3] as f64
+        });
+        if is_led {
+            continue;
+        }
+        // Specks of a few sensor pixels are noise of the camera, not blobs to report.
+        if blob.area_px * 64 < min_area_px {
+            continue;
+        }
+        let touches = bx0 == 0 || by0 == 0 || bx1 as usize >= hw || by1 as usize >= hh;
+        let reason = if touches {
             Some(RejectReason::TouchesBorder)
-        } else if blob.area_px < min_area_px {
+        } else if blob.area_px * 4 < min_area_px {
             Some(RejectReason::Noise)
         } else {
             None
         };
         if let Some(reason) = reason {
-            rejected.push(Rejected {
+            rec.rejected.push(Rejected {
                 reason,
-                bbox_px: blob.bbox_px,
-                area_px: blob.area_px,
+                bbox_px,
+                area_px: blob.area_px * 4,
             });
             continue;
         }
-        let blob = match calibration.polarity {
-            // Side walls show only in perspective, around parts that stand up: there the
-            // piece's own level keeps them out (`search::refine_bright`). In an
-            // orthographic view the frame's valley is the better edge.
-            Polarity::BrightPieces if sees_walls => {
-                search::refine_bright(frame, &blob, threshold.level).unwrap_or(blob)
+        // The piece's top level: the median of its half-resolution pixels.
+        let mut counts = [0u32; 256];
+        let mut n = 0u32;
+        for y in by0 as usize..by1 as usize {
+            for x in bx0 as usize..bx1 as usize {
+                if mask.as_raw()[y * hw + x] != 0 {
+                    counts[hraw[y * hw + x] as usize] += 1;
+                    n += 1;
+                }
             }
-            Polarity::BrightPieces => blob,
-            Polarity::DarkHoles => {
-                let filled = search::fill(frame, &blob, foreground);
-                let blob = search::Blob {
-                    area_px: filled.area_px,
-                    sum_x: filled.sum_x,
-                    sum_y: filled.sum_y,
-                    ..blob
-                };
-                holes.push(filled);
-                blob
-            }
+        }
+        let mut seen = 0;
+        let top = (0..256).find(|&g| {
+            seen += counts[g];
+            2 * seen >= n
+        });
+        let belt = bg.at(0.5 * (bx0 + bx1) as f64, 0.5 * (by0 + by1) as f64);
+        let share = if sees_walls { 0.75 } else { 0.5 };
+        let region = [
+            bbox_px[0].saturating_sub(4),
+            bbox_px[1].saturating_sub(4),
+            bbox_px[2] + 4,
+            bbox_px[3] + 4,
+        ];
+        let refined =
+            top.and_then(|t| search::refine_at_levels(frame, region, belt, t as f64, share, false));
+        let Some(piece) = refined else {
+            continue;
         };
-        pieces.push(describe(&blob, zone.as_ref(), calibration, classifier));
+        if piece.touches_border(w, h) {
+            rec.rejected.push(Rejected {
+                reason: RejectReason::TouchesBorder,
+                bbox_px: piece.bbox_px,
+                area_px: piece.area_px,
+            });
+            continue;
+        }
+        let (centroid_px, area_px) = match edges::subpixel_centroid(frame, &piece.boundary) {
+            Some((c, a)) => (c, a.round().max(1.0) as u64),
+            None => (piece.centroid_px(), piece.area_px),
+        };
+        let piece = search::Blob { area_px, ..piece };
+        rec.pieces.push(describe(
+            &piece,
+            centroid_px,
+            zone.as_ref(),
+            calibration,
+            classifier,
+        ));
     }
-    Recognition {
-        width_px: frame.width(),
-        height_px: frame.height(),
-        zone,
-        led_search,
-        threshold: Some(threshold),
-        pieces,
-        rejected,
-    }
+    rec
 }
 
 /// Steps 6.3.5-7.1 for one blob: centroid, orientation, BOF, descriptor, class.
 fn describe(
     blob: &search::Blob,
+    centroid_px: [f64; 2],
     zone: Option<&ZoneFrame>,
     calibration: &Calibration,
     classifier: &dyn Classifier,
 ) -> Piece {
-    let centroid_px = blob.centroid_px();
     let profile = bof::RadialProfile::of(&blob.boundary, centroid_px, bof::PROFILE_SAMPLES);
     let start_rad = orientation::canonical_direction_rad(&profile);
     let bof = bof::from_profile(&profile, start_rad);

@@ -2,6 +2,7 @@
 //! `twin` binary, and scratch files.
 #![allow(dead_code)]
 
+pub mod camera;
 pub mod serve;
 
 use std::path::{Path, PathBuf};
