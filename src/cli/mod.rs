@@ -95,7 +95,7 @@ pub enum Command {
     /// Recognise the parts in camera frames (PNG or PGM) and print their poses.
     ///
     /// Prints a table per frame, or with --json one JSON object per frame and line, as
-    /// ../shared/spec/frames-and-poses.md defines it. A frame that cannot be read is
+    /// docs/frames-and-poses.md defines it. A frame that cannot be read is
     /// reported on stderr and gives exit code 2; the other frames are still recognised.
     Recognize(recognize::Args),
     /// Render a frame of the cell (headless, Vulkan or GL) and write its ground truth.

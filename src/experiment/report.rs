@@ -11,8 +11,7 @@ use super::plots::Figure;
 use super::record::CycleRecord;
 use super::summary::Summary;
 use super::table::{self, Row};
-use crate::vision::search::{self, Blob, Foreground};
-use crate::vision::{Piece, Recognition};
+use crate::vision::Recognition;
 use image::{GrayImage, Rgb, RgbImage};
 use imageproc::drawing::{draw_hollow_circle_mut, draw_hollow_rect_mut, draw_line_segment_mut};
 use imageproc::rect::Rect;
@@ -31,47 +30,6 @@ pub const LED: Rgb<u8> = Rgb([0, 200, 255]);
 
 /// Half the length of each arm of the centroid cross, px.
 const CROSS_ARM_PX: i64 = 6;
-
-/// The boundary of a recognised piece, traced again in the frame by the vision module's own
-/// search at the recognition's threshold: the blob with the piece's bounding box and area.
-/// Bright pieces (zone 1) are looked for first, then dark holes (zone 2, whose area is
-/// the filled mouth, at least the blob's), then bright pieces re-segmented at their own
-/// level (`search::refine_bright`, what a perspective view uses).
-struct Contours {
-    bright: Vec<Blob>,
-    dark: Option<Vec<Blob>>,
-}
-
-impl Contours {
-    fn boundary(&mut self, frame: &GrayImage, level: u8, piece: &Piece) -> Option<Vec<[u32; 2]>> {
-        if let Some(b) = self
-            .bright
-            .iter()
-            .find(|b| b.bbox_px == piece.bbox_px && b.area_px == piece.area_px)
-        {
-            return Some(b.boundary.clone());
-        }
-        let dark = self.dark.get_or_insert_with(|| {
-            search::find_blobs_of(frame, Foreground::Darker(level.saturating_add(1)))
-        });
-        if let Some(b) = dark
-            .iter()
-            .find(|b| b.bbox_px == piece.bbox_px && b.area_px <= piece.area_px)
-        {
-            return Some(b.boundary.clone());
-        }
-        let [px0, py0, px1, py1] = piece.bbox_px;
-        self.bright
-            .iter()
-            .filter(|b| {
-                let [x0, y0, x1, y1] = b.bbox_px;
-                x0 <= px0 && y0 <= py0 && x1 >= px1 && y1 >= py1
-            })
-            .filter_map(|b| search::refine_bright(frame, b, level))
-            .find(|b| b.bbox_px == piece.bbox_px && b.area_px == piece.area_px)
-            .map(|b| b.boundary)
-    }
-}
 
 fn put(img: &mut RgbImage, x: i64, y: i64, colour: Rgb<u8>) {
     if x >= 0 && y >= 0 && (x as u32) < img.width() && (y as u32) < img.height() {
@@ -102,8 +60,8 @@ fn image_direction(recognition: &Recognition, orientation_deg: f64) -> [f64; 2] 
     [a.cos(), a.sin()]
 }
 
-/// The frame in colour with, for every recognised piece, its traced contour (green; its
-/// bounding box in orange when the contour cannot be traced again), its centroid (a red
+/// The frame in colour with, for every recognised piece, its traced contour (green, the
+/// boundary the vision search traced; its bounding box in orange without one), its centroid (a red
 /// cross on the centroid's pixel) and its orientation (a yellow line from the centroid
 /// past the edge; none for a circle), and the zone frame's LEDs ringed in blue.
 pub fn overlay(frame: &GrayImage, recognition: &Recognition) -> RgbImage {
@@ -118,26 +76,17 @@ pub fn overlay(frame: &GrayImage, recognition: &Recognition) -> RgbImage {
             draw_hollow_circle_mut(&mut img, c, 9, LED);
         }
     }
-    let Some(threshold) = recognition.threshold else {
-        return img;
-    };
-    let mut contours = Contours {
-        bright: search::find_blobs_of(frame, Foreground::Brighter(threshold.level)),
-        dark: None,
-    };
     for piece in &recognition.pieces {
-        match contours.boundary(frame, threshold.level, piece) {
-            Some(boundary) => {
-                for [x, y] in boundary {
-                    img.put_pixel(x, y, CONTOUR);
-                }
+        if piece.boundary_px.is_empty() {
+            let [x0, y0, x1, y1] = piece.bbox_px;
+            if x1 > x0 && y1 > y0 {
+                let rect = Rect::at(x0 as i32, y0 as i32).of_size(x1 - x0, y1 - y0);
+                draw_hollow_rect_mut(&mut img, rect, BOX);
             }
-            None => {
-                let [x0, y0, x1, y1] = piece.bbox_px;
-                if x1 > x0 && y1 > y0 {
-                    let rect = Rect::at(x0 as i32, y0 as i32).of_size(x1 - x0, y1 - y0);
-                    draw_hollow_rect_mut(&mut img, rect, BOX);
-                }
+        }
+        for &[x, y] in &piece.boundary_px {
+            if x < img.width() && y < img.height() {
+                img.put_pixel(x, y, CONTOUR);
             }
         }
     }

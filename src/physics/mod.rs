@@ -1,7 +1,7 @@
 //! The rigid-body world of the cell (rapier3d), built from a [`Scene`].
 //!
 //! Units are mm, kg and s throughout (forces in mN). The integration parameters follow
-//! `shared/notes/engine-facts.md`: they are the ones that kept 0.1 mm-clearance contacts
+//! `docs/engine-facts.md`: they are the ones that kept 0.1 mm-clearance contacts
 //! from penetrating or stalling; the defaults (tuned for metres) do not.
 
 #![warn(missing_docs)]

@@ -5,7 +5,7 @@
 //! contact forces from the solver (only the active solver contacts of each pair's
 //! `solver_manifolds()`: the other points hold stale impulses), the normal impulse being
 //! the step's total and the friction impulse the last substep's, hence the factor of the
-//! substep count (`shared/notes/engine-facts.md`). Noise: Gaussian, drawn from a ChaCha8
+//! substep count (`docs/engine-facts.md`). Noise: Gaussian, drawn from a ChaCha8
 //! stream of the request's seed, at the resolution of an ATI Gamma-class sensor.
 
 use glam::Vec3;

@@ -4,7 +4,7 @@
 //! outline polygon, the region of the block square inside the wedge from the hole centre
 //! through the edge's ends and outside the edge. Every such region is an intersection of
 //! half-planes, hence convex, which is what the physics engine needs: trimesh rims gave
-//! false penetrations at 0.1 mm clearance (see `shared/notes/engine-facts.md`).
+//! false penetrations at 0.1 mm clearance (see `docs/engine-facts.md`).
 
 use super::{Block, BlockGeometry, Scene};
 use crate::shape::{Class, Shape};

@@ -118,6 +118,8 @@ pub struct Piece {
     pub bbox_px: [u32; 4],
     /// Number of pixels of the binarised part.
     pub area_px: u64,
+    /// The traced boundary pixels in clockwise order (6.3.4), for drawing the contour.
+    pub boundary_px: Vec<[u32; 2]>,
     /// The CFD&POSE vector.
     pub descriptor: CfdPose,
 }
@@ -523,6 +525,7 @@ fn describe(
         raw_orientation_deg,
         bbox_px: blob.bbox_px,
         area_px: blob.area_px,
+        boundary_px: blob.boundary.clone(),
         descriptor,
     }
 }
