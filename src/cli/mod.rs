@@ -71,6 +71,8 @@ mod insert;
 mod learn;
 mod recognize;
 mod render;
+mod run;
+mod serve;
 
 use clap::{Parser, Subcommand};
 
@@ -117,6 +119,19 @@ pub enum Command {
     Train(learn::TrainArgs),
     /// Classify a labelled CSV set with a trained model: accuracy and confusion matrix.
     Classify(learn::ClassifyArgs),
+    /// Run the vision service alone on TCP: answers $SENDINF#<zone> and $RESEND#<zone>.
+    ///
+    /// Prints `listening on ADDR` first; frames come from the rendered cell, or with
+    /// --frames from files. The wire format is in docs/protocol.md. Stops cleanly on
+    /// SIGINT or SIGTERM (exit code 0).
+    Serve(serve::Args),
+    /// Run a batch of assembly cycles in the simulated cell and write its Table 1.
+    ///
+    /// The chapter's protocol (7.2) by default: the conveyor brings a peg, the vision
+    /// service finds it (Fuzzy ARTMAP names it), the robot picks it and inserts it into
+    /// its hole. Writes table1.csv, table1.json, figures 20-22 and report.html to --out
+    /// and prints Table 1 with the summary beside the chapter's figures.
+    Run(run::Args),
     /// Run one of the chapter's experiments and print its figures beside ours.
     Experiment {
         /// Which experiment.
@@ -143,6 +158,8 @@ pub fn main() -> i32 {
         Command::Dataset(args) => learn::run_dataset(&args),
         Command::Train(args) => learn::run_train(&args),
         Command::Classify(args) => learn::run_classify(&args),
+        Command::Serve(args) => serve::run(&args),
+        Command::Run(args) => run::run(&args),
         Command::Experiment { which } => experiment_learning::run(&which),
     };
     match result {
