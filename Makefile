@@ -1,6 +1,7 @@
 # The two entry points of the README. Each installs what is missing (the Rust check,
 # Mesa's software Vulkan driver for the headless renderer, netcat for the protocol tests,
-# pycocotools for the test of the COCO files), builds and runs.
+# pycocotools for the test of the COCO files),
+# builds and runs.
 
 CARGO ?= cargo
 OUT ?= target/run
