@@ -310,10 +310,14 @@ impl<'a> FrameMaker<'a> {
     pub fn make(&mut self, index: usize) -> Result<Frame, DatasetError> {
         let seed = self.spec.frame_seed(index);
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let (parts, light_gain) = self.spec.draw_parts(index, &mut rng);
-        let (image, truth, objects) = match self.spec.source {
-            Source::Render => self.rendered(index, seed, &parts, light_gain, &mut rng)?,
-            Source::Drawn => drawn(self.spec, self.scene, seed, &parts, light_gain, &mut rng),
+        let (image, truth, objects, light_gain) = match self.spec.source {
+            Source::Render => {
+                let (parts, light_gain) = self.spec.draw_parts(index, &mut rng);
+                let (image, truth, objects) =
+                    self.rendered(index, seed, &parts, light_gain, &mut rng)?;
+                (image, truth, objects, light_gain)
+            }
+            Source::Drawn => drawn(self.spec, self.scene, index, seed, &mut rng),
         };
         let rec = recognize(&image, &self.calibration);
         // Label each piece with the part nearest its centroid (within 5 px, each part
@@ -675,35 +679,51 @@ fn rendered_objects(
     objects
 }
 
-/// The drawn frame of `parts`: three slots of the nominal frame with some jitter, at a
-/// random scale and LED line, with a light gradient and noise sigma 4.
+/// A drawn frame: one part of each class in three slots of the nominal frame with some
+/// jitter, at a random scale and LED line, with a light gradient and noise sigma 4. The
+/// random draws come in the order of the generator before rendered sets existed (classes,
+/// then each part's size, place and turn, then scale, LED line, light and gradient), so
+/// that a drawn set of its arguments keeps its bytes (and `make model` its network).
 fn drawn(
     spec: &DatasetSpec,
     scene: &Scene,
+    index: usize,
     seed: u64,
-    parts: &[(Shape, f64)],
-    light_gain: f64,
     rng: &mut ChaCha8Rng,
-) -> (GrayImage, FrameReport, Vec<TrueObject>) {
+) -> (GrayImage, FrameReport, Vec<TrueObject>, f64) {
     let zone2 = spec.zone == 2;
-    // Zone 2's blocks are larger than the pegs: fewer, wider slots and a narrower range
-    // of scales and LED lines keep them in the frame.
+    let mut classes = spec.shapes.clone();
+    for i in (1..classes.len()).rev() {
+        let j = rng.random_range(0..=i);
+        classes.swap(i, j);
+    }
+    // Zone 2's blocks are larger than the pegs: wider slots, less jitter and a narrower
+    // range of scales and LED lines keep them in the frame.
     let slots = if zone2 {
         [[40.0, 45.0], [105.0, 45.0], [70.0, 100.0]]
     } else {
         [[35.0, 40.0], [92.0, 42.0], [62.0, 86.0]]
     };
     let jitter = if zone2 { 2.0 } else { 4.0 };
-    let specs: Vec<PartSpec> = parts
+    let specs: Vec<PartSpec> = classes
         .iter()
         .zip(slots.iter().cycle())
-        .map(|(&(shape, turn), slot)| PartSpec {
-            shape,
-            centroid_mm: [
+        .map(|(&class, slot)| {
+            let size = rng.random_range(spec.sizes_mm[0]..=spec.sizes_mm[1]);
+            let centroid_mm = [
                 slot[0] + rng.random_range(-jitter..=jitter),
                 slot[1] + rng.random_range(-jitter..=jitter),
-            ],
-            orientation_deg: turn,
+            ];
+            let turn = rng.random_range(0.0..360.0);
+            PartSpec {
+                shape: Shape::new(class, size),
+                centroid_mm,
+                orientation_deg: if spec.orientations_deg.is_empty() {
+                    turn
+                } else {
+                    spec.orientations_deg[index % spec.orientations_deg.len()]
+                },
+            }
         })
         .collect();
     let (scale, line) = if zone2 {
@@ -711,6 +731,7 @@ fn drawn(
     } else {
         (rng.random_range(2.9..=3.5), rng.random_range(-10.0..=10.0))
     };
+    let light_gain = rng.random_range(spec.light_gain[0]..=spec.light_gain[1]);
     let gradient = [rng.random_range(-0.3..=0.3), rng.random_range(-0.3..=0.3)];
     let clearance = scene.block_geometry.clearance_mm.0;
     let frame = FrameSpec {
@@ -773,7 +794,7 @@ fn drawn(
             })
         })
         .collect();
-    (image, report, objects)
+    (image, report, objects, light_gain)
 }
 
 /// The area centroid of a simple polygon (its vertex mean if degenerate).

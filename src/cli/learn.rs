@@ -171,9 +171,9 @@ pub(super) fn cell_classifier(
     model: Option<&Path>,
 ) -> anyhow::Result<std::sync::Arc<dyn crate::vision::Classifier + Send + Sync>> {
     Ok(match model {
-        None => std::sync::Arc::new(
-            crate::network::cell_classifier().context("the built-in model")?,
-        ),
+        None => {
+            std::sync::Arc::new(crate::network::cell_classifier().context("the built-in model")?)
+        }
         Some(path) => std::sync::Arc::new(
             crate::network::ArtmapClassifier::new(
                 read_model(path)?,
