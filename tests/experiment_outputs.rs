@@ -367,10 +367,7 @@ fn overlay_marks_the_true_centroid_contour_and_orientation() {
         );
         for &(x, y) in &contour {
             let d = (x as f64 + 0.5 - t.centroid_px[0]).hypot(y as f64 + 0.5 - t.centroid_px[1]);
-            assert!(
-                d > 0.35 * side_px && d < 0.8 * side_px,
-                "({x}, {y})"
-            );
+            assert!(d > 0.35 * side_px && d < 0.8 * side_px, "({x}, {y})");
         }
         // The orientation line runs along the exact orientation from the centroid.
         match t.orientation_deg {
