@@ -19,7 +19,11 @@ fn the_built_in_model_is_remade_byte_for_byte() {
         "--out",
         train.to_str().unwrap(),
     ]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let out = run(&[
         "train",
         train.to_str().unwrap(),
@@ -30,10 +34,17 @@ fn the_built_in_model_is_remade_byte_for_byte() {
         "--seed",
         "1",
     ]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let made = std::fs::read(&model).unwrap();
-    let committed =
-        std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/models/cell-artmap.json")).unwrap();
+    let committed = std::fs::read(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/models/cell-artmap.json"
+    ))
+    .unwrap();
     assert!(
         made == committed,
         "make model no longer gives models/cell-artmap.json: remake it with `make model`"

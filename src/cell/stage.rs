@@ -10,10 +10,10 @@
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// The camera positioning system's visit to one zone (6.3.2: servoing on the LEDs).
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct StageVisit {
     /// How far the wheels' slip left the camera from where it was sent, mm.
     pub slip_mm: f64,

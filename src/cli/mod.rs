@@ -69,6 +69,7 @@ pub fn stdout_gone() -> bool {
 mod experiment_learning;
 mod insert;
 mod learn;
+mod merge;
 mod recognize;
 mod render;
 mod run;
@@ -132,6 +133,12 @@ pub enum Command {
     /// its hole. Writes table1.csv, table1.json, figures 20-22 and report.html to --out
     /// and prints Table 1 with the summary beside the chapter's figures.
     Run(run::Args),
+    /// Merge the parts of a sharded batch (`twin run --shard K/N`) into one run's outputs.
+    ///
+    /// Checks that the parts are every shard of one batch (same arguments, version and
+    /// seed; no shard missing or twice) and writes the same table1.csv, table1.json,
+    /// figures and report.html as the batch run unsharded; exit code 2 when they are not.
+    Merge(merge::Args),
     /// Run one of the chapter's experiments and print its figures beside ours.
     Experiment {
         /// Which experiment.
@@ -160,6 +167,7 @@ pub fn main() -> i32 {
         Command::Classify(args) => learn::run_classify(&args),
         Command::Serve(args) => serve::run(&args),
         Command::Run(args) => run::run(&args),
+        Command::Merge(args) => merge::run(&args),
         Command::Experiment { which } => experiment_learning::run(&which),
     };
     match result {

@@ -2,12 +2,14 @@
 
 use super::InputError;
 use crate::experiment::report::{self, CycleFrames};
-use crate::experiment::{self, StageTimes, plan, plots, summary, table};
+use crate::experiment::shard::{Shard, ShardManifest};
+use crate::experiment::{self, CycleRecord, StageTimes, plan, plots, summary, table};
 use crate::network::{ArtmapClassifier, FeatureScale};
 use crate::output::write_atomic;
 use crate::vision::Classifier;
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use sha2::{Digest, Sha256};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -16,9 +18,23 @@ use std::time::Instant;
 /// Arguments of `twin run`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// How many cycles of the chapter's protocol to run (it repeats after 18).
-    #[arg(long, default_value_t = 18, value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
-    pub cycles: u64,
+    /// How many cycles of the chapter's protocol to run (it repeats after 18); 18 when
+    /// neither this nor --protocol is given.
+    #[arg(long, conflicts_with = "protocol", value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
+    pub cycles: Option<u64>,
+    /// The list of cycles: a protocol file (TOML) or a generator (`chapter:N`,
+    /// `sweep:KEY=LO..HI:N`, `random:N`), as docs/protocols.md writes them.
+    #[arg(long, value_name = "FILE|SPEC")]
+    pub protocol: Option<String>,
+    /// Run one shard of the batch: `K/N` (cycle i belongs to shard ((i - 1) mod N) + 1),
+    /// or `auto` from a Slurm array's or a Kubernetes Indexed Job's variables. The part's
+    /// outputs, with its manifest.json, are merged by `twin merge`.
+    #[arg(long, value_name = "K/N|auto")]
+    pub shard: Option<String>,
+    /// How many shards `--shard auto` cuts the batch into (needed by an Indexed Job; a
+    /// Slurm array's size must agree with it).
+    #[arg(long, value_name = "N", requires = "shard", value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
+    pub shards: Option<u64>,
     /// Seed of every random choice of the batch; each cycle's seed derives from it and the
     /// cycle's number alone.
     #[arg(long, default_value_t = 1)]
@@ -67,16 +83,84 @@ fn progress(len: u64) -> ProgressBar {
     bar
 }
 
-fn write(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
+pub(super) fn write(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
     write_atomic(path, bytes).with_context(|| format!("cannot write {}", path.display()))
 }
 
-/// Runs the batch, writes its outputs and prints Table 1 with the summary.
+/// The shard `--shard` (with `--shards`) names: the whole batch without it.
+fn shard_of(args: &Args) -> Result<Shard, InputError> {
+    let shards = args.shards.map(|n| n as usize);
+    let shard = match args.shard.as_deref() {
+        None => Shard::WHOLE,
+        Some("auto") => {
+            Shard::from_env(|v| std::env::var(v).ok(), shards).map_err(|e| InputError(e.into()))?
+        }
+        Some(text) => {
+            let shard = Shard::parse(text).map_err(|e| InputError(e.into()))?;
+            if let Some(n) = shards
+                && n != shard.n
+            {
+                return Err(InputError(anyhow::anyhow!(
+                    "--shard {shard} but --shards {n}: give the same N, or --shard auto"
+                )));
+            }
+            shard
+        }
+    };
+    Ok(shard)
+}
+
+/// A short hash of a file's bytes (SHA-256, the first 16 hex digits), or `default` when
+/// there is no file.
+fn file_hash(path: Option<&Path>, default: &str) -> Result<String, InputError> {
+    let Some(path) = path else {
+        return Ok(default.to_string());
+    };
+    let bytes = std::fs::read(path)
+        .map_err(|e| InputError(anyhow::anyhow!("{}: cannot read: {e}", path.display())))?;
+    let digest = Sha256::digest(&bytes);
+    Ok(digest[..8].iter().map(|b| format!("{b:02x}")).collect())
+}
+
+/// The batch's arguments in the canonical spelling a shard's manifest holds: what decides
+/// the records (the cycle list, scene and model, by content), not `--jobs`, `--out` or
+/// `--shard`.
+fn canonical_arguments(args: &Args, specs: &[plan::CycleSpec]) -> Result<String, InputError> {
+    Ok(format!(
+        "protocol={} cycles={} scene={} model={}",
+        plan::fingerprint(specs),
+        specs.len(),
+        file_hash(args.scene.as_deref(), "default")?,
+        file_hash(args.model.as_deref(), "builtin")?
+    ))
+}
+
+/// The batch's cycle list: `--protocol`, or the chapter's `--cycles` (18 by default).
+fn specs_of(args: &Args) -> Result<Vec<plan::CycleSpec>, InputError> {
+    match &args.protocol {
+        Some(p) => plan::load(p, args.seed).map_err(|e| InputError(e.into())),
+        None => Ok(plan::chapter(args.cycles.unwrap_or(18) as usize, args.seed)),
+    }
+}
+
+/// Runs the batch (or its shard), writes its outputs and prints Table 1 with the summary.
 pub fn run(args: &Args) -> anyhow::Result<i32> {
     let started = Instant::now();
+    let all = specs_of(args)?;
+    let shard = shard_of(args)?;
+    let arguments = canonical_arguments(args, &all)?;
+    let manifest = ShardManifest::new(arguments, args.seed, shard, all.len());
+    let specs = shard.select(&all);
+    if manifest.cycles != specs.iter().map(|s| s.cycle).collect::<Vec<_>>() {
+        return Err(InputError(anyhow::anyhow!(
+            "{}: its cycles are not numbered 1 to {} in order, which shards need",
+            args.protocol.as_deref().unwrap_or("the protocol"),
+            all.len()
+        ))
+        .into());
+    }
     let scene = super::render::load_scene(args.scene.as_deref())?;
     let classifier = classifier(args.model.as_deref())?;
-    let specs = plan::chapter(args.cycles as usize, args.seed);
     let frames_dir = args.out.join("frames");
     std::fs::create_dir_all(&frames_dir)
         .with_context(|| format!("cannot create {}", frames_dir.display()))?;
@@ -120,38 +204,57 @@ pub fn run(args: &Args) -> anyhow::Result<i32> {
     )?;
     bar.finish_and_clear();
 
-    let summary = summary::summarize(&records);
-    write(
-        &args.out.join("table1.csv"),
-        table::csv(&records).as_bytes(),
-    )?;
-    write(
-        &args.out.join("table1.json"),
-        table::json(&records, &summary).as_bytes(),
-    )?;
-    let figures = plots::figures(&records)?;
-    for f in &figures {
-        write(
-            &args.out.join(format!("{}.svg", f.file_stem)),
-            f.svg.as_bytes(),
-        )?;
-        write(&args.out.join(format!("{}.png", f.file_stem)), &f.png)?;
-    }
-    let html = report::html(&records, &summary, &figures, &frames);
-    let report_path = args.out.join("report.html");
-    write(&report_path, html.as_bytes())?;
+    let mut text = write_outputs(&args.out, &records, &frames, &manifest)?;
     let wall = wall_times(&times, started.elapsed().as_secs_f64());
     write(&args.out.join("timings.json"), wall.json.as_bytes())?;
-
-    let mut text = table::terminal(&records);
-    text.push('\n');
-    text.push_str(&summary.text());
-    text.push('\n');
     text.push_str(&wall.text);
-    let _ = writeln!(text, "report: {}", report_path.display());
+    if shard != Shard::WHOLE {
+        let _ = writeln!(
+            text,
+            "shard {shard}: {} of the batch's {} cycles; merge the parts with `twin merge`",
+            records.len(),
+            all.len()
+        );
+    }
+    let _ = writeln!(text, "report: {}", args.out.join("report.html").display());
     out!("{text}");
     Ok(0)
 }
+
+/// Writes a batch's deterministic outputs into `out` (table1.csv, table1.json, the
+/// figures, report.html, manifest.json; the frames are already there) and returns the
+/// terminal text: Table 1 and the summary.
+pub(super) fn write_outputs(
+    out: &Path,
+    records: &[CycleRecord],
+    frames: &[CycleFrames],
+    manifest: &ShardManifest,
+) -> anyhow::Result<String> {
+    let summary = summary::summarize(records);
+    write(&out.join("table1.csv"), table::csv(records).as_bytes())?;
+    write(
+        &out.join("table1.json"),
+        table::json(records, &summary).as_bytes(),
+    )?;
+    let figures = plots::figures(records)?;
+    for f in &figures {
+        write(&out.join(format!("{}.svg", f.file_stem)), f.svg.as_bytes())?;
+        write(&out.join(format!("{}.png", f.file_stem)), &f.png)?;
+    }
+    let html = report::html(records, &summary, &figures, frames);
+    write(&out.join("report.html"), html.as_bytes())?;
+    let json = serde_json::to_string_pretty(manifest).context("the manifest")? + "\n";
+    write(&out.join(MANIFEST_FILE), json.as_bytes())?;
+
+    let mut text = table::terminal(records);
+    text.push('\n');
+    text.push_str(&summary.text());
+    text.push('\n');
+    Ok(text)
+}
+
+/// The name of a part's manifest in its folder.
+pub(super) const MANIFEST_FILE: &str = "manifest.json";
 
 /// The wall times of a batch: per stage over all cycles, for the terminal and timings.json
 /// (apart from the deterministic outputs).

@@ -240,6 +240,9 @@ impl Cell {
             stage1: None,
             stage2: None,
             resends: 0,
+            size_mm: spec.size_mm,
+            vision_offset_mm: spec.vision_offset_mm,
+            vision_angle_deg: spec.vision_angle_deg,
         };
         let mut times = StageTimes::default();
         let scene = match spec_scene(&self.scene, spec) {

@@ -6,10 +6,10 @@
 
 pub use crate::cell::stage::StageVisit;
 use crate::shape::Class;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// A pose in one zone as the vision system reported it, the exact pose, and the error.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ZonePose {
     /// Reported centroid in the zone frame (from the `$INF` reply, 2 decimals), mm.
     pub reported_mm: [f64; 2],
@@ -27,7 +27,7 @@ pub struct ZonePose {
 }
 
 /// One assembly cycle: a peg from the belt into its hole.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct CycleRecord {
     /// Cycle number, from 1.
     pub cycle: usize,
@@ -79,6 +79,13 @@ pub struct CycleRecord {
     pub stage2: Option<StageVisit>,
     /// Requests the controller had to send again (bad checksum or timeout).
     pub resends: usize,
+    /// The peg's size the protocol asked for (side or diameter), mm; `None`: the scene's
+    /// own peg.
+    pub size_mm: Option<f64>,
+    /// The lateral vision error injected on purpose (zone-2 frame, x and y), mm.
+    pub vision_offset_mm: [f64; 2],
+    /// The angle vision error injected on purpose, degrees.
+    pub vision_angle_deg: f64,
 }
 
 /// Wall-clock milliseconds one cycle spent in each stage (not part of the deterministic

@@ -33,7 +33,7 @@ pub const COLUMNS: [&str; 17] = [
 ];
 
 /// The columns after [`COLUMNS`]: what a user of a simulator wants beside Table 1.
-pub const EXTRA_COLUMNS: [&str; 34] = [
+pub const EXTRA_COLUMNS: [&str; 38] = [
     "location",
     "placed_deg",
     "zone1_true_x_mm",
@@ -68,6 +68,10 @@ pub const EXTRA_COLUMNS: [&str; 34] = [
     "zone2_stage_time_s",
     "resends",
     "failure",
+    "size_mm",
+    "vision_offset_x_mm",
+    "vision_offset_y_mm",
+    "vision_angle_deg",
 ];
 
 /// Decimals of every real number in `table1.csv` (1 µm, 0.001 degree, 1 ms).
@@ -368,6 +372,12 @@ fn csv_fields(r: &CycleRecord) -> Vec<String> {
     out.extend(stage(&r.stage1));
     out.extend(stage(&r.stage2));
     out.extend([r.resends.to_string(), r.failure.clone().unwrap_or_default()]);
+    out.extend([
+        fixed(r.size_mm),
+        fixed(Some(r.vision_offset_mm[0])),
+        fixed(Some(r.vision_offset_mm[1])),
+        fixed(Some(r.vision_angle_deg)),
+    ]);
     out
 }
 

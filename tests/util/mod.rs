@@ -234,6 +234,9 @@ pub fn fixture_records() -> Vec<twin::experiment::CycleRecord> {
                 stage1: Some(stage(1.0)),
                 stage2: (k != 13).then(|| stage(2.0)),
                 resends: k % 3,
+                size_mm: None,
+                vision_offset_mm: [0.0, 0.0],
+                vision_angle_deg: 0.0,
             }
         })
         .collect()
