@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # A test of twin on a real Slurm: starts a one-node cluster on this machine, runs a small
 # batch as a job array of shards plus the dependent merge (deploy/slurm/twin-array.sbatch,
-# as a user would submit it), and checks that the merged table1.csv and table1.json equal
-# an unsharded run's byte for byte; 3 shards, then 1. Stops every daemon it started, by pid.
+# as a user would submit it), and checks that the merged table1.csv, table1.json,
+# report.html and manifest.json equal an unsharded run's byte for byte; 3 shards, then 1.
+# Stops every daemon it started, by pid.
 #
 #   scripts/slurm-test.sh TWIN_BINARY [BATCH ARGS...]    (default batch: --cycles 6 --seed 1)
 #   scripts/slurm-test.sh --cluster-only                 (bring-up and a trivial array only)
@@ -213,11 +214,11 @@ for n in $shard_counts; do
     merge=$(cat "$out/merge.jobid")
     jobs_submitted+=("$merge")
     wait_jobs "$array" "$merge"
-    for f in table1.csv table1.json; do
+    for f in table1.csv table1.json report.html manifest.json; do
         [ -f "$out/merged/$f" ] || { cat "$work"/logs/batch-"$n"-*.out "$out"/merge-*.out >&2; fail "$n shard(s): no merged $f"; }
         cmp "$work/whole/$f" "$out/merged/$f" \
             || { diff "$work/whole/$f" "$out/merged/$f" | head -20 >&2; fail "$n shard(s): merged $f differs from the unsharded run"; }
     done
-    say "$n shard(s) + merge: table1.csv and table1.json equal the unsharded run byte for byte"
+    say "$n shard(s) + merge: table1.csv, table1.json, report.html and manifest.json equal the unsharded run byte for byte"
 done
 say "PASS"
