@@ -136,7 +136,10 @@ fn merge_refuses_a_missing_a_duplicated_and_a_foreign_shard() {
         let err = String::from_utf8_lossy(&o.stderr).into_owned();
         assert_eq!(o.status.code(), Some(2), "{argv:?}: {err}");
         assert!(err.contains(needle), "{argv:?}: `{err}` lacks `{needle}`");
-        assert!(!out.join("table1.csv").exists(), "a refused merge writes nothing");
+        assert!(
+            !out.join("table1.csv").exists(),
+            "a refused merge writes nothing"
+        );
         err
     };
     let missing = refused(&[&p1, &p3], "1 shard of 3 missing: 2");

@@ -6,11 +6,14 @@
 //! figures come out the same on a bare machine and the bytes depend only on the records.
 
 use super::record::CycleRecord;
+use super::stats::{Rate, wilson};
 use super::summary::{ANGLE_TOLERANCE_DEG, POSITION_TOLERANCE_MM};
 use super::table::{self, Row};
+use crate::shape::Class;
 use image::ImageEncoder;
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use std::collections::{BTreeMap, BTreeSet};
 use std::sync::OnceLock;
 
 /// The font the figures' text is laid out with (DejaVu Sans 2.37, unmodified).
@@ -29,9 +32,9 @@ const TOLERANCE: RGBColor = RGBColor(40, 160, 60);
 /// One figure, drawn twice: as SVG and as PNG.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Figure {
-    /// The chapter's figure number (20, 21, 22).
+    /// The chapter's figure number (20, 21, 22); 0 for a figure of ours alone.
     pub number: u8,
-    /// The file name without extension (`figure20`).
+    /// The file name without extension (`figure20`, `capture_range`).
     pub file_stem: String,
     /// The caption.
     pub title: String,
@@ -86,6 +89,68 @@ enum Kind {
         ours: Vec<(f64, f64)>,
         chapter: Vec<(f64, f64)>,
     },
+    /// Insertion success rate against the injected lateral offset, one line per shape and
+    /// chamfer.
+    Capture(Vec<CaptureLine>),
+}
+
+/// One line of the capture-range figure: a shape into its chamfered or chamferless hole.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CaptureLine {
+    /// The peg.
+    pub piece: Class,
+    /// Whether the hole is chamfered.
+    pub chamfer: bool,
+    /// Per injected offset length (mm, ascending): the insertion success rate with its
+    /// Wilson interval.
+    pub points: Vec<(f64, Rate)>,
+}
+
+/// The insertion success rate per injected lateral offset (the length of
+/// `vision_offset_mm`, to 1 µm), per shape and chamfer in the order of
+/// [`super::plan::SWEEP_PAIRS`]; `None` unless the batch varies the offset.
+pub fn capture_rates(records: &[CycleRecord]) -> Option<Vec<CaptureLine>> {
+    let length_um = |r: &CycleRecord| {
+        let [x, y] = r.vision_offset_mm;
+        (x.hypot(y) * 1e3).round() as i64
+    };
+    let lengths: BTreeSet<i64> = records.iter().map(length_um).collect();
+    if lengths.len() < 2 {
+        return None;
+    }
+    let mut counts: BTreeMap<(Class, bool, i64), (usize, usize)> = BTreeMap::new();
+    for r in records {
+        let e = counts
+            .entry((r.piece, r.chamfer, length_um(r)))
+            .or_default();
+        e.0 += usize::from(r.inserted);
+        e.1 += 1;
+    }
+    let lines = super::plan::SWEEP_PAIRS
+        .iter()
+        .map(|&(piece, chamfer)| CaptureLine {
+            piece,
+            chamfer,
+            points: counts
+                .range((piece, chamfer, i64::MIN)..=(piece, chamfer, i64::MAX))
+                .filter_map(|(&(_, _, um), &(ok, n))| {
+                    wilson(ok, n).map(|rate| (um as f64 / 1e3, rate))
+                })
+                .collect(),
+        })
+        .filter(|l| !l.points.is_empty())
+        .collect();
+    Some(lines)
+}
+
+/// The colour of a capture line: one hue per shape, dark for chamfered, light without.
+fn capture_colour(piece: Class, chamfer: bool) -> RGBColor {
+    let (dark, light) = match piece {
+        Class::Square => (RGBColor(0, 70, 180), RGBColor(110, 170, 255)),
+        Class::RadiusedSquare => (RGBColor(180, 50, 10), RGBColor(255, 150, 90)),
+        Class::Circle => (RGBColor(20, 130, 40), RGBColor(120, 210, 120)),
+    };
+    if chamfer { dark } else { light }
 }
 
 /// The half-width of a symmetric axis that shows every value and the tolerance, with a
@@ -171,6 +236,59 @@ fn draw_into<DB: DrawingBackend>(
             draw_points(&mut chart, ours, chapter)?;
             legend(&mut chart)?;
         }
+        Kind::Capture(lines) => {
+            let last = lines
+                .iter()
+                .flat_map(|l| l.points.iter().map(|p| p.0))
+                .fold(0.0, f64::max);
+            let x_max = if last > 0.0 { last * 1.05 } else { 1.0 };
+            let mut chart = ChartBuilder::on(root)
+                .caption(title, caption)
+                .margin(14)
+                .x_label_area_size(44)
+                .y_label_area_size(54)
+                .build_cartesian_2d(0.0..x_max, 0.0..1.05)?;
+            chart
+                .configure_mesh()
+                .x_desc("injected lateral offset of the hole, mm")
+                .y_desc("insertion success rate")
+                .y_label_formatter(&|y| format!("{:.0}%", y * 100.0))
+                .label_style(("sans-serif", 13))
+                .draw()?;
+            for l in lines {
+                let colour = capture_colour(l.piece, l.chamfer);
+                let style = ShapeStyle::from(colour).stroke_width(2);
+                let pts: Vec<(f64, f64)> = l.points.iter().map(|(x, r)| (*x, r.rate)).collect();
+                let name = format!(
+                    "{}, {}",
+                    l.piece.name().replace('_', " "),
+                    if l.chamfer {
+                        "chamfered"
+                    } else {
+                        "chamferless"
+                    }
+                );
+                chart
+                    .draw_series(LineSeries::new(pts.iter().copied(), style))?
+                    .label(name)
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], style));
+                if l.chamfer {
+                    chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, colour.filled())))?;
+                } else {
+                    chart.draw_series(
+                        pts.iter()
+                            .map(|&p| TriangleMarker::new(p, 5, colour.filled())),
+                    )?;
+                }
+            }
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::LowerLeft)
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 13))
+                .draw()?;
+        }
     }
     root.present()
 }
@@ -215,6 +333,11 @@ fn legend<'a, DB: DrawingBackend + 'a>(
 
 /// Draws one figure as SVG and as PNG.
 fn render(number: u8, title: &str, kind: &Kind) -> Result<Figure, PlotError> {
+    render_as(number, &format!("figure{number}"), title, kind)
+}
+
+/// [`render`] with the file stem given.
+fn render_as(number: u8, file_stem: &str, title: &str, kind: &Kind) -> Result<Figure, PlotError> {
     font_ready()?;
     let draw_error = |e: &dyn std::fmt::Display| PlotError::Draw {
         figure: number,
@@ -240,7 +363,7 @@ fn render(number: u8, title: &str, kind: &Kind) -> Result<Figure, PlotError> {
         })?;
     Ok(Figure {
         number,
-        file_stem: format!("figure{number}"),
+        file_stem: file_stem.to_string(),
         title: title.to_string(),
         svg,
         png,
@@ -313,11 +436,26 @@ pub fn figure22(records: &[CycleRecord]) -> Result<Figure, PlotError> {
     )
 }
 
-/// Figures 20, 21 and 22, in that order.
+/// The capture range of the insertion (`capture_range`): success rate against the
+/// injected lateral offset, one line per shape and chamfer; `None` unless the batch varies
+/// the offset.
+pub fn capture_range(records: &[CycleRecord]) -> Result<Option<Figure>, PlotError> {
+    let Some(lines) = capture_rates(records) else {
+        return Ok(None);
+    };
+    render_as(
+        0,
+        "capture_range",
+        "Capture range: insertion success against injected lateral offset",
+        &Kind::Capture(lines),
+    )
+    .map(Some)
+}
+
+/// Figures 20, 21 and 22, in that order, then the capture range where the batch varies
+/// the injected offset.
 pub fn figures(records: &[CycleRecord]) -> Result<Vec<Figure>, PlotError> {
-    Ok(vec![
-        figure20(records)?,
-        figure21(records)?,
-        figure22(records)?,
-    ])
+    let mut v = vec![figure20(records)?, figure21(records)?, figure22(records)?];
+    v.extend(capture_range(records)?);
+    Ok(v)
 }

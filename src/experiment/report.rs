@@ -318,6 +318,55 @@ fn summary_html(out: &mut String, summary: &Summary) {
     }
 }
 
+/// The capture-range table: per injected offset, each shape and chamfer's insertion
+/// success, successes/n and the rate's 95% Wilson interval.
+fn capture_html(out: &mut String, lines: &[super::plots::CaptureLine]) {
+    out.push_str(
+        "<h2>Capture range</h2>\n<p class=\"note\">Insertion success against the lateral \
+         error injected into the zone-2 hole position the controller used (its length; the \
+         direction is drawn per cycle). Each cell: successes/cycles, rate, 95% Wilson score \
+         interval.</p>\n<table>\n<thead><tr><th>offset, mm</th>",
+    );
+    for l in lines {
+        let _ = write!(
+            out,
+            "<th>{}, {}</th>",
+            escape(&l.piece.name().replace('_', " ")),
+            if l.chamfer {
+                "chamfered"
+            } else {
+                "chamferless"
+            }
+        );
+    }
+    out.push_str("</tr></thead>\n<tbody>\n");
+    let offsets: std::collections::BTreeSet<i64> = lines
+        .iter()
+        .flat_map(|l| l.points.iter().map(|p| (p.0 * 1e3).round() as i64))
+        .collect();
+    for um in offsets {
+        let _ = write!(out, "<tr><td>{:.3}</td>", um as f64 / 1e3);
+        for l in lines {
+            match l.points.iter().find(|p| (p.0 * 1e3).round() as i64 == um) {
+                Some((_, r)) => {
+                    let _ = write!(
+                        out,
+                        "<td>{}/{} {:.0}% [{:.0}, {:.0}]</td>",
+                        r.successes,
+                        r.n,
+                        r.rate * 100.0,
+                        r.ci95[0] * 100.0,
+                        r.ci95[1] * 100.0
+                    );
+                }
+                None => out.push_str("<td>-</td>"),
+            }
+        }
+        out.push_str("</tr>\n");
+    }
+    out.push_str("</tbody>\n</table>\n");
+}
+
 /// An SVG document as an element to inline in HTML: without any XML prologue before the
 /// `<svg` tag.
 fn inline_svg(svg: &str) -> &str {
@@ -360,6 +409,9 @@ pub fn html(
          both are shown. Position error: per zone and cycle, the length of the (X, Y) \
          error, over both zones; angle error: |RZ error| in zone 1.</p>\n",
     );
+    if let Some(lines) = super::plots::capture_rates(records) {
+        capture_html(&mut out, &lines);
+    }
     out.push_str("<h2>Table 1</h2>\n");
     table1_html(&mut out, records);
     if !figures.is_empty() {
