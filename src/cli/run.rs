@@ -3,7 +3,7 @@
 use super::InputError;
 use crate::experiment::report::{self, CycleFrames};
 use crate::experiment::shard::{Shard, ShardManifest};
-use crate::experiment::{self, CycleRecord, StageTimes, plan, plots, summary, table};
+use crate::experiment::{self, CycleRecord, StageTimes, plan, plots, stats, summary, table};
 use crate::network::{ArtmapClassifier, FeatureScale};
 use crate::output::write_atomic;
 use crate::vision::Classifier;
@@ -246,12 +246,30 @@ pub(super) fn write_outputs(
     let json = serde_json::to_string_pretty(manifest).context("the manifest")? + "\n";
     write(&out.join(MANIFEST_FILE), json.as_bytes())?;
 
-    let mut text = table::terminal(records);
+    // Table 1 row by row while it fits a screen or two; past that, table1.csv has it and
+    // the terminal gets the statistics.
+    let mut text = if records.len() <= TERMINAL_ROWS {
+        table::terminal(records)
+    } else {
+        format!(
+            "Table 1: {} cycles, one row each in {}\n",
+            records.len(),
+            out.join("table1.csv").display()
+        )
+    };
     text.push('\n');
     text.push_str(&summary.text());
     text.push('\n');
+    if records.len() > TERMINAL_ROWS {
+        text.push_str(&stats::batch(records).text());
+        text.push('\n');
+    }
     Ok(text)
 }
+
+/// The most cycles whose Table 1 the terminal shows row by row (the chapter's 18 and a
+/// little more); a larger batch prints its statistics instead.
+const TERMINAL_ROWS: usize = 50;
 
 /// The name of a part's manifest in its folder.
 pub(super) const MANIFEST_FILE: &str = "manifest.json";

@@ -318,6 +318,52 @@ fn summary_html(out: &mut String, summary: &Summary) {
     }
 }
 
+/// The batch's statistics: per error and time column, and the IN and NC rates.
+fn stats_html(out: &mut String, stats: &super::stats::BatchStats) {
+    out.push_str(
+        "<h2>Statistics</h2>\n<p class=\"note\">Standard deviation: sample (n - 1); 95% \
+         confidence interval of the mean: Student's t; p95: linear between closest ranks; \
+         rates: 95% Wilson score interval.</p>\n<table>\n<thead><tr><th class=\"l\">column\
+         </th><th>n</th><th>mean</th><th>sd</th><th>min</th><th>max</th><th>p95</th>\
+         <th>95% CI of the mean</th></tr></thead>\n<tbody>\n",
+    );
+    for (name, s) in &stats.columns {
+        let Some(s) = s else { continue };
+        let ci = s
+            .mean_ci95
+            .map_or("-".to_string(), |[lo, hi]| format!("[{lo:.3}, {hi:.3}]"));
+        let _ = writeln!(
+            out,
+            "<tr><td class=\"l\">{}</td><td>{}</td><td>{:.3}</td><td>{:.3}</td><td>{:.3}</td>\
+             <td>{:.3}</td><td>{:.3}</td><td>{}</td></tr>",
+            escape(name),
+            s.n,
+            s.mean,
+            s.std_dev,
+            s.min,
+            s.max,
+            s.p95,
+            escape(&ci)
+        );
+    }
+    for (name, r) in &stats.rates {
+        let Some(r) = r else { continue };
+        let _ = writeln!(
+            out,
+            "<tr><td class=\"l\">{} rate</td><td>{}</td><td>{:.1}% ({}/{})</td><td></td>\
+             <td></td><td></td><td></td><td>[{:.1}%, {:.1}%] (Wilson)</td></tr>",
+            escape(name),
+            r.n,
+            r.rate * 100.0,
+            r.successes,
+            r.n,
+            r.ci95[0] * 100.0,
+            r.ci95[1] * 100.0
+        );
+    }
+    out.push_str("</tbody>\n</table>\n");
+}
+
 /// The capture-range table: per injected offset, each shape and chamfer's insertion
 /// success, successes/n and the rate's 95% Wilson interval.
 fn capture_html(out: &mut String, lines: &[super::plots::CaptureLine]) {
@@ -409,6 +455,7 @@ pub fn html(
          both are shown. Position error: per zone and cycle, the length of the (X, Y) \
          error, over both zones; angle error: |RZ error| in zone 1.</p>\n",
     );
+    stats_html(&mut out, &super::stats::batch(records));
     if let Some(lines) = super::plots::capture_rates(records) {
         capture_html(&mut out, &lines);
     }

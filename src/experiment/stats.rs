@@ -205,3 +205,106 @@ pub fn histogram(values: &[f64], bins: usize) -> Option<Histogram> {
     }
     Some(Histogram { lo, width, counts })
 }
+
+/// The statistics of a batch's records: per error and time column its [`Summary`], and the
+/// insertion (IN) and recognition (NC) rates with Wilson intervals.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct BatchStats {
+    /// How many cycles.
+    pub cycles: usize,
+    /// Per column (named as in `table1.csv`): its summary, `None` without values.
+    pub columns: Vec<(&'static str, Option<Summary>)>,
+    /// Per rate (`IN`, `NC`): the rate over all cycles.
+    pub rates: Vec<(&'static str, Option<Rate>)>,
+}
+
+/// The columns [`batch`] summarises, as `table1.csv` names them, with how to read each.
+type Column = (&'static str, fn(&super::CycleRecord) -> Option<f64>);
+const COLUMNS: [Column; 7] = [
+    ("TC_s", |r| r.tc_s),
+    ("TA_s", |r| r.ta_s),
+    ("zone1_err_x_mm", |r| {
+        r.zone1.as_ref().map(|z| z.error_mm[0])
+    }),
+    ("zone1_err_y_mm", |r| {
+        r.zone1.as_ref().map(|z| z.error_mm[1])
+    }),
+    ("zone1_err_rz_deg", |r| {
+        r.zone1.as_ref().and_then(|z| z.error_deg)
+    }),
+    ("zone2_err_x_mm", |r| {
+        r.zone2.as_ref().map(|z| z.error_mm[0])
+    }),
+    ("zone2_err_y_mm", |r| {
+        r.zone2.as_ref().map(|z| z.error_mm[1])
+    }),
+];
+
+/// The statistics of `records` (missing values are left out of their column).
+pub fn batch(records: &[super::CycleRecord]) -> BatchStats {
+    let columns = COLUMNS
+        .iter()
+        .map(|(name, get)| {
+            let v: Vec<f64> = records.iter().filter_map(get).collect();
+            (*name, summarize(&v))
+        })
+        .collect();
+    let count = |f: fn(&super::CycleRecord) -> bool| records.iter().filter(|r| f(r)).count();
+    let rates = vec![
+        ("IN", wilson(count(|r| r.inserted), records.len())),
+        ("NC", wilson(count(|r| r.nc), records.len())),
+    ];
+    BatchStats {
+        cycles: records.len(),
+        columns,
+        rates,
+    }
+}
+
+impl BatchStats {
+    /// The statistics as text for a terminal: one line per column and rate.
+    pub fn text(&self) -> String {
+        use std::fmt::Write as _;
+        let mut out = format!(
+            "Statistics of the {} cycles (sd: sample; 95% CI of the mean: Student's t; \
+             rates: Wilson score interval; p95: linear between closest ranks)\n",
+            self.cycles
+        );
+        let _ = writeln!(
+            out,
+            "  {:<17} {:>5} {:>9} {:>8} {:>9} {:>9} {:>9}  {:<21}",
+            "column", "n", "mean", "sd", "min", "max", "p95", "95% CI of the mean"
+        );
+        for (name, s) in &self.columns {
+            match s {
+                Some(s) => {
+                    let ci = s
+                        .mean_ci95
+                        .map_or("-".to_string(), |[lo, hi]| format!("[{lo:.3}, {hi:.3}]"));
+                    let _ = writeln!(
+                        out,
+                        "  {name:<17} {:>5} {:>9.3} {:>8.3} {:>9.3} {:>9.3} {:>9.3}  {ci}",
+                        s.n, s.mean, s.std_dev, s.min, s.max, s.p95
+                    );
+                }
+                None => {
+                    let _ = writeln!(out, "  {name:<17} {:>5}", 0);
+                }
+            }
+        }
+        for (name, r) in &self.rates {
+            if let Some(r) = r {
+                let _ = writeln!(
+                    out,
+                    "  {name:<17} {}/{} = {:.1}%, 95% Wilson [{:.1}%, {:.1}%]",
+                    r.successes,
+                    r.n,
+                    r.rate * 100.0,
+                    r.ci95[0] * 100.0,
+                    r.ci95[1] * 100.0
+                );
+            }
+        }
+        out
+    }
+}
