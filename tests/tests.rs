@@ -44,6 +44,7 @@ mod scene_errors;
 mod scene_fuzz;
 mod sensor;
 mod shadows;
+mod shard_merge;
 mod vision_bof_invariance;
 mod vision_camera_frames;
 mod vision_cross_checks;
