@@ -376,7 +376,11 @@ impl Cell {
         // The pick, from the pose the controller was sent.
         let t = Instant::now();
         let peg_w = map1.world_of([peg.x_mm, peg.y_mm]);
-        let peg_yaw = peg.phi_deg.map_or(0.0, |phi| map1.yaw_deg(phi));
+        // Of a symmetric peg's equivalent grasps, the one nearest the wrist's zero turn.
+        let peg_yaw = match (peg.phi_deg, peg.class.symmetry_deg()) {
+            (Some(phi), Some(period)) => wrap_deg(map1.yaw_deg(phi), period),
+            _ => 0.0,
+        };
         let pose = pick::VisionPose {
             centroid_mm: peg_w,
             orientation_deg: peg_yaw,
@@ -469,19 +473,29 @@ impl Cell {
             block.centre_xy_mm[1].0 + c[1],
         ];
         let hole_yaw = hole.phi_deg.map_or(0.0, |phi| map2.yaw_deg(phi));
-        let held = rotate(grasp, hole_yaw);
+        // The gripper turns the peg from its grasp to the hole by the least turn the
+        // class's symmetry allows.
+        let place_yaw = match spec.piece.symmetry_deg() {
+            Some(period) => peg_yaw + wrap_deg(hole_yaw - peg_yaw, period),
+            None => peg_yaw,
+        };
+        let held = rotate(grasp, place_yaw);
         let off_w = [
             hole_w[0] + held[0] - bore_w[0],
             hole_w[1] + held[1] - bore_w[1],
         ];
         let offset = rotate(off_w, -yaw_b);
         let angle = match spec.piece.symmetry_deg() {
-            Some(period) => wrap_deg(hole_yaw + picked.grasp_angle_deg - yaw_b, period),
+            Some(period) => wrap_deg(place_yaw + picked.grasp_angle_deg - yaw_b, period),
             None => 0.0,
         };
         record.insert_offset_mm = Some(offset);
         record.insert_angle_deg = Some(angle);
 
+        // The arm's moves must be reachable before the peg goes down: a pose out of the
+        // joints' ranges fails the cycle here, not after an insertion.
+        let timing = robot::cycle_timing(scene, peg_w, peg_yaw, block_index, 0.0)
+            .context("the robot's moves")?;
         let t = Instant::now();
         let report = robot::insert(
             scene,
@@ -504,9 +518,8 @@ impl Cell {
 
         // TC: the belt, both camera visits with their frames and answers, and the robot's
         // moves (the pick, the carry, TA, the release and the return home).
-        let timing = robot::cycle_timing(scene, peg_w, peg_yaw, block_index, report.ta_s)?;
         let camera_s = acq1.visit.time_s + acq2.visit.time_s + 2.0 * VISION_S;
-        record.tc_s = Some(transport_s + camera_s + timing.robot_s);
+        record.tc_s = Some(transport_s + camera_s + timing.robot_s + report.ta_s);
         if !report.success {
             bail!(
                 "insertion: {}",

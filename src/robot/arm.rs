@@ -252,10 +252,21 @@ pub fn inverse(target: &Frame, seed: &Joints) -> Result<Joints> {
             }
         }
     }
-    // The same pose, with every joint as near its seed as whole turns allow.
+    // The same pose, with every joint as near its seed as whole turns allow; a joint that
+    // whole turn leaves out of its range (a wrist at 351.9 degrees, whose range ends at
+    // 350) takes the turn back the other way when that one lies inside.
     for j in 0..JOINTS {
         let turns = ((q[j] - seed[j]) / std::f64::consts::TAU).round();
         q[j] -= turns * std::f64::consts::TAU;
+        let [lo, hi] = LIMITS_DEG[j];
+        if !(lo..=hi).contains(&q[j].to_degrees()) {
+            for turn in [-std::f64::consts::TAU, std::f64::consts::TAU] {
+                if (lo..=hi).contains(&(q[j] + turn).to_degrees()) {
+                    q[j] += turn;
+                    break;
+                }
+            }
+        }
     }
     let pos_err = (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt();
     let rot_err = (e[3] * e[3] + e[4] * e[4] + e[5] * e[5]).sqrt() / W;
