@@ -40,6 +40,26 @@ impl Class {
         }
     }
 
+    /// Table 1's letter for the class, also the vision protocol's TYPE: `S` square, `R`
+    /// radiused square, `C` circle.
+    pub fn letter(self) -> char {
+        match self {
+            Class::Square => 'S',
+            Class::RadiusedSquare => 'R',
+            Class::Circle => 'C',
+        }
+    }
+
+    /// The class a Table 1 letter (or protocol TYPE) names: `S`, `R`, `C`.
+    pub fn from_letter(letter: &str) -> Option<Class> {
+        match letter {
+            "S" => Some(Class::Square),
+            "R" => Some(Class::RadiusedSquare),
+            "C" => Some(Class::Circle),
+            _ => None,
+        }
+    }
+
     /// The ID code of the CFD&POSE vector (chapter 6.3.8): 1, 2, 3.
     pub fn id(self) -> u8 {
         match self {

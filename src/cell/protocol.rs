@@ -292,25 +292,6 @@ pub struct PartInfo {
     pub id: u8,
 }
 
-/// The TYPE letter of a class (Table 1's letters).
-pub fn type_letter(class: Class) -> char {
-    match class {
-        Class::Square => 'S',
-        Class::RadiusedSquare => 'R',
-        Class::Circle => 'C',
-    }
-}
-
-/// The class of a TYPE letter.
-pub fn class_of_letter(letter: &str) -> Option<Class> {
-    match letter {
-        "S" => Some(Class::Square),
-        "R" => Some(Class::RadiusedSquare),
-        "C" => Some(Class::Circle),
-        _ => None,
-    }
-}
-
 /// A number with two decimals, without the sign of a negative zero (`-0.00`).
 fn fixed2(v: f64) -> String {
     let s = format!("{v:.2}");
@@ -392,7 +373,7 @@ impl Reply {
                     let _ = write!(
                         body,
                         ",{},{},{},{},{},{}",
-                        type_letter(p.class),
+                        p.class.letter(),
                         fixed2(p.x_mm),
                         fixed2(p.y_mm),
                         p.phi_deg.map_or(String::new(), fixed2),
@@ -485,7 +466,7 @@ fn parse_fixed2(s: &str) -> Option<f64> {
 
 fn parse_part(f: &[&str]) -> Result<PartInfo, ReplyError> {
     let bad = |what: String| ReplyError::Malformed(what);
-    let class = class_of_letter(f[0]).ok_or_else(|| bad(format!("unknown TYPE '{}'", f[0])))?;
+    let class = Class::from_letter(f[0]).ok_or_else(|| bad(format!("unknown TYPE '{}'", f[0])))?;
     let num = |i: usize, name: &str| {
         parse_fixed2(f[i])
             .ok_or_else(|| bad(format!("{name} '{}' is not a 2-decimal number", f[i])))

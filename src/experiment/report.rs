@@ -214,7 +214,7 @@ fn table1_html(out: &mut String, records: &[CycleRecord]) {
         let cells = [
             r.cycle.to_string(),
             yes_no(r.inserted).to_string(),
-            table::piece_letter(r.piece).to_string(),
+            r.piece.letter().to_string(),
             yes_no(r.chamfer).to_string(),
             value(r.tc_s, 1),
             value(r.ta_s, 1),

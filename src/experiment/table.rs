@@ -90,25 +90,6 @@ pub const JSON_FORMAT_VERSION: u32 = 1;
 /// seconds), as `data/table1_chapter.csv` holds it.
 pub const CHAPTER_CSV: &str = include_str!("../../data/table1_chapter.csv");
 
-/// Table 1's letter for a piece: `S` square, `R` radiused square, `C` circle.
-pub fn piece_letter(class: Class) -> char {
-    match class {
-        Class::Square => 'S',
-        Class::RadiusedSquare => 'R',
-        Class::Circle => 'C',
-    }
-}
-
-/// The piece a Table 1 letter names (`S`, `R`, `C`).
-pub fn class_of_letter(letter: &str) -> Option<Class> {
-    match letter {
-        "S" => Some(Class::Square),
-        "R" => Some(Class::RadiusedSquare),
-        "C" => Some(Class::Circle),
-        _ => None,
-    }
-}
-
 /// The contract columns of one cycle: a row of the chapter's Table 1.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Row {
@@ -255,7 +236,7 @@ pub fn parse_rows(text: &str, source_name: &str) -> Result<Vec<Row>, TableError>
         let cycle = field(0)
             .parse::<usize>()
             .map_err(|_| value_error(0, format!("`{}` is not a cycle number", field(0))))?;
-        let piece = class_of_letter(field(2))
+        let piece = Class::from_letter(field(2))
             .ok_or_else(|| value_error(2, format!("`{}` is not S, R or C", field(2))))?;
         rows.push(Row {
             cycle,
@@ -317,7 +298,7 @@ fn csv_fields(r: &CycleRecord) -> Vec<String> {
     let mut out = vec![
         r.cycle.to_string(),
         yes_no(r.inserted).to_string(),
-        piece_letter(r.piece).to_string(),
+        r.piece.letter().to_string(),
         yes_no(r.chamfer).to_string(),
         fixed(r.tc_s),
         fixed(r.ta_s),
@@ -353,7 +334,7 @@ fn csv_fields(r: &CycleRecord) -> Vec<String> {
         at(z2, |z| Some(z.truth_mm[1])),
         at(z2, |z| z.truth_deg),
         r.network_class
-            .map(|c| piece_letter(c).to_string())
+            .map(|c| c.letter().to_string())
             .unwrap_or_default(),
         fixed(r.grasp_offset_mm.map(|v| v[0])),
         fixed(r.grasp_offset_mm.map(|v| v[1])),
@@ -514,7 +495,7 @@ pub fn terminal(records: &[CycleRecord]) -> String {
             "{:>3} {:>2} {:>1} {:>2} {} {}  {} {} {}  {} {} {}  {} {}  {} {} {:>2}",
             r.cycle,
             yes_no(r.inserted),
-            piece_letter(r.piece),
+            r.piece.letter(),
             yes_no(r.chamfer),
             minutes(r.tc_s, 7),
             cell(r.ta_s, 4, 1),
