@@ -4,15 +4,12 @@ use super::InputError;
 use crate::experiment::report::{self, CycleFrames};
 use crate::experiment::shard::{Shard, ShardManifest};
 use crate::experiment::{self, CycleRecord, StageTimes, plan, plots, stats, summary, table};
-use crate::network::{ArtmapClassifier, FeatureScale};
 use crate::output::write_atomic;
-use crate::vision::Classifier;
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use sha2::{Digest, Sha256};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 use std::time::Instant;
 
 /// Arguments of `twin run`.
@@ -55,20 +52,6 @@ pub struct Args {
     /// The report shows the frames of the first N cycles (and of every failed cycle).
     #[arg(long, value_name = "N", default_value_t = 50)]
     pub report_frames: usize,
-}
-
-/// The network the vision system uses: the built-in one, or a model file.
-fn classifier(model: Option<&Path>) -> anyhow::Result<Arc<dyn Classifier + Send + Sync>> {
-    Ok(match model {
-        None => Arc::new(crate::network::cell_classifier().context("the built-in model")?),
-        Some(path) => {
-            let net = super::learn::read_model(path)?;
-            Arc::new(
-                ArtmapClassifier::new(net, FeatureScale::default())
-                    .map_err(|e| InputError(anyhow::anyhow!("{}: {e}", path.display())))?,
-            )
-        }
-    })
 }
 
 fn progress(len: u64) -> ProgressBar {
@@ -160,7 +143,7 @@ pub fn run(args: &Args) -> anyhow::Result<i32> {
         .into());
     }
     let scene = super::render::load_scene(args.scene.as_deref())?;
-    let classifier = classifier(args.model.as_deref())?;
+    let classifier = super::learn::cell_classifier(args.model.as_deref())?;
     let frames_dir = args.out.join("frames");
     std::fs::create_dir_all(&frames_dir)
         .with_context(|| format!("cannot create {}", frames_dir.display()))?;
