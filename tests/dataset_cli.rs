@@ -3,21 +3,10 @@
 //! bytes do not depend on --jobs, a run killed part-way and started again ends with the
 //! files of a run never stopped, and a directory of other arguments is refused.
 
-use crate::util::{self, run, scratch};
+use crate::util::{self, ok, run, scratch};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
-
-fn ok(args: &[&str]) -> String {
-    let out = run(args);
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).unwrap()
-}
 
 /// Every file under `dir` (relative path, bytes).
 fn tree(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {

@@ -5,18 +5,7 @@
 
 use crate::util;
 
-use util::{run, scratch};
-
-fn ok(args: &[&str]) -> String {
-    let out = run(args);
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).unwrap()
-}
+use util::{ok, run, scratch};
 
 #[test]
 fn dataset_train_classify_recognize() {

@@ -12,7 +12,6 @@ use crate::shape::Class;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Deserialize;
-use std::fmt;
 use std::ops::{Range, RangeInclusive};
 use toml::Spanned;
 
@@ -159,35 +158,9 @@ pub fn chapter(cycles: usize, batch_seed: u64) -> Vec<CycleSpec> {
         .collect()
 }
 
-/// A protocol that could not be read, parsed or generated.
-#[derive(Clone, Debug, PartialEq)]
-pub struct PlanError {
-    /// The file the text came from as the caller named it, or ``protocol `SPEC` `` for a
-    /// generator.
-    pub file: String,
-    /// The key the error is about (`cycle[2].light_gain`, or a generator's `offset_mm`).
-    pub key: Option<String>,
-    /// The 1-based line of the offending key or value, when known.
-    pub line: Option<usize>,
-    /// What is wrong.
-    pub message: String,
-}
-
-impl fmt::Display for PlanError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}", self.file)?;
-        if let Some(line) = self.line {
-            write!(f, ":{line}")?;
-        }
-        write!(f, ": ")?;
-        if let Some(key) = &self.key {
-            write!(f, "key `{key}`: ")?;
-        }
-        write!(f, "{}", self.message)
-    }
-}
-
-impl std::error::Error for PlanError {}
+/// A protocol that could not be read, parsed or generated: the same file, key, line and
+/// message as a bad scene (`file` is ``protocol `SPEC` `` for a generator).
+pub type PlanError = crate::scene::SceneError;
 
 /// One `[[cycle]]` entry of a protocol file, or its `[defaults]`: every key optional here,
 /// resolved against the defaults and the chapter's pattern.

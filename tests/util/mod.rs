@@ -70,6 +70,18 @@ pub fn run(args: &[&str]) -> Output {
     twin().args(args).output().expect("the twin binary runs")
 }
 
+/// Runs the `twin` binary, asserts exit code 0 (showing stderr otherwise), returns stdout.
+pub fn ok(args: &[&str]) -> String {
+    let out = run(args);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).unwrap()
+}
+
 /// A fresh scratch directory for one test.
 pub fn scratch(name: &str) -> PathBuf {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
