@@ -35,6 +35,16 @@ pub struct RadialProfile {
 static DIRECTIONS: std::sync::LazyLock<Vec<[f64; 2]>> =
     std::sync::LazyLock::new(|| directions(PROFILE_SAMPLES));
 
+/// The unit vectors of `n` evenly spaced directions from image +x: the shared table when
+/// `n` is [`PROFILE_SAMPLES`], computed otherwise.
+pub(crate) fn unit_directions(n: usize) -> std::borrow::Cow<'static, [[f64; 2]]> {
+    if n == PROFILE_SAMPLES {
+        std::borrow::Cow::Borrowed(&DIRECTIONS[..])
+    } else {
+        std::borrow::Cow::Owned(directions(n))
+    }
+}
+
 fn directions(n: usize) -> Vec<[f64; 2]> {
     (0..n)
         .map(|m| {
@@ -48,13 +58,7 @@ impl RadialProfile {
     /// Samples the boundary polygon at `samples` angles round the circle.
     pub fn of(boundary: &[[u32; 2]], centroid_px: [f64; 2], samples: usize) -> Self {
         let n = samples.max(1);
-        let owned;
-        let dirs: &[[f64; 2]] = if n == PROFILE_SAMPLES {
-            &DIRECTIONS
-        } else {
-            owned = directions(n);
-            &owned
-        };
+        let dirs = unit_directions(n);
         let mut radius = vec![f64::NAN; n];
         let pts: Vec<[f64; 2]> = boundary
             .iter()
@@ -70,7 +74,7 @@ impl RadialProfile {
             let mut a = pts[pts.len() - 1];
             for &b in &pts {
                 let tb = b[1].atan2(b[0]);
-                cast_edge(a, b, ta, tb, dirs, &mut radius);
+                cast_edge(a, b, ta, tb, &dirs, &mut radius);
                 (a, ta) = (b, tb);
             }
         }

@@ -20,6 +20,9 @@ const REACH_PX: i32 = 7;
 const LEVEL_SAMPLES: i32 = 3;
 /// Boundary points either side whose levels are averaged with a point's own.
 const LEVEL_SMOOTHING: usize = 5;
+/// Added before truncating a coordinate to its floor: larger than any reach off the
+/// frame.
+const FLOOR_BIAS: f32 = 1024.0;
 /// Boundary points either side that the tangent is taken between.
 const TANGENT_SPAN: usize = 3;
 
@@ -36,7 +39,12 @@ pub fn subpixel_centroid(frame: &GrayImage, boundary: &[[u32; 2]]) -> Option<([f
     let at = |x: f32, y: f32| -> f32 {
         // Bilinear on pixel centres, clamped to the frame.
         let (u, v) = (x - 0.5, y - 0.5);
-        let (i, j) = (u.floor() as i64, v.floor() as i64);
+        // Truncation of a positive number is its floor, without a call to floorf on
+        // targets that have no rounding instruction.
+        let (i, j) = (
+            (u + FLOOR_BIAS) as i64 - FLOOR_BIAS as i64,
+            (v + FLOOR_BIAS) as i64 - FLOOR_BIAS as i64,
+        );
         let (fu, fv) = (u - i as f32, v - j as f32);
         if i >= 0 && j >= 0 && i + 1 < w && j + 1 < h {
             let k = (j * w + i) as usize;

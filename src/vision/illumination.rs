@@ -25,35 +25,44 @@ pub fn half_resolution(frame: &GrayImage) -> GrayImage {
         let r0 = &px[2 * y * fw..2 * y * fw + 2 * w];
         let r1 = &px[(2 * y + 1) * fw..(2 * y + 1) * fw + 2 * w];
         let o = &mut out[y * w..(y + 1) * w];
-        // Each horizontal pair read as one 16-bit lane (eight at a time, one unaligned
-        // load per row), so that the row is reduced in vector lanes without gathering.
-        let full = w / 8 * 8;
-        for x in (0..full).step_by(8) {
-            let u: [u16; 8] = bytemuck::pod_read_unaligned(&r0[2 * x..2 * x + 16]);
-            let v: [u16; 8] = bytemuck::pod_read_unaligned(&r1[2 * x..2 * x + 16]);
-            let mut m = [0u8; 8];
-            for k in 0..8 {
-                m[k] = middle_of_lanes(u16::from_le(u[k]), u16::from_le(v[k]));
+        // Sixteen blocks at a time: each horizontal pair read as one 16-bit lane, split
+        // into its left (low byte) and right pixel, so that the min, max and rounded mean
+        // below run in signed 16-bit vector lanes (every level fits).
+        let full = w / HALF_LANES * HALF_LANES;
+        for x in (0..full).step_by(HALF_LANES) {
+            let u: [u16; HALF_LANES] =
+                bytemuck::pod_read_unaligned(&r0[2 * x..2 * x + 2 * HALF_LANES]);
+            let v: [u16; HALF_LANES] =
+                bytemuck::pod_read_unaligned(&r1[2 * x..2 * x + 2 * HALF_LANES]);
+            let mut m = [0u8; HALF_LANES];
+            for k in 0..HALF_LANES {
+                let (u, v) = (u16::from_le(u[k]), u16::from_le(v[k]));
+                let (a, b) = ((u & 0xff) as i16, (u >> 8) as i16);
+                let (c, d) = ((v & 0xff) as i16, (v >> 8) as i16);
+                let second = a.min(b).max(c.min(d));
+                let third = a.max(b).min(c.max(d));
+                m[k] = ((second + third + 1) >> 1) as u8;
             }
-            o[x..x + 8].copy_from_slice(&m);
+            o[x..x + HALF_LANES].copy_from_slice(&m);
         }
         for x in full..w {
-            let u = u16::from_le_bytes([r0[2 * x], r0[2 * x + 1]]);
-            let v = u16::from_le_bytes([r1[2 * x], r1[2 * x + 1]]);
-            o[x] = middle_of_lanes(u, v);
+            o[x] = middle_mean(r0[2 * x], r0[2 * x + 1], r1[2 * x], r1[2 * x + 1]);
         }
     }
     GrayImage::from_raw(w as u32, h as u32, out).unwrap_or_default()
 }
 
-/// The mean of the middle two of a 2x2 block given as two 16-bit lanes (low byte the
-/// left pixel): the sum less the lowest and the highest.
+/// The blocks that [`half_resolution`] reduces at once.
+const HALF_LANES: usize = 16;
+
+/// The mean of the middle two of four grey levels, rounded half up. Of two pairs, the
+/// middle two of the four are the larger of the pairs' minima and the smaller of their
+/// maxima, whichever pair each of the four came from.
 #[inline(always)]
-fn middle_of_lanes(u: u16, v: u16) -> u8 {
-    let (a, b, c, d) = (u & 0xff, u >> 8, v & 0xff, v >> 8);
-    let lo = a.min(b).min(c.min(d));
-    let hi = a.max(b).max(c.max(d));
-    ((a + b + c + d - lo - hi + 1) >> 1) as u8
+fn middle_mean(a: u8, b: u8, c: u8, d: u8) -> u8 {
+    let second = a.min(b).max(c.min(d));
+    let third = a.max(b).min(c.max(d));
+    ((second as u16 + third as u16 + 1) >> 1) as u8
 }
 
 /// The cell size of the background fit, half-resolution px.
@@ -97,20 +106,31 @@ impl Background {
         }
         let px = half.as_raw();
         let mut cells: Vec<([f64; 10], f64)> = Vec::with_capacity(nx * ny);
-        let mut samples: Vec<u8> = Vec::with_capacity(CELL * CELL / 4);
+        // Every 4th pixel of every 4th row of a cell: 16 samples, enough for a median.
+        // The medians of a row of cells are taken together: sample k of every cell in one
+        // array, sorted by a fixed network of min/max steps that run across the cells in
+        // vector lanes.
+        let mut lanes = [[0u8; MEDIAN_LANES]; 16];
         for cy in 0..ny {
-            for cx in 0..nx {
-                samples.clear();
-                // Every 4th pixel of every 4th row: 16 samples, enough for a median.
-                for y in (cy * CELL + 1..(cy + 1) * CELL).step_by(4) {
-                    let row = &px[y * w + cx * CELL..y * w + (cx + 1) * CELL];
-                    samples.extend(row.iter().skip(1).step_by(4));
+            for cx0 in (0..nx).step_by(MEDIAN_LANES) {
+                let span = (nx - cx0).min(MEDIAN_LANES);
+                for (k, lane) in lanes.iter_mut().enumerate() {
+                    let y = cy * CELL + 1 + 4 * (k / 4);
+                    let x = 1 + 4 * (k % 4);
+                    for (c, v) in lane.iter_mut().take(span).enumerate() {
+                        *v = px[y * w + (cx0 + c) * CELL + x];
+                    }
                 }
-                let mid = samples.len() / 2;
-                let median = *samples.select_nth_unstable(mid).1 as f64;
-                let u = 2.0 * ((cx as f64 + 0.5) * CELL as f64) / w as f64 - 1.0;
-                let v = 2.0 * ((cy as f64 + 0.5) * CELL as f64) / h as f64 - 1.0;
-                cells.push((monomials(u, v), median));
+                for &(i, j) in SORT16.iter() {
+                    let (lo, hi) = min_max(&lanes[i], &lanes[j]);
+                    (lanes[i], lanes[j]) = (lo, hi);
+                }
+                for c in 0..span {
+                    let cx = cx0 + c;
+                    let u = 2.0 * ((cx as f64 + 0.5) * CELL as f64) / w as f64 - 1.0;
+                    let v = 2.0 * ((cy as f64 + 0.5) * CELL as f64) / h as f64 - 1.0;
+                    cells.push((monomials(u, v), lanes[8][c] as f64));
+                }
             }
         }
         let mut keep = vec![true; cells.len()];
@@ -119,8 +139,8 @@ impl Background {
         // Start from the darker half of the cells' levels: the belt is most of the frame
         // and never brighter than the parts.
         let mut levels: Vec<f64> = cells.iter().map(|c| c.1).collect();
-        levels.sort_by(f64::total_cmp);
-        let median_level = levels[levels.len() / 2];
+        let mid = levels.len() / 2;
+        let median_level = *levels.select_nth_unstable_by(mid, f64::total_cmp).1;
         for (k, c) in cells.iter().enumerate() {
             keep[k] = c.1 <= median_level + 8.0;
         }
@@ -161,6 +181,46 @@ impl Background {
     }
 }
 
+/// The cells whose medians are taken together (one vector register of bytes, twice).
+const MEDIAN_LANES: usize = 32;
+
+/// The lane-wise minimum and maximum of two arrays of samples.
+#[inline(always)]
+fn min_max(
+    a: &[u8; MEDIAN_LANES],
+    b: &[u8; MEDIAN_LANES],
+) -> ([u8; MEDIAN_LANES], [u8; MEDIAN_LANES]) {
+    let (mut lo, mut hi) = ([0u8; MEDIAN_LANES], [0u8; MEDIAN_LANES]);
+    for k in 0..MEDIAN_LANES {
+        lo[k] = a[k].min(b[k]);
+        hi[k] = a[k].max(b[k]);
+    }
+    (lo, hi)
+}
+
+/// Batcher's odd-even merge sort of 16 elements: 63 compare-exchanges (i < j) that sort
+/// any input, whatever its order.
+static SORT16: std::sync::LazyLock<Vec<(usize, usize)>> = std::sync::LazyLock::new(|| {
+    let n = 16;
+    let mut pairs = Vec::new();
+    let mut p = 1;
+    while p < n {
+        let mut k = p;
+        while k >= 1 {
+            for j in (k % p..n - k).step_by(2 * k) {
+                for i in 0..k.min(n - j - k) {
+                    if (i + j) / (2 * p) == (i + j + k) / (2 * p) {
+                        pairs.push((i + j, i + j + k));
+                    }
+                }
+            }
+            k /= 2;
+        }
+        p *= 2;
+    }
+    pairs
+});
+
 fn dot(a: &[f64; 10], b: &[f64; 10]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
@@ -170,19 +230,45 @@ fn dot(a: &[f64; 10], b: &[f64; 10]) -> f64 {
 // Row and column indices of a matrix read clearer than iterator chains here.
 #[allow(clippy::needless_range_loop)]
 fn least_squares(cells: &[([f64; 10], f64)], keep: &[bool]) -> Option<[f64; 10]> {
-    let mut a = [[0.0f64; 11]; 10];
+    // Every product of two monomials is a monomial u^a v^b of degree <= 6: the 55 sums of
+    // the normal matrix are read from 28 moments summed once per cell.
+    const EXP: [(usize, usize); 10] = [
+        (0, 0),
+        (1, 0),
+        (0, 1),
+        (2, 0),
+        (1, 1),
+        (0, 2),
+        (3, 0),
+        (2, 1),
+        (1, 2),
+        (0, 3),
+    ];
+    let mut moment = [[0.0f64; 7]; 7];
+    let mut rhs = [0.0f64; 10];
     for ((m, z), _) in cells.iter().zip(keep).filter(|(_, k)| **k) {
-        for i in 0..10 {
-            for j in i..10 {
-                a[i][j] += m[i] * m[j];
+        let (u, v) = (m[1], m[2]);
+        let mut up = [1.0f64; 7];
+        let mut vp = [1.0f64; 7];
+        for e in 1..7 {
+            up[e] = up[e - 1] * u;
+            vp[e] = vp[e - 1] * v;
+        }
+        for a in 0..7 {
+            for b in 0..7 - a {
+                moment[a][b] += up[a] * vp[b];
             }
-            a[i][10] += m[i] * z;
+        }
+        for i in 0..10 {
+            rhs[i] += m[i] * z;
         }
     }
+    let mut a = [[0.0f64; 11]; 10];
     for i in 0..10 {
-        for j in 0..i {
-            a[i][j] = a[j][i];
+        for j in 0..10 {
+            a[i][j] = moment[EXP[i].0 + EXP[j].0][EXP[i].1 + EXP[j].1];
         }
+        a[i][10] = rhs[i];
     }
     for col in 0..10 {
         let pivot = (col..10).max_by(|&p, &q| a[p][col].abs().total_cmp(&a[q][col].abs()))?;
@@ -257,26 +343,43 @@ pub fn flattened_histogram(
     let stride = stride.max(1);
     let w = half.width() as usize;
     // Offset by 256 so that every shifted level indexes in range; folded back below.
-    let mut wide = [0u32; 768];
+    let mut wide = [[0u32; 768]; 4];
+    // The shift of every pixel of a row, spelled out once per row of the table.
+    let mut shift = vec![0u16; w];
+    let mut table_row = usize::MAX;
     for (y, row) in half
         .as_raw()
         .chunks_exact(w.max(1))
         .enumerate()
         .step_by(stride)
     {
-        let mut x = 0;
-        while x < w {
-            let end = ((x / TABLE_COLS + 1) * TABLE_COLS).min(w);
-            let shift = (FLAT_BELT - table.at(x, y)).round().clamp(-256.0, 256.0) as i32 + 256;
-            while x < end {
-                wide[(row[x] as i32 + shift) as usize] += 1;
-                x += stride;
+        if y / TABLE_ROWS != table_row {
+            table_row = y / TABLE_ROWS;
+            for (c, seg) in shift.chunks_mut(TABLE_COLS).enumerate() {
+                // Rounded half up by truncation of a positive number (no call to roundf).
+                let s = FLAT_BELT - table.at(c * TABLE_COLS, y);
+                seg.fill(((s.clamp(-256.0, 256.0) + 512.5) as i32 - 256) as u16);
             }
+        }
+        // Four histograms filled in turn: the belt is one narrow peak, and increments of
+        // one bin in a row would each wait for the last.
+        let bin = |x: usize| (row[x] as u16 + shift[x]) as usize;
+        let mut x = 0;
+        while x + 3 * stride < w {
+            wide[0][bin(x)] += 1;
+            wide[1][bin(x + stride)] += 1;
+            wide[2][bin(x + 2 * stride)] += 1;
+            wide[3][bin(x + 3 * stride)] += 1;
+            x += 4 * stride;
+        }
+        while x < w {
+            wide[0][bin(x)] += 1;
+            x += stride;
         }
     }
     let mut counts = [0u32; 256];
-    for (g, &c) in wide.iter().enumerate() {
-        counts[g.saturating_sub(256).min(255)] += c;
+    for g in 0..768usize {
+        counts[g.saturating_sub(256).min(255)] += wide.iter().map(|h| h[g]).sum::<u32>();
     }
     super::histogram::Histogram { counts }
 }
@@ -286,21 +389,22 @@ pub fn flattened_histogram(
 pub fn binarise(half: &GrayImage, table: &LevelTable, above_gl: f32) -> GrayImage {
     let w = half.width() as usize;
     let mut out = vec![0u8; half.as_raw().len()];
+    // The level of every pixel of a row, spelled out once per row of the table, so that
+    // the comparison runs over whole rows in vector lanes.
+    let mut level = vec![0u8; w];
     for (y, (row, o)) in half
         .as_raw()
         .chunks_exact(w.max(1))
         .zip(out.chunks_exact_mut(w.max(1)))
         .enumerate()
     {
-        for (c, (seg, oseg)) in row
-            .chunks(TABLE_COLS)
-            .zip(o.chunks_mut(TABLE_COLS))
-            .enumerate()
-        {
-            let t = (table.at(c * TABLE_COLS, y) + above_gl).clamp(0.0, 255.0) as u8;
-            for (p, q) in seg.iter().zip(oseg) {
-                *q = if *p > t { 255 } else { 0 };
+        if y % TABLE_ROWS == 0 {
+            for (c, seg) in level.chunks_mut(TABLE_COLS).enumerate() {
+                seg.fill((table.at(c * TABLE_COLS, y) + above_gl).clamp(0.0, 255.0) as u8);
             }
+        }
+        for ((q, &p), &t) in o.iter_mut().zip(row).zip(&level) {
+            *q = if p > t { 255 } else { 0 };
         }
     }
     GrayImage::from_raw(half.width(), half.height(), out).unwrap_or_default()
@@ -331,6 +435,37 @@ mod tests {
                 bg.at(x, y),
                 light(x, y)
             );
+        }
+    }
+
+    #[test]
+    fn the_middle_mean_of_two_pairs_is_that_of_the_sorted_four() {
+        for a in (0..=255u8).step_by(17) {
+            for b in (0..=255u8).step_by(13) {
+                for c in (0..=255u8).step_by(11) {
+                    for d in (0..=255u8).step_by(7) {
+                        let mut v = [a, b, c, d];
+                        v.sort_unstable();
+                        let want = ((v[1] as u16 + v[2] as u16 + 1) / 2) as u8;
+                        assert_eq!(middle_mean(a, b, c, d), want, "{a} {b} {c} {d}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_sorting_network_sorts_every_order() {
+        // The 0-1 principle: a network that sorts every sequence of 0s and 1s sorts all.
+        assert_eq!(SORT16.len(), 63);
+        for bits in 0u32..1 << 16 {
+            let mut v: Vec<u8> = (0..16).map(|k| (bits >> k & 1) as u8).collect();
+            for &(i, j) in SORT16.iter() {
+                if v[i] > v[j] {
+                    v.swap(i, j);
+                }
+            }
+            assert!(v.windows(2).all(|p| p[0] <= p[1]), "{bits:016b}");
         }
     }
 

@@ -37,9 +37,11 @@ pub fn longest_chord_deg(profile: &RadialProfile) -> f64 {
 /// centroid.
 pub fn canonical_direction_rad(profile: &RadialProfile) -> f64 {
     let (mut s4, mut c4) = (0.0, 0.0);
+    let n = profile.radius_px.len();
+    // The direction of 4 phi is the sample direction of index 4k (mod n).
+    let dirs = super::bof::unit_directions(n);
     for (k, &r) in profile.radius_px.iter().enumerate() {
-        let phi = k as f64 * profile.step_rad();
-        let (s, c) = (4.0 * phi).sin_cos();
+        let [c, s] = dirs[(4 * k) % n];
         s4 += r * s;
         c4 += r * c;
     }

@@ -86,6 +86,33 @@ impl<const DARK: bool> Test<DARK> {
         if DARK { p < self.0 } else { p > self.0 }
     }
 
+    /// Whether a row holds no foreground pixel: the lanes of 64-byte chunks are folded
+    /// into one 64-byte accumulator and reduced once at the end.
+    #[inline(always)]
+    fn none_in_row(self, row: &[u8]) -> bool {
+        let chunks = row.chunks_exact(ROW_LANES);
+        let tail = chunks.remainder();
+        if DARK {
+            let mut acc = [255u8; ROW_LANES];
+            for c in chunks {
+                for (a, &p) in acc.iter_mut().zip(c) {
+                    *a = (*a).min(p);
+                }
+            }
+            let m = acc.iter().chain(tail).fold(255, |m, &p| m.min(p));
+            m >= self.0
+        } else {
+            let mut acc = [0u8; ROW_LANES];
+            for c in chunks {
+                for (a, &p) in acc.iter_mut().zip(c) {
+                    *a = (*a).max(p);
+                }
+            }
+            let m = acc.iter().chain(tail).fold(0, |m, &p| m.max(p));
+            m <= self.0
+        }
+    }
+
     /// Whether a chunk holds no foreground pixel; a fixed-size min or max compiles to
     /// vector instructions.
     #[inline(always)]
@@ -100,6 +127,9 @@ impl<const DARK: bool> Test<DARK> {
 
 /// Pixels the scan skips at once when none of them is foreground.
 const SKIP: usize = 32;
+
+/// The width of the accumulator of the whole-row test, bytes (four vector registers).
+const ROW_LANES: usize = 64;
 
 /// Finds every 8-connected blob of pixels brighter than `level`, in scan order of each
 /// blob's first pixel.
@@ -124,6 +154,11 @@ fn scan<const DARK: bool>(frame: &GrayImage, fg: Test<DARK>) -> Vec<Blob> {
     let mut stack = Vec::new();
     for y in 0..h {
         let row = &px[y * w..(y + 1) * w];
+        // Most rows hold no foreground at all: one test over the whole row, whose
+        // horizontal reduction is paid once a row rather than once a chunk.
+        if fg.none_in_row(row) {
+            continue;
+        }
         let mut x = 0;
         while x < w {
             // Skip background runs a chunk at a time (the common case by far).
@@ -135,14 +170,11 @@ fn scan<const DARK: bool>(frame: &GrayImage, fg: Test<DARK>) -> Vec<Blob> {
                 x += SKIP;
                 continue;
             }
-            if visited[y * w + x] {
-                // Inside a piece already found: skip the rest of its run at once.
-                while x < w && visited[y * w + x] {
-                    x += 1;
-                }
+            if !fg.has(row[x]) {
+                x += 1;
                 continue;
             }
-            if fg.has(row[x]) {
+            if !visited[y * w + x] {
                 let boundary = trace_boundary(px, w, h, fg, x, y);
                 let mut blob = Blob {
                     bbox_px: bounding_box(&boundary),
@@ -154,7 +186,11 @@ fn scan<const DARK: bool>(frame: &GrayImage, fg: Test<DARK>) -> Vec<Blob> {
                 accumulate(px, w, h, fg, &mut visited, &mut stack, x, y, &mut blob);
                 blobs.push(blob);
             }
-            x += 1;
+            // A run of foreground in a row is 8-connected, so it belongs to one piece,
+            // found now or before: skip it whole.
+            while x < w && fg.has(row[x]) {
+                x += 1;
+            }
         }
     }
     blobs
