@@ -113,12 +113,17 @@ fn cast_edge(a: [f64; 2], b: [f64; 2], ta: f64, tb: f64, dirs: &[[f64; 2]], radi
     let step = TAU / n as f64;
     let e = [b[0] - a[0], b[1] - a[1]];
     let num = a[0] * e[1] - a[1] * e[0];
-    let s0 = ta.rem_euclid(TAU) / step;
+    // The angles come from atan2, in [-pi, pi]: one turn added is their Euclidean
+    // remainder.
+    let s0 = if ta < 0.0 { ta + TAU } else { ta } / step;
     let s1 = s0 + span / step;
     let (lo, hi) = if s0 <= s1 { (s0, s1) } else { (s1, s0) };
-    let mut m = lo.ceil() as i64;
+    // The exact ceiling by truncation, with no call to ceil on targets that lack a
+    // rounding instruction.
+    let t = lo as i64;
+    let mut m = if (t as f64) < lo { t + 1 } else { t };
+    let mut k = m.rem_euclid(n as i64) as usize;
     while (m as f64) <= hi {
-        let k = m.rem_euclid(n as i64) as usize;
         let [c, s] = dirs[k];
         let den = c * e[1] - s * e[0];
         if den.abs() > 1e-12 {
@@ -129,6 +134,7 @@ fn cast_edge(a: [f64; 2], b: [f64; 2], ta: f64, tb: f64, dirs: &[[f64; 2]], radi
             }
         }
         m += 1;
+        k = if k + 1 == n { 0 } else { k + 1 };
     }
 }
 

@@ -4,8 +4,8 @@
 //! A blurred edge moves with the threshold unless the threshold is halfway between the
 //! piece's level and its surround *there*, and the surround differs round one part (its
 //! own shadow on one side, bright belt on the other). So each traced boundary pixel is
-//! moved along the boundary's normal to where the edge lies against its local levels:
-//! the grey levels are sampled across the edge, the inner and outer levels are taken a
+//! moved to where the edge lies against its local levels, along the row or column
+//! nearest the boundary's normal: the grey levels are sampled across the edge, the inner and outer levels are taken a
 //! few pixels inside and as the lowest level just outside (the part's own shadow when
 //! there is one, however thin), smoothed along the boundary against noise, and the edge
 //! sits where the profile crosses halfway between them: the edge of a step under any
@@ -20,9 +20,6 @@ const REACH_PX: i32 = 7;
 const LEVEL_SAMPLES: i32 = 3;
 /// Boundary points either side whose levels are averaged with a point's own.
 const LEVEL_SMOOTHING: usize = 5;
-/// Added before truncating a coordinate to its floor: larger than any reach off the
-/// frame.
-const FLOOR_BIAS: f32 = 1024.0;
 /// Boundary points either side that the tangent is taken between.
 const TANGENT_SPAN: usize = 3;
 
@@ -36,26 +33,6 @@ pub fn subpixel_centroid(frame: &GrayImage, boundary: &[[u32; 2]]) -> Option<([f
     }
     let (w, h) = (frame.width() as i64, frame.height() as i64);
     let px = frame.as_raw();
-    let at = |x: f32, y: f32| -> f32 {
-        // Bilinear on pixel centres, clamped to the frame.
-        let (u, v) = (x - 0.5, y - 0.5);
-        // Truncation of a positive number is its floor, without a call to floorf on
-        // targets that have no rounding instruction.
-        let (i, j) = (
-            (u + FLOOR_BIAS) as i64 - FLOOR_BIAS as i64,
-            (v + FLOOR_BIAS) as i64 - FLOOR_BIAS as i64,
-        );
-        let (fu, fv) = (u - i as f32, v - j as f32);
-        if i >= 0 && j >= 0 && i + 1 < w && j + 1 < h {
-            let k = (j * w + i) as usize;
-            let (p00, p10) = (px[k] as f32, px[k + 1] as f32);
-            let (p01, p11) = (px[k + w as usize] as f32, px[k + w as usize + 1] as f32);
-            return (p00 + (p10 - p00) * fu) * (1.0 - fv) + (p01 + (p11 - p01) * fu) * fv;
-        }
-        let p = |a: i64, b: i64| px[(b.clamp(0, h - 1) * w + a.clamp(0, w - 1)) as usize] as f32;
-        (p(i, j) * (1.0 - fu) + p(i + 1, j) * fu) * (1.0 - fv)
-            + (p(i, j + 1) * (1.0 - fu) + p(i + 1, j + 1) * fu) * fv
-    };
     // Every third boundary pixel: neighbours see nearly the same edge, and a third of
     // the profiles cost a third as much.
     let picks: Vec<usize> = (0..n).step_by(3).collect();
@@ -70,20 +47,38 @@ pub fn subpixel_centroid(frame: &GrayImage, boundary: &[[u32; 2]]) -> Option<([f
         let a = boundary[(i + all - TANGENT_SPAN) % all];
         let b = boundary[(i + TANGENT_SPAN) % all];
         let t = [b[0] as f64 - a[0] as f64, b[1] as f64 - a[1] as f64];
-        let tl = t[0].hypot(t[1]);
+        let tl = (t[0] * t[0] + t[1] * t[1]).sqrt();
         // Clockwise on screen (y down): the outward normal is the tangent turned -90°.
-        let nrm = if tl > 0.0 {
-            [t[1] / tl, -t[0] / tl]
+        // The profile runs along the row or the column nearest the normal, through pixel
+        // centres: a straight edge crosses its halfway level on any line through it at
+        // the edge itself, and whole pixels need no interpolation.
+        let (nx, ny) = (t[1], -t[0]);
+        let axis: [i64; 2] = if tl == 0.0 {
+            [0, 0]
+        } else if nx.abs() >= ny.abs() {
+            [nx.signum() as i64, 0]
         } else {
-            [0.0, 0.0]
+            [0, ny.signum() as i64]
         };
-        normals.push(nrm);
-        let c = [boundary[i][0] as f64 + 0.5, boundary[i][1] as f64 + 0.5];
+        normals.push([axis[0] as f64, axis[1] as f64]);
         let prof = &mut profiles[j * len..(j + 1) * len];
-        let (cx, cy, nx, ny) = (c[0] as f32, c[1] as f32, nrm[0] as f32, nrm[1] as f32);
-        for (k, v) in prof.iter_mut().enumerate() {
-            let s = k as f32 - REACH_PX as f32;
-            *v = at(cx + s * nx, cy + s * ny);
+        let (bx, by) = (boundary[i][0] as i64, boundary[i][1] as i64);
+        let inside =
+            |d: i64| (0..w).contains(&(bx + d * axis[0])) && (0..h).contains(&(by + d * axis[1]));
+        if inside(-(REACH_PX as i64)) && inside(REACH_PX as i64) {
+            for (k, v) in prof.iter_mut().enumerate() {
+                let s = k as i64 - REACH_PX as i64;
+                *v = px[((by + s * axis[1]) * w + bx + s * axis[0]) as usize] as f32;
+            }
+        } else {
+            for (k, v) in prof.iter_mut().enumerate() {
+                let s = k as i64 - REACH_PX as i64;
+                let (x, y) = (
+                    (bx + s * axis[0]).clamp(0, w - 1),
+                    (by + s * axis[1]).clamp(0, h - 1),
+                );
+                *v = px[(y * w + x) as usize] as f32;
+            }
         }
         let m = LEVEL_SAMPLES as usize;
         inner[j] = prof[..m].iter().sum::<f32>() as f64 / m as f64;

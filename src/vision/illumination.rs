@@ -125,11 +125,11 @@ impl Background {
                     let (lo, hi) = min_max(&lanes[i], &lanes[j]);
                     (lanes[i], lanes[j]) = (lo, hi);
                 }
-                for c in 0..span {
+                for (c, &median) in lanes[8].iter().take(span).enumerate() {
                     let cx = cx0 + c;
                     let u = 2.0 * ((cx as f64 + 0.5) * CELL as f64) / w as f64 - 1.0;
                     let v = 2.0 * ((cy as f64 + 0.5) * CELL as f64) / h as f64 - 1.0;
-                    cells.push((monomials(u, v), lanes[8][c] as f64));
+                    cells.push((monomials(u, v), median as f64));
                 }
             }
         }
@@ -446,7 +446,7 @@ mod tests {
                     for d in (0..=255u8).step_by(7) {
                         let mut v = [a, b, c, d];
                         v.sort_unstable();
-                        let want = ((v[1] as u16 + v[2] as u16 + 1) / 2) as u8;
+                        let want = (v[1] as u16 + v[2] as u16).div_ceil(2) as u8;
                         assert_eq!(middle_mean(a, b, c, d), want, "{a} {b} {c} {d}");
                     }
                 }

@@ -199,12 +199,14 @@ pub fn recognize_with(
     calibration: &Calibration,
     classifier: &dyn Classifier,
 ) -> Recognition {
-    let leds = zone::find_leds(frame, calibration);
+    // Both zones work on the half-resolution frame first; the LEDs are found on it too.
+    let half = illumination::half_resolution(frame);
+    let leds = zone::find_leds_in(frame, &half, calibration);
     let led_search = zone::pair_leds(&leds, calibration);
     if calibration.polarity == Polarity::BrightPieces {
-        return recognize_bright(frame, calibration, classifier, &leds, led_search);
+        return recognize_bright(frame, &half, calibration, classifier, &leds, led_search);
     }
-    recognize_holes(frame, calibration, classifier, &leds, led_search)
+    recognize_holes(frame, &half, calibration, classifier, &leds, led_search)
 }
 
 /// Zone 2: the holes of the female blocks, dark pieces in bright block tops. The frame's
@@ -214,6 +216,7 @@ pub fn recognize_with(
 /// traced or filled.
 fn recognize_holes(
     frame: &GrayImage,
+    half: &GrayImage,
     calibration: &Calibration,
     classifier: &dyn Classifier,
     leds: &[zone::Led],
@@ -241,15 +244,14 @@ fn recognize_holes(
     // The level itself is background on both sides: pieces are strictly darker.
     let foreground = search::Foreground::Darker(threshold.level.saturating_add(1));
     let (w, h) = frame.dimensions();
-    let half = illumination::half_resolution(frame);
     let mut found: Vec<(u32, u32, Piece)> = Vec::new();
     let mut left_out: Vec<(u32, u32, Rejected)> = Vec::new();
-    for top in search::find_blobs(&half, threshold.level) {
+    for top in search::find_blobs(half, threshold.level) {
         // A block top is bigger than any hole it holds.
         if top.area_px * 4 < min_area_px {
             continue;
         }
-        let enclosed = search::fill(&half, &top, search::Foreground::Brighter(threshold.level));
+        let enclosed = search::fill(half, &top, search::Foreground::Brighter(threshold.level));
         let [tx0, ty0, tx1, ty1] = top.bbox_px;
         let (cx0, cy0) = ((2 * tx0).saturating_sub(3), (2 * ty0).saturating_sub(3));
         let (cx1, cy1) = ((2 * tx1 + 3).min(w), (2 * ty1 + 3).min(h));
@@ -268,7 +270,7 @@ fn recognize_holes(
             if holes.iter().any(|f| f.contains(fx, fy)) {
                 continue;
             }
-            let moved = shift_blob(&blob, cx0, cy0);
+            let moved = blob.shifted(cx0, cy0);
             if leds.iter().any(|led| led.is_blob(&moved)) {
                 continue;
             }
@@ -323,22 +325,6 @@ fn recognize_holes(
     rec
 }
 
-/// A blob of a crop whose top-left pixel is frame pixel (x0, y0), in frame coordinates.
-fn shift_blob(blob: &search::Blob, x0: u32, y0: u32) -> search::Blob {
-    let [bx0, by0, bx1, by1] = blob.bbox_px;
-    search::Blob {
-        boundary: blob
-            .boundary
-            .iter()
-            .map(|&[x, y]| [x + x0, y + y0])
-            .collect(),
-        bbox_px: [bx0 + x0, by0 + y0, bx1 + x0, by1 + y0],
-        area_px: blob.area_px,
-        sum_x: blob.sum_x + x0 as u64 * blob.area_px,
-        sum_y: blob.sum_y + y0 as u64 * blob.area_px,
-    }
-}
-
 /// Zone 1: bright pieces on the belt. The frame is halved (the mean of the middle two of
 /// each 2x2 block) and flattened by its background ([`illumination`]); the chapter's
 /// two-peak threshold (6.3.3) on the flattened histogram, or Otsu's when it has no clear
@@ -347,6 +333,7 @@ fn shift_blob(blob: &search::Blob, x0: u32, y0: u32) -> search::Blob {
 /// ([`search::refine_at_levels`]).
 fn recognize_bright(
     frame: &GrayImage,
+    half: &GrayImage,
     calibration: &Calibration,
     classifier: &dyn Classifier,
     leds: &[zone::Led],
@@ -362,14 +349,13 @@ fn recognize_bright(
         pieces: Vec::new(),
         rejected: Vec::new(),
     };
-    let half = illumination::half_resolution(frame);
-    let Some(bg) = illumination::Background::fit(&half) else {
+    let Some(bg) = illumination::Background::fit(half) else {
         return rec;
     };
     let (hw, hh) = (half.width() as usize, half.height() as usize);
     let table = illumination::LevelTable::of(&bg, hw, hh);
     let stride = (calibration.histogram_stride_px / 2).max(1);
-    let hist = illumination::flattened_histogram(&half, &table, stride);
+    let hist = illumination::flattened_histogram(half, &table, stride);
     let Some(threshold) =
         histogram::two_peak_threshold(&hist).or_else(|| histogram::otsu_threshold(&hist))
     else {
@@ -381,7 +367,7 @@ fn recognize_bright(
     // Just above the belt's noise, so that a dim piece is found whole; never above the
     // chapter's valley.
     let above = (4.5 * belt_sigma).max(6.0).min(valley.max(6.0));
-    let mask = illumination::binarise(&half, &table, above);
+    let mask = illumination::binarise(half, &table, above);
     let min_area_px = match &zone {
         Some(z) => (calibration.min_piece_area_mm2 * z.scale_px_per_mm.powi(2)).ceil() as u64,
         None => calibration.min_piece_area_px,

@@ -33,6 +33,23 @@ impl Blob {
         [self.sum_x as f64 / a + 0.5, self.sum_y as f64 / a + 0.5]
     }
 
+    /// The blob of a crop whose top-left pixel is frame pixel (x0, y0), in frame
+    /// coordinates.
+    pub fn shifted(&self, x0: u32, y0: u32) -> Blob {
+        let [bx0, by0, bx1, by1] = self.bbox_px;
+        Blob {
+            boundary: self
+                .boundary
+                .iter()
+                .map(|&[x, y]| [x + x0, y + y0])
+                .collect(),
+            bbox_px: [bx0 + x0, by0 + y0, bx1 + x0, by1 + y0],
+            area_px: self.area_px,
+            sum_x: self.sum_x + x0 as u64 * self.area_px,
+            sum_y: self.sum_y + y0 as u64 * self.area_px,
+        }
+    }
+
     /// Whether the blob reaches the frame border, where a part may be cut.
     pub fn touches_border(&self, width: u32, height: u32) -> bool {
         let [x0, y0, x1, y1] = self.bbox_px;

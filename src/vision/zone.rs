@@ -151,13 +151,63 @@ impl LedSearch {
 /// Finds the blobs brighter than `led_grey_min` whose perimeter lies in the LED range
 /// (by the spec's area, or by coverage for a sharp-edged LED).
 pub fn find_leds(frame: &GrayImage, calibration: &Calibration) -> Vec<Led> {
+    find_leds_in(
+        frame,
+        &super::illumination::half_resolution(frame),
+        calibration,
+    )
+}
+
+/// How far round a candidate's half-resolution box its core is searched for at full
+/// resolution, px: past the widest LED core the perimeter range admits.
+fn core_margin_px(calibration: &Calibration) -> u32 {
+    (calibration.led_perimeter_px[1] / PI).ceil() as u32 + 2
+}
+
+/// [`find_leds`] given the frame's half resolution
+/// ([`super::illumination::half_resolution`]). The saturated cores are looked for there
+/// first, a quarter of the pixels: any core of an LED in the perimeter range holds a
+/// whole 2x2 block above the level, whose middle mean is then above it too. Each is then
+/// found again at full resolution in a window round it, and measured there.
+pub fn find_leds_in(frame: &GrayImage, half: &GrayImage, calibration: &Calibration) -> Vec<Led> {
     let gl = calibration.led_grey_min;
     let [pmin, pmax] = calibration.led_perimeter_px;
     let in_band = |p: f64| p >= pmin && p <= pmax;
     // A core bigger than the largest LED disc cannot be an LED: skip its refinement.
     let max_core_px = (pmax * pmax / (4.0 * PI)).ceil() as u64;
     let min_core_px = (0.5 * pmin * pmin / (4.0 * PI)).floor() as u64;
-    super::search::find_blobs(frame, gl)
+    let (w, h) = frame.dimensions();
+    let m = core_margin_px(calibration);
+    let mut cores: Vec<Blob> = Vec::new();
+    for candidate in super::search::find_blobs(half, gl) {
+        // Each block above the level holds at least two core pixels.
+        if candidate.area_px * 2 > max_core_px {
+            continue;
+        }
+        let [hx0, hy0, hx1, hy1] = candidate.bbox_px;
+        let (x0, y0) = ((2 * hx0).saturating_sub(m), (2 * hy0).saturating_sub(m));
+        let (x1, y1) = ((2 * hx1 + m).min(w), (2 * hy1 + m).min(h));
+        let window = image::imageops::crop_imm(frame, x0, y0, x1 - x0, y1 - y0).to_image();
+        for blob in super::search::find_blobs(&window, gl) {
+            // Cut by the window: bigger than any LED core, or found whole from its own
+            // candidate.
+            let blob = blob.shifted(x0, y0);
+            let [bx0, by0, bx1, by1] = blob.bbox_px;
+            let cut = (bx0 == x0 && x0 > 0)
+                || (by0 == y0 && y0 > 0)
+                || (bx1 == x1 && x1 < w)
+                || (by1 == y1 && y1 < h);
+            if cut {
+                continue;
+            }
+            if !cores.iter().any(|c| c.boundary[0] == blob.boundary[0]) {
+                cores.push(blob);
+            }
+        }
+    }
+    // Scan order of the frame, as a search of the whole frame would give them.
+    cores.sort_by_key(|b| (b.boundary[0][1], b.boundary[0][0]));
+    cores
         .into_iter()
         .filter(|b| b.area_px <= max_core_px && b.area_px >= min_core_px)
         .filter_map(|b| refine_led(frame, &b, gl))
