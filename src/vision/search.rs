@@ -495,26 +495,18 @@ impl Filled {
 pub fn fill(frame: &GrayImage, blob: &Blob, fg: Foreground) -> Filled {
     let [x0, y0, x1, y1] = blob.bbox_px;
     let (bw, bh) = ((x1 - x0) as usize, (y1 - y0) as usize);
-    let px = |x: usize, y: usize| frame.get_pixel(x as u32 + x0, y as u32 + y0).0[0];
+    let fw = frame.width() as usize;
+    let raw = frame.as_raw();
+    let at = |i: usize| raw[(i / bw + y0 as usize) * fw + i % bw + x0 as usize];
     // 0 = not yet known, 1 = the blob's own pixel, 2 = outside.
     let mut state = vec![0u8; bw * bh];
     let mut stack = Vec::new();
     if let Some(&[sx, sy]) = blob.boundary.first() {
         stack.push(((sx - x0) as usize, (sy - y0) as usize));
     }
-    while let Some((x, y)) = stack.pop() {
-        let i = y * bw + x;
-        if state[i] != 0 || !fg.has(px(x, y)) {
-            continue;
-        }
-        state[i] = 1;
-        for (dx, dy) in NEIGHBOURS {
-            let (nx, ny) = (x as i64 + dx as i64, y as i64 + dy as i64);
-            if nx >= 0 && ny >= 0 && (nx as usize) < bw && (ny as usize) < bh {
-                stack.push((nx as usize, ny as usize));
-            }
-        }
-    }
+    fill_runs(&mut state, bw, bh, &mut stack, 1, true, |i, s| {
+        s == 0 && fg.has(at(i))
+    });
     for x in 0..bw {
         stack.push((x, 0));
         stack.push((x, bh - 1));
@@ -523,25 +515,15 @@ pub fn fill(frame: &GrayImage, blob: &Blob, fg: Foreground) -> Filled {
         stack.push((0, y));
         stack.push((bw - 1, y));
     }
-    while let Some((x, y)) = stack.pop() {
-        let i = y * bw + x;
-        if state[i] != 0 {
-            continue;
-        }
-        state[i] = 2;
-        for (dx, dy) in [(-1i64, 0i64), (1, 0), (0, -1), (0, 1)] {
-            let (nx, ny) = (x as i64 + dx, y as i64 + dy);
-            if nx >= 0 && ny >= 0 && (nx as usize) < bw && (ny as usize) < bh {
-                stack.push((nx as usize, ny as usize));
-            }
-        }
-    }
+    fill_runs(&mut state, bw, bh, &mut stack, 2, false, |_, s| s == 0);
     let mask: Vec<bool> = state.iter().map(|&s| s != 2).collect();
     let (mut area_px, mut sum_x, mut sum_y) = (0u64, 0u64, 0u64);
-    for (i, _) in mask.iter().enumerate().filter(|(_, m)| **m) {
-        area_px += 1;
-        sum_x += (i % bw) as u64 + x0 as u64;
-        sum_y += (i / bw) as u64 + y0 as u64;
+    for (y, row) in mask.chunks_exact(bw.max(1)).enumerate() {
+        for (x, _) in row.iter().enumerate().filter(|(_, m)| **m) {
+            area_px += 1;
+            sum_x += x as u64 + x0 as u64;
+            sum_y += y as u64 + y0 as u64;
+        }
     }
     Filled {
         bbox_px: blob.bbox_px,
@@ -549,6 +531,57 @@ pub fn fill(frame: &GrayImage, blob: &Blob, fg: Foreground) -> Filled {
         area_px,
         sum_x,
         sum_y,
+    }
+}
+
+/// Paints `mark` over every pixel of a `bw` x `bh` box that `open` admits and that is
+/// connected to a seed on `stack` (8-connected when `diagonal`, else 4-connected), a run
+/// of a row at a time: each run is extended left and right, then seeds the runs of the
+/// rows above and below that touch it.
+fn fill_runs(
+    state: &mut [u8],
+    bw: usize,
+    bh: usize,
+    stack: &mut Vec<(usize, usize)>,
+    mark: u8,
+    diagonal: bool,
+    open: impl Fn(usize, u8) -> bool,
+) {
+    while let Some((sx, sy)) = stack.pop() {
+        let row = sy * bw;
+        if !open(row + sx, state[row + sx]) {
+            continue;
+        }
+        let (mut left, mut right) = (sx, sx);
+        while left > 0 && open(row + left - 1, state[row + left - 1]) {
+            left -= 1;
+        }
+        while right + 1 < bw && open(row + right + 1, state[row + right + 1]) {
+            right += 1;
+        }
+        state[row + left..=row + right].fill(mark);
+        let (lo, hi) = if diagonal {
+            (left.saturating_sub(1), (right + 1).min(bw - 1))
+        } else {
+            (left, right)
+        };
+        for ny in [sy.wrapping_sub(1), sy + 1] {
+            if ny >= bh {
+                continue;
+            }
+            let mut in_run = false;
+            for nx in lo..=hi {
+                let i = ny * bw + nx;
+                if open(i, state[i]) {
+                    if !in_run {
+                        stack.push((nx, ny));
+                        in_run = true;
+                    }
+                } else {
+                    in_run = false;
+                }
+            }
+        }
     }
 }
 
