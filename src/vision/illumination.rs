@@ -314,11 +314,20 @@ impl LevelTable {
         let cols = w.div_ceil(TABLE_COLS);
         let rows = h.div_ceil(TABLE_ROWS);
         let mut level = Vec::with_capacity(cols * rows);
+        let k = &bg.coef;
         for r in 0..rows {
             let y = (r * TABLE_ROWS) as f64 + TABLE_ROWS as f64 / 2.0;
+            let v = 2.0 * y / bg.height - 1.0;
+            // Along a row the surface is a cubic in u alone: its four coefficients once
+            // per row, then Horner's rule per entry.
+            let a0 = k[0] + v * (k[2] + v * (k[5] + v * k[9]));
+            let a1 = k[1] + v * (k[4] + v * k[8]);
+            let a2 = k[3] + v * k[7];
+            let a3 = k[6];
             for c in 0..cols {
                 let x = (c * TABLE_COLS) as f64 + TABLE_COLS as f64 / 2.0;
-                level.push(bg.at(x, y) as f32);
+                let u = 2.0 * x / bg.width - 1.0;
+                level.push((a0 + u * (a1 + u * (a2 + u * a3))) as f32);
             }
         }
         LevelTable { cols, level }
@@ -466,6 +475,22 @@ mod tests {
                 }
             }
             assert!(v.windows(2).all(|p| p[0] <= p[1]), "{bits:016b}");
+        }
+    }
+
+    #[test]
+    fn the_level_table_is_the_surface_at_its_entries() {
+        let bg = Background {
+            coef: [60.0, 8.0, -5.0, 3.0, 2.0, -1.5, 0.7, -0.4, 0.3, 0.9],
+            width: 320.0,
+            height: 240.0,
+            scatter_gl: 1.0,
+        };
+        let t = LevelTable::of(&bg, 320, 240);
+        for (x, y) in [(0, 0), (100, 37), (319, 239), (160, 120)] {
+            let (cx, cy) = ((x / TABLE_COLS) * TABLE_COLS, (y / TABLE_ROWS) * TABLE_ROWS);
+            let want = bg.at(cx as f64 + 8.0, cy as f64 + 2.0);
+            assert!((t.at(x, y) as f64 - want).abs() < 1e-4, "{x},{y}");
         }
     }
 
