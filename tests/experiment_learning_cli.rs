@@ -48,15 +48,11 @@ fn the_learning_experiment_runs_on_small_sets_and_repeats_itself() {
     assert_eq!(results["online"]["base_patterns"], 216);
     assert_eq!(results["sweep"].as_array().unwrap().len(), 7);
     // The base is the chapter's: 72 of each shape, 216 in all. The set is cut at 216
-    // patterns, so a part the recognizer misses in a frame shifts one pattern to another
-    // class: the flattened segmentation misses about 2% of the parts of these rendered
-    // frames (a known regression, see the closing note of the cell batch), hence +-2.
+    // patterns, so a part the recognizer missed in a frame would shift one pattern to
+    // another class (it did, by up to 2, while pegs on the side rail were missed).
     let per_class = results["online"]["base_per_class"].as_array().unwrap();
-    let total: u64 = per_class.iter().map(|p| p[1].as_u64().unwrap()).sum();
-    assert_eq!(total, 216);
     for pair in per_class {
-        let n = pair[1].as_u64().unwrap();
-        assert!((70..=74).contains(&n), "{pair}");
+        assert_eq!(pair[1].as_u64(), Some(72), "{pair}");
     }
 
     // Again: the sets are reused (made before), and the results and figure are the same.

@@ -50,4 +50,5 @@ mod vision_camera_frames;
 mod vision_cross_checks;
 mod vision_drawn_frames;
 mod vision_never_panics;
+mod vision_piece_on_the_rail;
 mod vision_zone2_holes;

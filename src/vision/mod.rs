@@ -373,12 +373,93 @@ fn recognize_bright(
         None => calibration.min_piece_area_px,
     };
     let sees_walls = calibration.camera.is_some() && calibration.part_height_mm > 0.0;
-    let (w, h) = frame.dimensions();
-    let hraw = half.as_raw();
+    let bright = Bright {
+        frame,
+        half,
+        mask: &mask,
+        bg: &bg,
+        table: &table,
+        leds,
+        min_area_px,
+        share: if sees_walls { 0.75 } else { 0.5 },
+    };
     for blob in search::find_blobs(&mask, 127) {
+        match bright.piece_of(&blob, None) {
+            Found::Piece(piece) => {
+                rec.pieces.push(describe(
+                    &piece.blob,
+                    piece.centroid_px,
+                    zone.as_ref(),
+                    calibration,
+                    classifier,
+                ));
+            }
+            Found::Left(rejected) => {
+                let touches = rejected.reason == RejectReason::TouchesBorder;
+                rec.rejected.push(rejected);
+                if !touches {
+                    continue;
+                }
+                // A piece on a bright surround that reaches the border (a side rail of
+                // the belt) is one blob with it: cut that blob again at the valley
+                // between its own two brightest modes.
+                for (part, levels) in bright.split_from_surround(&blob) {
+                    if let Found::Piece(piece) = bright.piece_of(&part, Some(levels)) {
+                        rec.pieces.push(describe(
+                            &piece.blob,
+                            piece.centroid_px,
+                            zone.as_ref(),
+                            calibration,
+                            classifier,
+                        ));
+                    }
+                }
+            }
+            Found::Nothing => {}
+        }
+    }
+    rec
+}
+
+/// What zone 1 looks at for each blob of its half-resolution mask.
+struct Bright<'a> {
+    frame: &'a GrayImage,
+    half: &'a GrayImage,
+    mask: &'a GrayImage,
+    bg: &'a illumination::Background,
+    table: &'a illumination::LevelTable,
+    leds: &'a [zone::Led],
+    min_area_px: u64,
+    /// How far from the surround's level to the top's each piece is cut again.
+    share: f64,
+}
+
+/// A piece cut at full resolution, with its sub-pixel centroid.
+struct Cut {
+    blob: search::Blob,
+    centroid_px: [f64; 2],
+}
+
+/// What a blob of the half-resolution mask turned out to be.
+enum Found {
+    /// A piece to describe.
+    Piece(Cut),
+    /// A blob to report as left out.
+    Left(Rejected),
+    /// An LED, a speck of noise, or nothing once cut again.
+    Nothing,
+}
+
+impl Bright<'_> {
+    /// Cuts one half-resolution blob again at full resolution, halfway between its top
+    /// level and its surround's: `levels` (surround, top, grey levels) when known, else
+    /// the belt's fitted level and the median of the blob's pixels.
+    fn piece_of(&self, blob: &search::Blob, levels: Option<(f64, f64)>) -> Found {
+        let (w, h) = self.frame.dimensions();
+        let (hw, hh) = (self.half.width() as usize, self.half.height() as usize);
         let [bx0, by0, bx1, by1] = blob.bbox_px;
         let bbox_px = [2 * bx0, 2 * by0, (2 * bx1).min(w), (2 * by1).min(h)];
-        let is_led = leds.iter().any(|led| {
+        let is_led = self.leds.iter().any(|led| {
             let [cx, cy] = led.centre_px;
             (blob.area_px as f64 * 4.0) < 8.0 * led.coverage_area_px.max(led.area_px)
                 && cx >= bbox_px[0] as f64
@@ -386,80 +467,146 @@ fn recognize_bright(
                 && cy >= bbox_px[1] as f64
                 && cy <= bbox_px[3] as f64
         });
-        if is_led {
-            continue;
-        }
         // Specks of a few sensor pixels are noise of the camera, not blobs to report.
-        if blob.area_px * 64 < min_area_px {
-            continue;
+        if is_led || blob.area_px * 64 < self.min_area_px {
+            return Found::Nothing;
         }
         let touches = bx0 == 0 || by0 == 0 || bx1 as usize >= hw || by1 as usize >= hh;
         let reason = if touches {
             Some(RejectReason::TouchesBorder)
-        } else if blob.area_px * 4 < min_area_px {
+        } else if blob.area_px * 4 < self.min_area_px {
             Some(RejectReason::Noise)
         } else {
             None
         };
         if let Some(reason) = reason {
-            rec.rejected.push(Rejected {
+            return Found::Left(Rejected {
                 reason,
                 bbox_px,
                 area_px: blob.area_px * 4,
             });
-            continue;
         }
-        // The piece's top level: the median of its half-resolution pixels.
-        let mut counts = [0u32; 256];
-        let mut n = 0u32;
-        for y in by0 as usize..by1 as usize {
-            for x in bx0 as usize..bx1 as usize {
-                if mask.as_raw()[y * hw + x] != 0 {
-                    counts[hraw[y * hw + x] as usize] += 1;
-                    n += 1;
-                }
-            }
-        }
-        let mut seen = 0;
-        let top = (0..256).find(|&g| {
-            seen += counts[g];
-            2 * seen >= n
-        });
-        let belt = bg.at(0.5 * (bx0 + bx1) as f64, 0.5 * (by0 + by1) as f64);
-        let share = if sees_walls { 0.75 } else { 0.5 };
+        let (belt, top) = match levels {
+            Some((surround, top)) => (surround, Some(top)),
+            None => (
+                self.bg
+                    .at(0.5 * (bx0 + bx1) as f64, 0.5 * (by0 + by1) as f64),
+                self.median_level(blob),
+            ),
+        };
         let region = [
             bbox_px[0].saturating_sub(4),
             bbox_px[1].saturating_sub(4),
             bbox_px[2] + 4,
             bbox_px[3] + 4,
         ];
-        let refined =
-            top.and_then(|t| search::refine_at_levels(frame, region, belt, t as f64, share, false));
+        let refined = top
+            .and_then(|t| search::refine_at_levels(self.frame, region, belt, t, self.share, false));
         let Some(piece) = refined else {
-            continue;
+            return Found::Nothing;
         };
         if piece.touches_border(w, h) {
-            rec.rejected.push(Rejected {
+            return Found::Left(Rejected {
                 reason: RejectReason::TouchesBorder,
                 bbox_px: piece.bbox_px,
                 area_px: piece.area_px,
             });
-            continue;
         }
-        let (centroid_px, area_px) = match edges::subpixel_centroid(frame, &piece.boundary) {
+        let (centroid_px, area_px) = match edges::subpixel_centroid(self.frame, &piece.boundary) {
             Some((c, a)) => (c, a.round().max(1.0) as u64),
             None => (piece.centroid_px(), piece.area_px),
         };
-        let piece = search::Blob { area_px, ..piece };
-        rec.pieces.push(describe(
-            &piece,
+        Found::Piece(Cut {
+            blob: search::Blob { area_px, ..piece },
             centroid_px,
-            zone.as_ref(),
-            calibration,
-            classifier,
-        ));
+        })
     }
-    rec
+
+    /// The piece's top level: the median of its half-resolution pixels in the mask.
+    fn median_level(&self, blob: &search::Blob) -> Option<f64> {
+        let hw = self.half.width() as usize;
+        let (mask, hraw) = (self.mask.as_raw(), self.half.as_raw());
+        let [bx0, by0, bx1, by1] = blob.bbox_px.map(|v| v as usize);
+        let mut counts = [0u32; 256];
+        let mut n = 0u32;
+        for y in by0..by1 {
+            for x in bx0..bx1 {
+                if mask[y * hw + x] != 0 {
+                    counts[hraw[y * hw + x] as usize] += 1;
+                    n += 1;
+                }
+            }
+        }
+        let mut seen = 0;
+        (0..256)
+            .find(|&g| {
+                seen += counts[g];
+                2 * seen >= n
+            })
+            .map(|g| g as f64)
+    }
+
+    /// The pieces inside a blob that reaches the border, when its pixels have two
+    /// bright modes (a piece on a rail): the blobs brighter than the valley between them
+    /// that do not reach the border themselves, each with the two modes' grey levels
+    /// round its centre as its surround's level and its top's. Nothing when the blob
+    /// has one mode.
+    fn split_from_surround(&self, blob: &search::Blob) -> Vec<(search::Blob, (f64, f64))> {
+        let hw = self.half.width() as usize;
+        let (mask, hraw) = (self.mask.as_raw(), self.half.as_raw());
+        let [x0, y0, x1, y1] = blob.bbox_px.map(|v| v as usize);
+        let flat = |x: usize, y: usize| {
+            let shift = illumination::FLAT_BELT - self.table.at(x, y);
+            (hraw[y * hw + x] as f32 + shift).clamp(0.0, 255.0) as u8
+        };
+        let histogram_of = |own: &dyn Fn(usize, usize) -> bool| {
+            let mut hist = histogram::Histogram { counts: [0; 256] };
+            for y in y0..y1 {
+                for x in x0..x1 {
+                    if mask[y * hw + x] != 0 && own(x, y) {
+                        hist.counts[flat(x, y) as usize] += 1;
+                    }
+                }
+            }
+            hist
+        };
+        // The box first, which is cheap and most often has one mode; then the blob's
+        // own pixels, without the other pieces its box holds.
+        if histogram::brightest_mode_threshold(&histogram_of(&|_, _| true)).is_none() {
+            return Vec::new();
+        }
+        let filled = search::fill(self.mask, blob, search::Foreground::Brighter(127));
+        let own = |x: usize, y: usize| filled.contains(x as u32, y as u32);
+        let Some(modes) = histogram::brightest_mode_threshold(&histogram_of(&own)) else {
+            return Vec::new();
+        };
+        let (cw, ch) = (x1 - x0, y1 - y0);
+        let mut cut = vec![0u8; cw * ch];
+        for y in y0..y1 {
+            for x in x0..x1 {
+                if mask[y * hw + x] != 0 && own(x, y) && flat(x, y) > modes.level {
+                    cut[(y - y0) * cw + x - x0] = 255;
+                }
+            }
+        }
+        let Some(cut) = GrayImage::from_raw(cw as u32, ch as u32, cut) else {
+            return Vec::new();
+        };
+        let (hw32, hh32) = self.half.dimensions();
+        search::find_blobs(&cut, 127)
+            .into_iter()
+            .map(|b| b.shifted(x0 as u32, y0 as u32))
+            .filter(|b| !b.touches_border(hw32, hh32))
+            .map(|b| {
+                let [bx0, by0, bx1, by1] = b.bbox_px;
+                let (cx, cy) = ((bx0 + bx1) as usize / 2, (by0 + by1) as usize / 2);
+                let unflat = |g: u8| {
+                    self.table.at(cx, cy) as f64 + g as f64 - illumination::FLAT_BELT as f64
+                };
+                (b, (unflat(modes.background), unflat(modes.foreground)))
+            })
+            .collect()
+    }
 }
 
 /// Steps 6.3.5-7.1 for one blob: centroid, orientation, BOF, descriptor, class.
