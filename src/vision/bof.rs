@@ -70,12 +70,12 @@ impl RadialProfile {
             })
             .collect();
         if pts.len() >= 2 {
-            let mut ta = pts[pts.len() - 1][1].atan2(pts[pts.len() - 1][0]);
             let mut a = pts[pts.len() - 1];
+            let mut ka = sector_of(a, n);
             for &b in &pts {
-                let tb = b[1].atan2(b[0]);
-                cast_edge(a, b, ta, tb, &dirs, &mut radius);
-                (a, ta) = (b, tb);
+                let (kb, turn) = walk_sector(ka, a, b, &dirs);
+                cast_edge(a, b, ka, turn, &dirs, &mut radius);
+                (a, ka) = (b, kb);
             }
         }
         fill_gaps(&mut radius, &pts);
@@ -100,30 +100,88 @@ impl RadialProfile {
     }
 }
 
-/// Intersects the rays at the sample angles that the edge a-b (at angles ta, tb) spans
-/// with that edge, and keeps the outermost crossing per sample.
-fn cast_edge(a: [f64; 2], b: [f64; 2], ta: f64, tb: f64, dirs: &[[f64; 2]], radius: &mut [f64]) {
-    let mut span = tb - ta;
-    if span > std::f64::consts::PI {
-        span -= TAU;
-    } else if span < -std::f64::consts::PI {
-        span += TAU;
+/// The sector of a point: the sample k whose ray it lies on or past, short of ray k + 1.
+fn sector_of(p: [f64; 2], n: usize) -> usize {
+    let t = p[1].atan2(p[0]);
+    let t = if t < 0.0 { t + TAU } else { t };
+    ((t / (TAU / n as f64)) as usize).min(n - 1)
+}
+
+/// z of the cross product d x p: positive when p lies counter-clockwise of d (towards
+/// image +y from +x), within half a turn.
+#[inline(always)]
+fn cross(d: [f64; 2], p: [f64; 2]) -> f64 {
+    d[0] * p[1] - d[1] * p[0]
+}
+
+/// The sector of `b`, walked to from `a`'s sector `ka` one ray at a time, and the signed
+/// number of rays crossed on the way (positive counter-clockwise). Boundary points a
+/// pixel apart turn by a ray or two round a piece's centroid, so a few signs of cross
+/// products replace an arctangent per point.
+fn walk_sector(ka: usize, a: [f64; 2], b: [f64; 2], dirs: &[[f64; 2]]) -> (usize, i64) {
+    let n = dirs.len();
+    let (mut k, mut turn) = (ka, 0i64);
+    if b == [0.0, 0.0] {
+        return (k, 0);
     }
-    let n = radius.len();
-    let step = TAU / n as f64;
+    // Close to the centroid (a notch that reaches in) one step can turn by a quarter or
+    // more: there the sector is taken from the angle, and the turn the shorter way round.
+    if cross(a, b).abs() >= 0.5 * (dot(a, a) * dot(b, b)).sqrt() || dot(a, b) <= 0.0 {
+        let kb = sector_of(b, n);
+        let mut d = kb as i64 - ka as i64;
+        if d > n as i64 / 2 {
+            d -= n as i64;
+        } else if d < -(n as i64 / 2) {
+            d += n as i64;
+        }
+        return (kb, d);
+    }
+    if cross(a, b) >= 0.0 {
+        // Forward while b lies on or past the next ray.
+        let mut next = if k + 1 == n { 0 } else { k + 1 };
+        while cross(dirs[next], b) >= 0.0 && dot(dirs[next], b) > 0.0 && turn < n as i64 {
+            (k, turn) = (next, turn + 1);
+            next = if k + 1 == n { 0 } else { k + 1 };
+        }
+    } else {
+        // Back while b lies short of this sector's ray.
+        while !(cross(dirs[k], b) >= 0.0 && dot(dirs[k], b) > 0.0) && -turn < n as i64 {
+            (k, turn) = (if k == 0 { n - 1 } else { k - 1 }, turn - 1);
+        }
+    }
+    (k, turn)
+}
+
+fn dot(d: [f64; 2], p: [f64; 2]) -> f64 {
+    d[0] * p[0] + d[1] * p[1]
+}
+
+/// Intersects the rays that the edge a-b spans (from `a`'s sector `ka`, `turn` rays on,
+/// both ends included when a point lies on a ray) with that edge, and keeps the
+/// outermost crossing per ray.
+fn cast_edge(
+    a: [f64; 2],
+    b: [f64; 2],
+    ka: usize,
+    turn: i64,
+    dirs: &[[f64; 2]],
+    radius: &mut [f64],
+) {
+    let n = dirs.len();
+    let on = |k: usize, p: [f64; 2]| cross(dirs[k], p) == 0.0 && dot(dirs[k], p) > 0.0;
+    // The rays crossed, as the first one's index and a count.
+    let (first, count) = if turn >= 0 {
+        let skip = usize::from(!on(ka, a));
+        ((ka + skip) % n, turn + 1 - skip as i64)
+    } else {
+        let kb = (ka + n - ((-turn) as usize % n)) % n;
+        let skip = usize::from(!on(kb, b));
+        ((kb + skip) % n, -turn + 1 - skip as i64)
+    };
     let e = [b[0] - a[0], b[1] - a[1]];
     let num = a[0] * e[1] - a[1] * e[0];
-    // The angles come from atan2, in [-pi, pi]: one turn added is their Euclidean
-    // remainder.
-    let s0 = if ta < 0.0 { ta + TAU } else { ta } / step;
-    let s1 = s0 + span / step;
-    let (lo, hi) = if s0 <= s1 { (s0, s1) } else { (s1, s0) };
-    // The exact ceiling by truncation, with no call to ceil on targets that lack a
-    // rounding instruction.
-    let t = lo as i64;
-    let mut m = if (t as f64) < lo { t + 1 } else { t };
-    let mut k = m.rem_euclid(n as i64) as usize;
-    while (m as f64) <= hi {
+    let mut k = first;
+    for _ in 0..count.max(0) {
         let [c, s] = dirs[k];
         let den = c * e[1] - s * e[0];
         if den.abs() > 1e-12 {
@@ -133,7 +191,6 @@ fn cast_edge(a: [f64; 2], b: [f64; 2], ta: f64, tb: f64, dirs: &[[f64; 2]], radi
                 *slot = r;
             }
         }
-        m += 1;
         k = if k + 1 == n { 0 } else { k + 1 };
     }
 }
@@ -200,6 +257,86 @@ pub fn normalise(radius: &[f64]) -> [f64; BOF_LEN] {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The profile as first written: an arctangent per boundary point, and the rays
+    /// between two points' angles.
+    fn profile_by_angles(boundary: &[[u32; 2]], c: [f64; 2], n: usize) -> Vec<f64> {
+        let dirs = directions(n);
+        let mut radius = vec![f64::NAN; n];
+        let pts: Vec<[f64; 2]> = boundary
+            .iter()
+            .map(|&[x, y]| [x as f64 + 0.5 - c[0], y as f64 + 0.5 - c[1]])
+            .collect();
+        let step = TAU / n as f64;
+        let mut a = pts[pts.len() - 1];
+        for &b in &pts {
+            let (ta, tb) = (a[1].atan2(a[0]), b[1].atan2(b[0]));
+            let mut span = tb - ta;
+            if span > std::f64::consts::PI {
+                span -= TAU;
+            } else if span < -std::f64::consts::PI {
+                span += TAU;
+            }
+            let e = [b[0] - a[0], b[1] - a[1]];
+            let num = a[0] * e[1] - a[1] * e[0];
+            let s0 = ta.rem_euclid(TAU) / step;
+            let s1 = s0 + span / step;
+            let (lo, hi) = if s0 <= s1 { (s0, s1) } else { (s1, s0) };
+            let mut m = lo.ceil() as i64;
+            while (m as f64) <= hi {
+                let k = m.rem_euclid(n as i64) as usize;
+                let den = dirs[k][0] * e[1] - dirs[k][1] * e[0];
+                if den.abs() > 1e-12 {
+                    let r = num / den;
+                    if r > 0.0 && (radius[k].is_nan() || r > radius[k]) {
+                        radius[k] = r;
+                    }
+                }
+                m += 1;
+            }
+            a = b;
+        }
+        fill_gaps(&mut radius, &pts);
+        radius.iter().map(|r| r + EDGE_OFFSET_PX).collect()
+    }
+
+    #[test]
+    fn sectors_walked_by_cross_products_give_the_profile_of_arctangents() {
+        // Traced boundaries of discs, squares and a notched shape at many centres.
+        let mut rng = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            rng ^= rng << 13;
+            rng ^= rng >> 7;
+            rng ^= rng << 17;
+            (rng >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for case in 0..60 {
+            let (cx, cy) = (40.0 + next() * 3.0, 40.0 + next() * 3.0);
+            let r = 8.0 + next() * 25.0;
+            let turn = next() * 6.3;
+            let img = image::GrayImage::from_fn(90, 90, |x, y| {
+                let (dx, dy) = (x as f64 + 0.5 - cx, y as f64 + 0.5 - cy);
+                let (s, c) = turn.sin_cos();
+                let (u, v) = (c * dx + s * dy, -s * dx + c * dy);
+                let inside = match case % 3 {
+                    0 => dx.hypot(dy) < r,
+                    1 => u.abs() < r * 0.8 && v.abs() < r * 0.8,
+                    _ => dx.hypot(dy) < r && !(u > 0.0 && v.abs() < r * 0.2),
+                };
+                image::Luma([if inside { 255 } else { 0 }])
+            });
+            let blob = crate::vision::search::find_blobs(&img, 127)
+                .into_iter()
+                .max_by_key(|b| b.area_px)
+                .unwrap();
+            let c = blob.centroid_px();
+            let want = profile_by_angles(&blob.boundary, c, PROFILE_SAMPLES);
+            let got = RadialProfile::of(&blob.boundary, c, PROFILE_SAMPLES).radius_px;
+            for (k, (g, w)) in got.iter().zip(&want).enumerate() {
+                assert!((g - w).abs() < 1e-9, "case {case} sample {k}: {g} vs {w}");
+            }
+        }
+    }
 
     #[test]
     fn a_square_boundary_gives_the_square_profile() {
