@@ -87,7 +87,7 @@ impl Default for Calibration {
             min_piece_area_mm2: 100.0,
             min_piece_area_px: 300,
             part_height_mm: 0.0,
-            histogram_stride_px: 4,
+            histogram_stride_px: 8,
             polarity: Polarity::BrightPieces,
             camera: None,
         }
