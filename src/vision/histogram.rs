@@ -139,6 +139,25 @@ pub fn brightest_mode_threshold(hist: &Histogram) -> Option<Threshold> {
     valley_between(&h, lo, hi)
 }
 
+/// The threshold above the main mode: the valley between the peak that holds the most
+/// pixels and the next peak above it that holds at least 1% of them. A blob of a bright
+/// surround (a side rail of the belt) with pieces on it has the surround as its main
+/// mode, and every piece brighter than the surround above that valley, however the
+/// pieces differ among themselves.
+pub fn valley_above_main_mode(hist: &Histogram) -> Option<Threshold> {
+    let (h, total) = hist.smoothed_with_total()?;
+    let mass_near = |g: usize| -> f64 { h[near(g)].iter().sum() };
+    let is_peak = |g: usize| h[g] > 0.0 && near(g).all(|k| h[k] < h[g] || (h[k] == h[g] && k >= g));
+    let peaks: Vec<usize> = (0..256)
+        .filter(|&g| is_peak(g) && mass_near(g) >= 0.01 * total)
+        .collect();
+    let &lo = peaks
+        .iter()
+        .max_by(|&&a, &&b| mass_near(a).total_cmp(&mass_near(b)))?;
+    let &hi = peaks.iter().find(|&&g| g > lo)?;
+    valley_between(&h, lo, hi)
+}
+
 /// Otsu's threshold: the level that maximises the between-class variance of the
 /// histogram split into darker and brighter pixels. The fallback when the histogram has
 /// no clear second mode (a part or two of a frame's pixels, a low contrast), where the

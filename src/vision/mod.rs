@@ -402,7 +402,7 @@ fn recognize_bright(
                 }
                 // A piece on a bright surround that reaches the border (a side rail of
                 // the belt) is one blob with it: cut that blob again at the valley
-                // between its own two brightest modes.
+                // above its own main mode, the surround's.
                 for (part, levels) in bright.split_from_surround(&blob) {
                     if let Found::Piece(piece) = bright.piece_of(&part, Some(levels)) {
                         rec.pieces.push(describe(
@@ -546,9 +546,9 @@ impl Bright<'_> {
             .map(|g| g as f64)
     }
 
-    /// The pieces inside a blob that reaches the border, when its pixels have two
-    /// bright modes (a piece on a rail): the blobs brighter than the valley between them
-    /// that do not reach the border themselves, each with the two modes' grey levels
+    /// The pieces inside a blob that reaches the border, when its pixels have a mode
+    /// above their main one (pieces on a rail): the blobs brighter than the valley above
+    /// the main mode that do not reach the border themselves, each with the two modes' grey levels
     /// round its centre as its surround's level and its top's. Nothing when the blob
     /// has one mode.
     fn split_from_surround(&self, blob: &search::Blob) -> Vec<(search::Blob, (f64, f64))> {
@@ -572,12 +572,12 @@ impl Bright<'_> {
         };
         // The box first, which is cheap and most often has one mode; then the blob's
         // own pixels, without the other pieces its box holds.
-        if histogram::brightest_mode_threshold(&histogram_of(&|_, _| true)).is_none() {
+        if histogram::valley_above_main_mode(&histogram_of(&|_, _| true)).is_none() {
             return Vec::new();
         }
         let filled = search::fill(self.mask, blob, search::Foreground::Brighter(127));
         let own = |x: usize, y: usize| filled.contains(x as u32, y as u32);
-        let Some(modes) = histogram::brightest_mode_threshold(&histogram_of(&own)) else {
+        let Some(modes) = histogram::valley_above_main_mode(&histogram_of(&own)) else {
             return Vec::new();
         };
         let (cw, ch) = (x1 - x0, y1 - y0);
