@@ -1,6 +1,8 @@
 // Lit pass: linear scene radiance (diffuse + Blinn-Phong specular) under the shadowed key
 // light and the ambient light; emissive surfaces (the LEDs) add their own radiance.
-// The output is linear and unclamped so that the sensor pass can saturate it.
+// The output is linear and unclamped so that the sensor pass can saturate it. When
+// something moves (`fs_moving`), a second target gets how far the surface moves along
+// image x during the exposure, px (the motion pass smears by it).
 
 struct Globals {
     view_proj: mat4x4<f32>,
@@ -11,6 +13,8 @@ struct Globals {
     materials: array<vec4<f32>, 8>,
     // Per material: x, the weight of the brushed (anisotropic) specular lobe.
     anisotropy: array<vec4<f32>, 8>,
+    // x: the exposure (shutter) time, s; y: the focal length, px.
+    motion: vec4<f32>,
 };
 
 @group(0) @binding(0) var<uniform> globals: Globals;
@@ -23,6 +27,7 @@ struct VsOut {
     @location(1) normal: vec3<f32>,
     @location(2) tangent: vec3<f32>,
     @location(3) @interpolate(flat) material: u32,
+    @location(4) velocity_x: f32,
 };
 
 @vertex
@@ -31,6 +36,7 @@ fn vs_main(
     @location(1) normal: vec3<f32>,
     @location(2) tangent: vec3<f32>,
     @location(3) material: u32,
+    @location(4) velocity_x: f32,
 ) -> VsOut {
     var out: VsOut;
     out.clip = globals.view_proj * vec4<f32>(position, 1.0);
@@ -38,6 +44,7 @@ fn vs_main(
     out.normal = normal;
     out.tangent = tangent;
     out.material = material;
+    out.velocity_x = velocity_x;
     return out;
 }
 
@@ -55,8 +62,7 @@ fn key_visibility(world: vec3<f32>, n: vec3<f32>) -> f32 {
     return select(lit, 1.0, outside);
 }
 
-@fragment
-fn fs_main(in: VsOut) -> @location(0) vec4<f32> {
+fn shade(in: VsOut) -> f32 {
     let m = globals.materials[in.material];
     var n = normalize(in.normal);
     let v = normalize(globals.camera_pos.xyz - in.world);
@@ -82,6 +88,29 @@ fn fs_main(in: VsOut) -> @location(0) vec4<f32> {
     let aniso = pow(max(1.0 - th * th, 0.0), m.z);
     let a = globals.anisotropy[in.material].x;
     let spec = select(0.0, mix(iso, aniso, a), ndl > 0.0);
-    let radiance = m.x * (globals.lights.y + key * ndl) + m.y * key * spec + m.w;
+    return m.x * (globals.lights.y + key * ndl) + m.y * key * spec + m.w;
+}
+
+@fragment
+fn fs_main(in: VsOut) -> @location(0) vec4<f32> {
+    let radiance = shade(in);
     return vec4<f32>(radiance, radiance, radiance, 1.0);
+}
+
+struct Moving {
+    @location(0) radiance: vec4<f32>,
+    @location(1) smear: vec4<f32>,
+};
+
+@fragment
+fn fs_moving(in: VsOut) -> Moving {
+    let radiance = shade(in);
+    // The camera looks straight down, so a point at height z moving along world +x moves
+    // along image +x at focal / (camera height - z) px per mm.
+    let smear_px = in.velocity_x * globals.motion.x * globals.motion.y
+        / (globals.camera_pos.z - in.world.z);
+    var out: Moving;
+    out.radiance = vec4<f32>(radiance, 0.0, 0.0, 1.0);
+    out.smear = vec4<f32>(smear_px, 0.0, 0.0, 1.0);
+    return out;
 }

@@ -1,6 +1,8 @@
-// Camera sensor model: exposure and gain, vignetting, gamma, Gaussian read noise and
-// signal-dependent shot noise, saturation and 8-bit quantisation. Every random term comes
-// from a hash of (pixel, seed), so a frame is a pure function of the scene and the seed.
+// Camera sensor model, on the radiance the lens blurred (`lens_blur`, shaders/lens.wgsl,
+// compiled with this file): exposure and gain, vignetting, the bloom halo (spread by
+// shaders/bloom.wgsl), gamma, Gaussian read noise and signal-dependent shot noise,
+// saturation and 8-bit quantisation. Every random term comes from a hash of (pixel,
+// seed), so a frame is a pure function of the scene and the seed.
 
 struct Sensor {
     // x: exposure * gain, y: gamma, z: vignetting, w: read noise (grey levels).
@@ -10,10 +12,17 @@ struct Sensor {
     b: vec4<f32>,
     // x: the hash of the seed (its low and high words), computed once per frame.
     seed: vec4<u32>,
+    // x: the bloom strength (the share of the light over full scale in the halo).
+    c: vec4<f32>,
 };
 
+// The radiance (x), after the motion pass when something moves.
 @group(0) @binding(0) var radiance: texture_2d<f32>;
 @group(0) @binding(1) var<uniform> sensor: Sensor;
+// The spread over-range light at a quarter of the resolution, read bilinearly.
+@group(0) @binding(2) var halo: texture_2d<f32>;
+// Bilinear, clamped to the edge: for the halo, and the lens's taps where it can.
+@group(0) @binding(3) var linear_sampler: sampler;
 
 @vertex
 fn vs_main(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
@@ -37,9 +46,11 @@ fn unit(h: u32) -> f32 {
 @fragment
 fn fs_main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
     let px = vec2<u32>(frag.xy);
-    let e = textureLoad(radiance, vec2<i32>(px), 0).x;
+    let e = lens_blur(vec2<i32>(px));
+    let uv = frag.xy / (4.0 * vec2<f32>(textureDimensions(halo)));
+    let spread = textureSampleLevel(halo, linear_sampler, uv, 0.0).x;
     let r = distance(frag.xy, sensor.b.yz) / sensor.b.w;
-    let signal = max(e * sensor.a.x * (1.0 - sensor.a.z * r * r), 0.0);
+    let signal = max(e * sensor.a.x * (1.0 - sensor.a.z * r * r) + sensor.c.x * spread, 0.0);
     let tone = pow(min(signal, 4.0), sensor.a.y);
     // Box-Muller from two hashed uniforms.
     let h1 = pcg(px.x ^ pcg(px.y ^ sensor.seed.x));

@@ -508,6 +508,7 @@ fn place_bodies(
                 },
                 position_mm: Vec3::new(xy[0] as f32, xy[1] as f32, (surface + length / 2.0) as f32),
                 rotation,
+                velocity_mm_s: Vec3::ZERO,
             },
             // A block's frame is at its bottom face, under its centre.
             Surface::Table => BodyPose {
@@ -517,12 +518,15 @@ fn place_bodies(
                 },
                 position_mm: Vec3::new(xy[0] as f32, xy[1] as f32, surface as f32),
                 rotation,
+                velocity_mm_s: Vec3::ZERO,
             },
         };
         bodies.push(body);
     }
+    // Parts placed at rest on a stopped belt, as the cell grabs its frames.
     Ok(Snapshot {
         time_s: 0.0,
+        belt_speed_mm_s: 0.0,
         bodies,
     })
 }

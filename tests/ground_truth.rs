@@ -194,6 +194,7 @@ fn orientation_follows_the_spec_convention() {
     for yaw_deg in [0.0f64, 30.0, 100.0, 250.0] {
         let snap = Snapshot {
             time_s: 0.0,
+            belt_speed_mm_s: 0.0,
             bodies: vec![BodyPose {
                 kind: BodyKind::Peg {
                     shape: Shape::new(Class::RadiusedSquare, 25.0),
@@ -201,6 +202,7 @@ fn orientation_follows_the_spec_convention() {
                 },
                 position_mm: Vec3::new(10.0, -200.0, 80.0),
                 rotation: Quat::from_rotation_z(yaw_deg.to_radians() as f32),
+                velocity_mm_s: Vec3::ZERO,
             }],
         };
         let t = twin::render::truth::ground_truth(&scene, 1, zone, &snap);

@@ -28,6 +28,9 @@ pub fn zone_snapshot(scene: &Scene, zone: usize, seed: u64) -> Result<Snapshot> 
         Surface::Conveyor => {
             let mut world = World::new(scene, seed).context("building the physics world")?;
             world.settle(1.0).context("settling the pegs")?;
+            // The pegs were brought to rest on a stopped belt, and the frame is grabbed
+            // before it runs again (as the cell's controller does: no motion blur).
+            world.set_belt_speed_mm_s(0.0);
             Ok(world.snapshot())
         }
         Surface::Table => Ok(placed_blocks(scene)),

@@ -191,6 +191,7 @@ impl World {
                 },
                 position_mm: pos,
                 rotation: rot,
+                velocity_mm_s: Vec3::ZERO,
             });
         }
 
@@ -408,12 +409,14 @@ impl World {
                     },
                     position_mm: b.translation(),
                     rotation: *b.rotation(),
+                    velocity_mm_s: b.linvel(),
                 });
             }
         }
         bodies.extend(self.blocks.iter().copied());
         Snapshot {
             time_s: self.time_s,
+            belt_speed_mm_s: self.belt_speed_mm_s(),
             bodies,
         }
     }

@@ -12,12 +12,29 @@ use image::GrayImage;
 const SHADOW_WGSL: &str = include_str!("../../shaders/shadow.wgsl");
 const LIT_WGSL: &str = include_str!("../../shaders/lit.wgsl");
 const SENSOR_WGSL: &str = include_str!("../../shaders/sensor.wgsl");
+const LENS_WGSL: &str = include_str!("../../shaders/lens.wgsl");
+const MOTION_WGSL: &str = include_str!("../../shaders/motion.wgsl");
+const BLOOM_WGSL: &str = include_str!("../../shaders/bloom.wgsl");
 
-/// Linear radiance between the lit and the sensor pass: 32-bit floats, which lavapipe
-/// writes and reads faster than 16-bit ones (no conversion).
+/// Linear radiance between the lit and the later passes (and, when something moves, each
+/// pixel's smear along x in a second target of the same format): 32-bit floats, which
+/// lavapipe writes and reads faster than 16-bit ones (no conversion).
 const RADIANCE_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
 /// The radiance with MSAA: 16-bit floats, which every adapter can resolve.
 const RADIANCE_MSAA_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R16Float;
+/// The radiance after the motion pass.
+const MOVED_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
+/// The bloom halo at a quarter of the resolution: 16-bit floats, which every adapter
+/// filters (the sensor pass reads it bilinearly).
+const HALO_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R16Float;
+/// The bloom passes' block side, px (`shaders/bloom.wgsl`).
+const HALO_BLOCK_PX: u32 = 4;
+/// The shortest smear the motion pass draws, px: one a hundredth of a pixel long changes no
+/// pixel by more than a hundredth of an edge's step (a peg at rest on the stopped belt
+/// still creeps by a few micrometres per second in the physics).
+const MIN_SMEAR_PX: f64 = 0.01;
+/// The widest kernel the generated shaders hold, taps each side of the centre.
+const MAX_KERNEL_RADIUS: usize = 16;
 
 /// The radiance format for `samples` per pixel.
 fn radiance_format(samples: u32) -> wgpu::TextureFormat {
@@ -44,6 +61,7 @@ struct Globals {
     lights: [f32; 4],
     materials: [[f32; 4]; MATERIAL_COUNT],
     anisotropy: [[f32; 4]; MATERIAL_COUNT],
+    motion: [f32; 4],
 }
 
 #[repr(C)]
@@ -52,6 +70,123 @@ struct SensorUniform {
     a: [f32; 4],
     b: [f32; 4],
     seed: [u32; 4],
+    c: [f32; 4],
+}
+
+/// What `shaders/bloom.wgsl` reads.
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct BloomUniform {
+    p: [f32; 4],
+    q: [f32; 4],
+}
+
+/// The variance of the 1D kernel `w` (weights at offsets 0..=R), px^2.
+fn kernel_variance(w: &[f64]) -> f64 {
+    let total = w[0] + 2.0 * w[1..].iter().sum::<f64>();
+    2.0 * w
+        .iter()
+        .enumerate()
+        .map(|(i, v)| (i * i) as f64 * v)
+        .sum::<f64>()
+        / total
+}
+
+/// A normalised 1D kernel (weights at offsets 0..=R) sampling a Gaussian, with the
+/// variance `sigma_px`^2 exactly: for sigma up to 0.75 px the three taps (a, 1 - 2a, a),
+/// a = sigma^2 / 2; wider, a Gaussian sampled out to R = ceil(2 sigma - 0.5) (at most
+/// [`MAX_KERNEL_RADIUS`]) whose width is set so that the cut kernel keeps the variance.
+/// `[1]` for no blur, or one under 0.1 px (a variance under 0.01 px^2).
+pub(crate) fn gaussian_kernel(sigma_px: f64) -> Vec<f64> {
+    if !(sigma_px >= 0.1) {
+        return vec![1.0];
+    }
+    let radius = ((2.0 * sigma_px - 0.5).ceil().max(1.0) as usize).min(MAX_KERNEL_RADIUS);
+    if radius == 1 {
+        let a = (0.5 * sigma_px * sigma_px).min(1.0 / 3.0);
+        return vec![1.0 - 2.0 * a, a];
+    }
+    let sampled = |s: f64| -> Vec<f64> {
+        let w: Vec<f64> = (0..=radius)
+            .map(|i| (-0.5 * (i as f64 / s).powi(2)).exp())
+            .collect();
+        let total = w[0] + 2.0 * w[1..].iter().sum::<f64>();
+        w.iter().map(|v| v / total).collect()
+    };
+    // The cut kernel's variance grows with the width: bisect for sigma^2.
+    let target = sigma_px * sigma_px;
+    let (mut lo, mut hi) = (0.5 * sigma_px, 4.0 * sigma_px);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if kernel_variance(&sampled(mid)) < target {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    sampled(0.5 * (lo + hi))
+}
+
+/// The quarter-resolution sigma whose blur, with the block average and the bilinear read
+/// back, spreads the halo by `radius_px` at full resolution (0 when those two alone do).
+fn halo_quarter_sigma(radius_px: f64) -> f64 {
+    let b = f64::from(HALO_BLOCK_PX);
+    let box_var = (b * b - 1.0) / 12.0;
+    let tent_var = b * b / 6.0;
+    ((radius_px * radius_px - box_var - tent_var).max(0.0) / (b * b)).sqrt()
+}
+
+/// WGSL for the lens's 2D taps (`// LENS TAPS` in `shaders/lens.wgsl`): bilinear reads
+/// for a three-tap kernel when the radiance is `filterable`, else one read per offset.
+fn lens_taps_wgsl(w: &[f64], filterable: bool) -> String {
+    let r = w.len() as i64 - 1;
+    if r == 1 && filterable {
+        let t = 2.0 * w[1];
+        return [(-t, -t), (t, -t), (-t, t), (t, t)]
+            .iter()
+            .map(|(dx, dy)| {
+                format!(
+                    "    sum += 0.25 * lens_bilinear(vec2<f32>(p) + vec2<f32>({:e}, {:e}));\n",
+                    0.5 + dx,
+                    0.5 + dy
+                )
+            })
+            .collect();
+    }
+    let mut out = String::new();
+    for j in -r..=r {
+        let mut row = Vec::new();
+        for i in -r..=r {
+            let wi = w[i.unsigned_abs() as usize];
+            row.push(format!("{wi:e} * lens_tap(p, last, {i}, {j})"));
+        }
+        let wj = w[j.unsigned_abs() as usize];
+        out.push_str(&format!("    sum += {wj:e} * ({});\n", row.join(" + ")));
+    }
+    out
+}
+
+/// WGSL for the halo's 2D taps (`// BLOOM TAPS` in `shaders/bloom.wgsl`).
+fn bloom_taps_wgsl(w: &[f64]) -> String {
+    let r = w.len() as i64 - 1;
+    let mut out = String::new();
+    for j in -r..=r {
+        for i in -r..=r {
+            let wij = w[i.unsigned_abs() as usize] * w[j.unsigned_abs() as usize];
+            out.push_str(&format!(
+                "    sum += {wij:e} * tap(p, vec2<i32>({i}, {j}));\n"
+            ));
+        }
+    }
+    out
+}
+
+/// The pipelines whose shaders hold the scene's kernels as constants, and the kernels.
+struct Kernels {
+    lens: Vec<f64>,
+    halo: Vec<f64>,
+    sensor: wgpu::RenderPipeline,
+    blur: wgpu::RenderPipeline,
 }
 
 /// The PCG hash of `shaders/sensor.wgsl`.
@@ -72,15 +207,28 @@ struct Targets {
     key: (u32, u32, u32, u32),
     shadow_view: wgpu::TextureView,
     msaa_view: Option<wgpu::TextureView>,
+    msaa_smear_view: Option<wgpu::TextureView>,
+    /// Each pixel's smear along image x, px (written only when something moves).
+    smear_view: wgpu::TextureView,
     radiance_view: wgpu::TextureView,
+    moved_view: wgpu::TextureView,
+    /// The halo at a quarter of the resolution: blurred (read by the sensor), block means.
+    halo_views: [wgpu::TextureView; 2],
     depth_view: wgpu::TextureView,
     output: wgpu::Texture,
     output_view: wgpu::TextureView,
     readback: wgpu::Buffer,
     padded_row: u32,
     lit_bind: wgpu::BindGroup,
-    sensor_bind: wgpu::BindGroup,
-    lit_pipeline: wgpu::RenderPipeline,
+    motion_bind: wgpu::BindGroup,
+    /// The bloom's first pass, reading the lit radiance or the motion pass's output.
+    down_binds: [wgpu::BindGroup; 2],
+    blur_bind: wgpu::BindGroup,
+    /// The sensor pass, reading the lit radiance or the motion pass's output, and the
+    /// blurred halo or the block means.
+    sensor_binds: [[wgpu::BindGroup; 2]; 2],
+    /// The lit pipeline, without and with the smear target.
+    lit_pipelines: [wgpu::RenderPipeline; 2],
 }
 
 /// A headless renderer: one wgpu device, its pipelines and targets, reused per frame.
@@ -89,8 +237,11 @@ pub struct Renderer {
     queue: wgpu::Queue,
     info: wgpu::AdapterInfo,
     msaa_ok: bool,
+    /// Whether 32-bit float textures filter (the lens's bilinear taps).
+    filterable: bool,
     globals: wgpu::Buffer,
     sensor: wgpu::Buffer,
+    bloom: wgpu::Buffer,
     vertices: Option<(wgpu::Buffer, u64)>,
     shadow_pipeline: wgpu::RenderPipeline,
     shadow_bind: wgpu::BindGroup,
@@ -98,13 +249,54 @@ pub struct Renderer {
     lit_pipeline_layout: wgpu::PipelineLayout,
     lit_module: wgpu::ShaderModule,
     sensor_layout: wgpu::BindGroupLayout,
-    sensor_pipeline: wgpu::RenderPipeline,
+    sensor_pipeline_layout: wgpu::PipelineLayout,
+    post_layout: wgpu::BindGroupLayout,
+    post_pipeline_layout: wgpu::PipelineLayout,
+    motion_pipeline: wgpu::RenderPipeline,
+    down_pipeline: wgpu::RenderPipeline,
+    kernels: Option<Kernels>,
     compare_sampler: wgpu::Sampler,
+    linear_sampler: wgpu::Sampler,
+    nearest_sampler: wgpu::Sampler,
     targets: Option<Targets>,
 }
 
-fn vertex_attributes() -> [wgpu::VertexAttribute; 4] {
-    wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x3, 3 => Uint32]
+fn vertex_attributes() -> [wgpu::VertexAttribute; 5] {
+    wgpu::vertex_attr_array![
+        0 => Float32x3, 1 => Float32x3, 2 => Float32x3, 3 => Uint32, 4 => Float32
+    ]
+}
+
+/// A pipeline drawing one full-screen triangle with `module`'s `vs_main` and `entry`.
+fn full_screen_pipeline(
+    device: &wgpu::Device,
+    label: &str,
+    layout: &wgpu::PipelineLayout,
+    module: &wgpu::ShaderModule,
+    entry: &str,
+    format: wgpu::TextureFormat,
+) -> wgpu::RenderPipeline {
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(label),
+        layout: Some(layout),
+        vertex: wgpu::VertexState {
+            module,
+            entry_point: Some("vs_main"),
+            compilation_options: Default::default(),
+            buffers: &[],
+        },
+        primitive: Default::default(),
+        depth_stencil: None,
+        multisample: Default::default(),
+        fragment: Some(wgpu::FragmentState {
+            module,
+            entry_point: Some(entry),
+            compilation_options: Default::default(),
+            targets: &[Some(format.into())],
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
 }
 
 fn request(backends: wgpu::Backends) -> Result<(wgpu::Adapter, wgpu::Device, wgpu::Queue)> {
@@ -120,7 +312,8 @@ fn request(backends: wgpu::Backends) -> Result<(wgpu::Adapter, wgpu::Device, wgp
     .map_err(|e| anyhow!("{e}"))?;
     let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
         label: Some("twin"),
-        required_features: wgpu::Features::empty(),
+        // Bilinear reads of the 32-bit radiance save the lens blur half its taps.
+        required_features: adapter.features() & wgpu::Features::FLOAT32_FILTERABLE,
         required_limits: adapter.limits(),
         ..Default::default()
     }))
@@ -173,6 +366,9 @@ impl Renderer {
         info: wgpu::AdapterInfo,
         msaa_ok: bool,
     ) -> Renderer {
+        let filterable = device
+            .features()
+            .contains(wgpu::Features::FLOAT32_FILTERABLE);
         let globals = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("globals"),
             size: std::mem::size_of::<Globals>() as u64,
@@ -182,6 +378,12 @@ impl Renderer {
         let sensor = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("sensor"),
             size: std::mem::size_of::<SensorUniform>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let bloom = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("bloom"),
+            size: std::mem::size_of::<BloomUniform>() as u64,
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
@@ -222,20 +424,45 @@ impl Renderer {
                 },
             ],
         });
+        let texture_entry = |binding, filterable| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::FRAGMENT,
+            ty: wgpu::BindingType::Texture {
+                sample_type: wgpu::TextureSampleType::Float { filterable },
+                view_dimension: wgpu::TextureViewDimension::D2,
+                multisampled: false,
+            },
+            count: None,
+        };
         let sensor_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("sensor"),
             entries: &[
+                texture_entry(0, filterable),
+                uniform_entry(1, wgpu::ShaderStages::FRAGMENT),
+                texture_entry(2, true),
                 wgpu::BindGroupLayoutEntry {
-                    binding: 0,
+                    binding: 3,
                     visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Texture {
-                        sample_type: wgpu::TextureSampleType::Float { filterable: false },
-                        view_dimension: wgpu::TextureViewDimension::D2,
-                        multisampled: false,
-                    },
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
                     count: None,
                 },
+            ],
+        });
+        // The motion and bloom passes: the texture they read, the bloom's uniform and a
+        // nearest sampler (which the motion pass does not use) and the smear (which only
+        // it reads).
+        let post_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("post"),
+            entries: &[
+                texture_entry(0, false),
                 uniform_entry(1, wgpu::ShaderStages::FRAGMENT),
+                texture_entry(2, false),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 3,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::NonFiltering),
+                    count: None,
+                },
             ],
         });
         let shadow_bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -254,7 +481,8 @@ impl Renderer {
         };
         let shadow_module = module("shadow.wgsl", SHADOW_WGSL);
         let lit_module = module("lit.wgsl", LIT_WGSL);
-        let sensor_module = module("sensor.wgsl", SENSOR_WGSL);
+        let motion_module = module("motion.wgsl", MOTION_WGSL);
+        let bloom_module = module("bloom.wgsl", &BLOOM_WGSL.replace("// BLOOM TAPS", ""));
         let layout = |label, bgl: &wgpu::BindGroupLayout| {
             device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
                 label: Some(label),
@@ -300,27 +528,24 @@ impl Renderer {
             multiview_mask: None,
             cache: None,
         });
-        let sensor_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("sensor"),
-            layout: Some(&layout("sensor", &sensor_layout)),
-            vertex: wgpu::VertexState {
-                module: &sensor_module,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &[],
-            },
-            primitive: Default::default(),
-            depth_stencil: None,
-            multisample: Default::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &sensor_module,
-                entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
-                targets: &[Some(OUTPUT_FORMAT.into())],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
+        let sensor_pipeline_layout = layout("sensor", &sensor_layout);
+        let post_pipeline_layout = layout("post", &post_layout);
+        let motion_pipeline = full_screen_pipeline(
+            &device,
+            "motion",
+            &post_pipeline_layout,
+            &motion_module,
+            "fs_main",
+            MOVED_FORMAT,
+        );
+        let down_pipeline = full_screen_pipeline(
+            &device,
+            "bloom down",
+            &post_pipeline_layout,
+            &bloom_module,
+            "fs_down",
+            HALO_FORMAT,
+        );
         let compare_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("shadow"),
             address_mode_u: wgpu::AddressMode::ClampToEdge,
@@ -330,14 +555,30 @@ impl Renderer {
             compare: Some(wgpu::CompareFunction::LessEqual),
             ..Default::default()
         });
+        let linear_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("halo"),
+            address_mode_u: wgpu::AddressMode::ClampToEdge,
+            address_mode_v: wgpu::AddressMode::ClampToEdge,
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            ..Default::default()
+        });
+        let nearest_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("nearest"),
+            address_mode_u: wgpu::AddressMode::ClampToEdge,
+            address_mode_v: wgpu::AddressMode::ClampToEdge,
+            ..Default::default()
+        });
         let lit_pipeline_layout = layout("lit", &lit_layout);
         Renderer {
             device,
             queue,
             info,
             msaa_ok,
+            filterable,
             globals,
             sensor,
+            bloom,
             vertices: None,
             shadow_pipeline,
             shadow_bind,
@@ -345,14 +586,24 @@ impl Renderer {
             lit_pipeline_layout,
             lit_module,
             sensor_layout,
-            sensor_pipeline,
+            sensor_pipeline_layout,
+            post_layout,
+            post_pipeline_layout,
+            motion_pipeline,
+            down_pipeline,
+            kernels: None,
             compare_sampler,
+            linear_sampler,
+            nearest_sampler,
             targets: None,
         }
     }
 
-    fn lit_pipeline(&self, samples: u32) -> wgpu::RenderPipeline {
+    /// The lit pipeline; `moving` adds the smear target.
+    fn lit_pipeline(&self, samples: u32, moving: bool) -> wgpu::RenderPipeline {
         let attrs = vertex_attributes();
+        let format = Some(radiance_format(samples).into());
+        let formats = [format.clone(), format];
         self.device
             .create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some("lit"),
@@ -384,13 +635,60 @@ impl Renderer {
                 },
                 fragment: Some(wgpu::FragmentState {
                     module: &self.lit_module,
-                    entry_point: Some("fs_main"),
+                    entry_point: Some(if moving { "fs_moving" } else { "fs_main" }),
                     compilation_options: Default::default(),
-                    targets: &[Some(radiance_format(samples).into())],
+                    targets: &formats[..1 + usize::from(moving)],
                 }),
                 multiview_mask: None,
                 cache: None,
             })
+    }
+
+    /// The pipelines holding `lens` and `halo` (1D kernels, weights at offsets 0..=R),
+    /// rebuilt only when the scene's kernels change.
+    fn kernels(&mut self, lens: Vec<f64>, halo: Vec<f64>) -> &Kernels {
+        let same = self
+            .kernels
+            .as_ref()
+            .is_some_and(|k| k.lens == lens && k.halo == halo);
+        if !same {
+            let d = &self.device;
+            let sensor_src = format!(
+                "{SENSOR_WGSL}\n{}",
+                LENS_WGSL.replace("    // LENS TAPS\n", &lens_taps_wgsl(&lens, self.filterable))
+            );
+            let sensor_module = d.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some("sensor.wgsl + lens.wgsl"),
+                source: wgpu::ShaderSource::Wgsl(sensor_src.into()),
+            });
+            let bloom_src = BLOOM_WGSL.replace("    // BLOOM TAPS\n", &bloom_taps_wgsl(&halo));
+            let bloom_module = d.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some("bloom.wgsl"),
+                source: wgpu::ShaderSource::Wgsl(bloom_src.into()),
+            });
+            let post = &self.post_pipeline_layout;
+            self.kernels = Some(Kernels {
+                sensor: full_screen_pipeline(
+                    d,
+                    "sensor",
+                    &self.sensor_pipeline_layout,
+                    &sensor_module,
+                    "fs_main",
+                    OUTPUT_FORMAT,
+                ),
+                blur: full_screen_pipeline(
+                    d,
+                    "bloom blur",
+                    post,
+                    &bloom_module,
+                    "fs_blur",
+                    HALO_FORMAT,
+                ),
+                lens,
+                halo,
+            });
+        }
+        self.kernels.as_ref().unwrap_or_else(|| unreachable!())
     }
 
     fn targets(&mut self, w: u32, h: u32, samples: u32, shadow_px: u32) -> &Targets {
@@ -424,16 +722,27 @@ impl Renderer {
             1,
             U::RENDER_ATTACHMENT | U::TEXTURE_BINDING,
         );
-        let msaa = (samples > 1).then(|| {
-            tex(
-                "msaa",
-                w,
-                h,
-                RADIANCE_MSAA_FORMAT,
-                samples,
-                U::RENDER_ATTACHMENT,
-            )
-        });
+        let msaa = |label| {
+            (samples > 1).then(|| {
+                tex(
+                    label,
+                    w,
+                    h,
+                    RADIANCE_MSAA_FORMAT,
+                    samples,
+                    U::RENDER_ATTACHMENT,
+                )
+            })
+        };
+        let (msaa, msaa_smear) = (msaa("msaa"), msaa("msaa smear"));
+        let smear = tex(
+            "smear",
+            w,
+            h,
+            radiance_format(samples),
+            1,
+            U::RENDER_ATTACHMENT | U::TEXTURE_BINDING,
+        );
         let radiance = tex(
             "radiance",
             w,
@@ -442,6 +751,26 @@ impl Renderer {
             1,
             U::RENDER_ATTACHMENT | U::TEXTURE_BINDING,
         );
+        let moved = tex(
+            "moved",
+            w,
+            h,
+            MOVED_FORMAT,
+            1,
+            U::RENDER_ATTACHMENT | U::TEXTURE_BINDING,
+        );
+        let halo_px = (w.div_ceil(HALO_BLOCK_PX), h.div_ceil(HALO_BLOCK_PX));
+        let halo = |label| {
+            tex(
+                label,
+                halo_px.0,
+                halo_px.1,
+                HALO_FORMAT,
+                1,
+                U::RENDER_ATTACHMENT | U::TEXTURE_BINDING,
+            )
+        };
+        let halos = [halo("halo"), halo("halo (x)")];
         let depth = tex("depth", w, h, DEPTH_FORMAT, samples, U::RENDER_ATTACHMENT);
         let output = tex(
             "output",
@@ -480,34 +809,68 @@ impl Renderer {
                 },
             ],
         });
-        let sensor_bind = d.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("sensor"),
-            layout: &self.sensor_layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: wgpu::BindingResource::TextureView(&radiance_view),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: self.sensor.as_entire_binding(),
-                },
-            ],
+        let moved_view = view(&moved);
+        let smear_view = view(&smear);
+        let halo_views = [view(&halos[0]), view(&halos[1])];
+        let entry = |binding, resource| wgpu::BindGroupEntry { binding, resource };
+        let tv = wgpu::BindingResource::TextureView;
+        let post_bind = |label, source| {
+            d.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some(label),
+                layout: &self.post_layout,
+                entries: &[
+                    entry(0, tv(source)),
+                    entry(1, self.bloom.as_entire_binding()),
+                    entry(2, tv(&smear_view)),
+                    entry(3, wgpu::BindingResource::Sampler(&self.nearest_sampler)),
+                ],
+            })
+        };
+        let sensor_bind = |label, source, halo| {
+            d.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some(label),
+                layout: &self.sensor_layout,
+                entries: &[
+                    entry(0, tv(source)),
+                    entry(1, self.sensor.as_entire_binding()),
+                    entry(2, tv(halo)),
+                    entry(3, wgpu::BindingResource::Sampler(&self.linear_sampler)),
+                ],
+            })
+        };
+        let motion_bind = post_bind("motion", &radiance_view);
+        let down_binds = [
+            post_bind("bloom down", &radiance_view),
+            post_bind("bloom down (moved)", &moved_view),
+        ];
+        let blur_bind = post_bind("bloom blur", &halo_views[1]);
+        let sensor_binds = [&radiance_view, &moved_view].map(|source| {
+            [&halo_views[0], &halo_views[1]].map(|halo| sensor_bind("sensor", source, halo))
         });
-        let lit_pipeline = self.lit_pipeline(samples);
+        let lit_pipelines = [
+            self.lit_pipeline(samples, false),
+            self.lit_pipeline(samples, true),
+        ];
         self.targets = Some(Targets {
             key,
             shadow_view,
             msaa_view: msaa.as_ref().map(view),
+            msaa_smear_view: msaa_smear.as_ref().map(view),
+            smear_view,
             radiance_view,
+            moved_view,
+            halo_views,
             depth_view: view(&depth),
             output_view: view(&output),
             output,
             readback,
             padded_row,
             lit_bind,
-            sensor_bind,
-            lit_pipeline,
+            motion_bind,
+            down_binds,
+            blur_bind,
+            sensor_binds,
+            lit_pipelines,
         });
         self.targets.as_ref().unwrap_or_else(|| unreachable!())
     }
@@ -622,6 +985,12 @@ impl Renderer {
             ],
             materials,
             anisotropy,
+            motion: [
+                scene.sensor.exposure_time_s.0 as f32,
+                cam.focal_px as f32,
+                0.0,
+                0.0,
+            ],
         };
         let s = &scene.sensor;
         let pp = cam.principal_point_px;
@@ -642,11 +1011,26 @@ impl Renderer {
                 corner as f32,
             ],
             seed: [seed_hash(seed), 0, 0, 0],
+            c: [s.bloom_strength.0 as f32, 0.0, 0.0, 0.0],
         };
+        let bloom = BloomUniform {
+            p: [
+                (s.exposure.0 * s.gain.0) as f32,
+                s.vignetting.0 as f32,
+                corner as f32,
+                0.0,
+            ],
+            q: [pp[0] as f32, pp[1] as f32, 0.0, 0.0],
+        };
+        let blooms = s.bloom_strength.0 > 0.0;
+        let lens_kernel = gaussian_kernel(s.lens_blur_px.0);
+        let halo_kernel = gaussian_kernel(halo_quarter_sigma(s.bloom_radius_px.0));
         self.queue
             .write_buffer(&self.globals, 0, bytemuck::bytes_of(&globals));
         self.queue
             .write_buffer(&self.sensor, 0, bytemuck::bytes_of(&sensor));
+        self.queue
+            .write_buffer(&self.bloom, 0, bytemuck::bytes_of(&bloom));
 
         // The view at the table (the widest), plus room for shadows cast into it.
         let view_mm = |px: u32| px as f64 / 2.0 / cam.px_per_mm_at(0.0) + 100.0;
@@ -674,10 +1058,23 @@ impl Renderer {
             .context("vertex buffer")?;
         self.queue.write_buffer(&vbuf, 0, bytes);
         let count = mesh.vertices.len() as u32;
+        // The longest smear of any surface in the frame, px.
+        let smear_px = mesh
+            .vertices
+            .iter()
+            .map(|v| {
+                let depth_mm = (cam.position_mm[2] - f64::from(v.position[2])).max(1e-3);
+                f64::from(v.velocity_x_mm_s).abs() * scene.sensor.exposure_time_s.0 * cam.focal_px
+                    / depth_mm
+            })
+            .fold(0.0, f64::max);
+        let moves = smear_px >= MIN_SMEAR_PX;
         let casters = (mesh.shadow_start as u32).min(count)..count;
 
+        self.kernels(lens_kernel, halo_kernel);
         self.targets(w, h, samples, shadow_px);
         let t = self.targets.as_ref().context("render targets")?;
+        let k = self.kernels.as_ref().context("kernels")?;
         let mut enc = self.device.create_command_encoder(&Default::default());
         {
             let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -701,21 +1098,31 @@ impl Renderer {
             pass.draw(casters.clone(), 0..1);
         }
         {
-            let (view, resolve) = match &t.msaa_view {
-                Some(m) => (m, Some(&t.radiance_view)),
-                None => (&t.radiance_view, None),
-            };
-            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("lit"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+            fn attachment<'a>(
+                msaa: &'a Option<wgpu::TextureView>,
+                single: &'a wgpu::TextureView,
+            ) -> Option<wgpu::RenderPassColorAttachment<'a>> {
+                let (view, resolve_target) = match msaa {
+                    Some(m) => (m, Some(single)),
+                    None => (single, None),
+                };
+                Some(wgpu::RenderPassColorAttachment {
                     view,
                     depth_slice: None,
-                    resolve_target: resolve,
+                    resolve_target,
                     ops: wgpu::Operations {
                         load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
                         store: wgpu::StoreOp::Store,
                     },
-                })],
+                })
+            }
+            let targets = [
+                attachment(&t.msaa_view, &t.radiance_view),
+                attachment(&t.msaa_smear_view, &t.smear_view),
+            ];
+            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("lit"),
+                color_attachments: &targets[..1 + usize::from(moves)],
                 depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                     view: &t.depth_view,
                     depth_ops: Some(wgpu::Operations {
@@ -728,7 +1135,7 @@ impl Renderer {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            pass.set_pipeline(&t.lit_pipeline);
+            pass.set_pipeline(&t.lit_pipelines[usize::from(moves)]);
             pass.set_bind_group(0, &t.lit_bind, &[]);
             pass.set_vertex_buffer(0, vbuf.slice(..));
             // Nearest first (bodies, then the scenery), so that early depth tests spare
@@ -736,11 +1143,44 @@ impl Renderer {
             pass.draw(casters.clone(), 0..1);
             pass.draw(0..casters.start, 0..1);
         }
-        {
+        // After the lit pass: [motion,] [the bloom's three quarter-resolution passes,] the
+        // sensor (the lens blur, then the sensor's response).
+        let src = usize::from(moves);
+        // The halo the sensor reads: blurred, or the block means themselves.
+        let halo_read = usize::from(k.halo.len() == 1);
+        let mut post: Vec<(&str, &wgpu::TextureView, &wgpu::RenderPipeline, &wgpu::BindGroup)> =
+            Vec::with_capacity(5);
+        if moves {
+            post.push((
+                "motion",
+                &t.moved_view,
+                &self.motion_pipeline,
+                &t.motion_bind,
+            ));
+        }
+        if blooms {
+            post.push((
+                "bloom down",
+                &t.halo_views[1],
+                &self.down_pipeline,
+                &t.down_binds[src],
+            ));
+            // At the least radius the block average and the bilinear read are the blur.
+            if k.halo.len() > 1 {
+                post.push(("bloom blur", &t.halo_views[0], &k.blur, &t.blur_bind));
+            }
+        }
+        post.push((
+            "sensor",
+            &t.output_view,
+            &k.sensor,
+            &t.sensor_binds[src][halo_read],
+        ));
+        for (label, target, pipeline, bind) in post {
             let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("sensor"),
+                label: Some(label),
                 color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &t.output_view,
+                    view: target,
                     depth_slice: None,
                     resolve_target: None,
                     ops: wgpu::Operations {
@@ -753,8 +1193,8 @@ impl Renderer {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            pass.set_pipeline(&self.sensor_pipeline);
-            pass.set_bind_group(0, &t.sensor_bind, &[]);
+            pass.set_pipeline(pipeline);
+            pass.set_bind_group(0, bind, &[]);
             pass.draw(0..3, 0..1);
         }
         enc.copy_texture_to_buffer(

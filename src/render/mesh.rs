@@ -41,6 +41,9 @@ pub struct Vertex {
     pub tangent: [f32; 3],
     /// Material slot.
     pub material: u32,
+    /// The surface's velocity along world +x (the belt's direction) during the exposure,
+    /// mm/s: what the motion pass smears it by.
+    pub velocity_x_mm_s: f32,
 }
 
 /// Edges per full turn of round pegs and LEDs in the render mesh.
@@ -58,6 +61,13 @@ pub struct Mesh {
 }
 
 impl Mesh {
+    /// Gives the vertices from `start` on the velocity along +x `velocity_x_mm_s`.
+    fn set_velocity(&mut self, start: usize, velocity_x_mm_s: f32) {
+        for v in &mut self.vertices[start..] {
+            v.velocity_x_mm_s = velocity_x_mm_s;
+        }
+    }
+
     fn tri_brushed(&mut self, p: [Vec3; 3], n: Vec3, t: Vec3, m: Material) {
         for q in p {
             self.vertices.push(Vertex {
@@ -65,6 +75,7 @@ impl Mesh {
                 normal: n.to_array(),
                 tangent: t.to_array(),
                 material: m as u32,
+                velocity_x_mm_s: 0.0,
             });
         }
     }
@@ -323,6 +334,14 @@ pub fn frame_mesh(
 ) -> Mesh {
     let mut mesh = Mesh::default();
     static_mesh(scene, &mut mesh);
+    // The belt's top moves with the belt. It is uniform, so what its motion smears is the
+    // shadows of the pegs riding it, which move with it.
+    let belt = snapshot.belt_speed_mm_s as f32;
+    for v in &mut mesh.vertices {
+        if v.material == Material::Belt as u32 {
+            v.velocity_x_mm_s = belt;
+        }
+    }
     for body in &snapshot.bodies {
         let reach = match &body.kind {
             BodyKind::Peg { shape, length_mm } => shape.bounding_radius_mm() + length_mm,
@@ -336,10 +355,14 @@ pub fn frame_mesh(
         {
             continue;
         }
+        let start = mesh.vertices.len();
         match &body.kind {
             BodyKind::Peg { shape, length_mm } => peg_mesh(body, shape, *length_mm, &mut mesh),
             BodyKind::Block { hole, chamfer } => block_mesh(scene, body, hole, *chamfer, &mut mesh),
         }
+        // Motion across the belt (a settling peg's few mm/s) is left out: the motion pass
+        // smears along the belt only.
+        mesh.set_velocity(start, body.velocity_mm_s.x);
     }
     mesh
 }

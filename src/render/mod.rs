@@ -97,10 +97,12 @@ pub fn placed_blocks(scene: &Scene) -> Snapshot {
             },
             position_mm: Vec3::new(b.centre_xy_mm[0].0 as f32, b.centre_xy_mm[1].0 as f32, 0.0),
             rotation: Quat::from_rotation_z(b.yaw_deg.0.to_radians() as f32),
+            velocity_mm_s: Vec3::ZERO,
         })
         .collect();
     Snapshot {
         time_s: 0.0,
+        belt_speed_mm_s: 0.0,
         bodies,
     }
 }

@@ -357,6 +357,17 @@ pub struct Sensor {
     pub read_noise: NonNegative,
     /// Shot noise standard deviation at full scale, grey levels.
     pub shot_noise: NonNegative,
+    /// Standard deviation of the lens's Gaussian point spread (with the pixel's own
+    /// aperture), px; applied to the linear radiance before the sensor's response.
+    pub lens_blur_px: NonNegative,
+    /// The share of the light over full scale that spreads into a halo round it (CCD
+    /// blooming and lens glare round a saturated source such as an LED).
+    pub bloom_strength: NonNegative,
+    /// Standard deviation of the halo's Gaussian, px.
+    pub bloom_radius_px: Positive,
+    /// Shutter time, s: how far the belt and what rides on it move during the frame
+    /// (the brightness is `exposure`'s).
+    pub exposure_time_s: Positive,
 }
 
 /// The whole cell.

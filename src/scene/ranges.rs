@@ -327,6 +327,35 @@ pub const RANGES: &[Range] = &[
         50.0,
         "grey levels at full scale: none to a fifth of full scale",
     ),
+    r(
+        "sensor.lens_blur_px",
+        0.0,
+        5.0,
+        "0: pixel-sharp optics; a C-mount lens at f/4 on a 10 um-pixel CCD spreads about \
+         0.7 px (aberrations, defocus over the parts' depth, the pixel's aperture); 5 px is \
+         visibly out of focus",
+    ),
+    r(
+        "sensor.bloom_strength",
+        0.0,
+        1.0,
+        "the share of the light over full scale spread into the halo: 0 with an anti-blooming \
+         drain that takes it all, at most 1 (all of it: the charge is conserved)",
+    ),
+    r(
+        "sensor.bloom_radius_px",
+        2.0,
+        10.0,
+        "the halo is spread at a quarter of the resolution, whose blocks alone spread it 2 px \
+         (a CCD's spill into the next pixels, with the lens's glare); 10 px is a hazy lens",
+    ),
+    r(
+        "sensor.exposure_time_s",
+        1e-5,
+        1.0,
+        "electronic shutters reach 1/100000 s; a 30 frame/s CCD integrates at most 1/30 s \
+         without a shutter, 1 s is a long exposure",
+    ),
 ];
 
 /// A value of a scene outside its plausible range.
@@ -371,9 +400,10 @@ fn readable(v: f64) -> String {
 /// The unit the key's name ends in, as text to print after a number.
 fn unit_of(key: &str) -> &'static str {
     // `_mm_s` before `_mm`: the first suffix that matches wins.
-    const UNITS: [(&str, &str); 5] = [
+    const UNITS: [(&str, &str); 6] = [
         ("_kg_mm3", " kg/mm^3"),
         ("_mm_s", " mm/s"),
+        ("_s", " s"),
         ("_mm", " mm"),
         ("_deg", " degrees"),
         ("_px", " px"),

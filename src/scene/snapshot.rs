@@ -38,13 +38,17 @@ pub struct BodyPose {
     pub position_mm: Vec3,
     /// Orientation of the body frame.
     pub rotation: Quat,
+    /// Linear velocity of the body at the instant, mm/s (what smears it in a frame).
+    pub velocity_mm_s: Vec3,
 }
 
 /// The bodies to draw at one instant.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Snapshot {
-    /// Simulated time of the snapshot, s.
+    /// Simulated time of the snapshot, s (the middle of the frame's exposure).
     pub time_s: f64,
+    /// The belt surface's speed along +x at the instant, mm/s (0 when it is stopped).
+    pub belt_speed_mm_s: f64,
     /// The bodies.
     pub bodies: Vec<BodyPose>,
 }
