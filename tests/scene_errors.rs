@@ -132,6 +132,18 @@ fn absurd_values_are_refused_with_the_plausible_range() {
             "0 to 50",
         ),
         (
+            "lens_blur_px = 0.7",
+            "lens_blur_px = 40.0",
+            "sensor.lens_blur_px",
+            "40 is outside the plausible range 0 to 5 px",
+        ),
+        (
+            "exposure_time_s = 0.016667",
+            "exposure_time_s = 30.0",
+            "sensor.exposure_time_s",
+            "1e-5 to 1 s",
+        ),
+        (
             "intensity = 0.85",
             "intensity = 1e9",
             "lights.key.intensity",

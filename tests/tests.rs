@@ -43,6 +43,7 @@ mod run_cli;
 mod scene_errors;
 mod scene_fuzz;
 mod sensor;
+mod sensor_optics;
 mod shadows;
 mod shard_merge;
 mod vision_bof_invariance;
