@@ -48,7 +48,12 @@ fn empty() -> Snapshot {
 /// averaged over the columns, are the line spread function.
 fn edge_spread_px(img: &GrayImage) -> f64 {
     // The far belt edge: the rows where the column mean jumps most.
-    let mean_row = |y: u32| (20..620).map(|x| img.get_pixel(x, y)[0] as f64).sum::<f64>() / 600.0;
+    let mean_row = |y: u32| {
+        (20..620)
+            .map(|x| img.get_pixel(x, y)[0] as f64)
+            .sum::<f64>()
+            / 600.0
+    };
     let rows: Vec<f64> = (30..110).map(mean_row).collect();
     let d: Vec<f64> = rows.windows(2).map(|w| w[0] - w[1]).collect();
     let peak = (0..d.len())
@@ -56,9 +61,7 @@ fn edge_spread_px(img: &GrayImage) -> f64 {
         .unwrap();
     let sign = d[peak].signum();
     let window = peak.saturating_sub(6)..(peak + 7).min(d.len());
-    let w: Vec<(f64, f64)> = window
-        .map(|i| (i as f64, (sign * d[i]).max(0.0)))
-        .collect();
+    let w: Vec<(f64, f64)> = window.map(|i| (i as f64, (sign * d[i]).max(0.0))).collect();
     let total: f64 = w.iter().map(|(_, v)| v).sum();
     let mean = w.iter().map(|(i, v)| i * v).sum::<f64>() / total;
     (w.iter().map(|(i, v)| (i - mean).powi(2) * v).sum::<f64>() / total).sqrt()
@@ -69,7 +72,13 @@ fn the_lens_spreads_an_edge_by_its_sigma() {
     // Brighter, so that the rail edge spans some 70 grey levels.
     let base = [LINEAR.as_slice(), &[("exposure = 1.0", "exposure = 2.5")]].concat();
     let sharp = edge_spread_px(&render(
-        &scene_with(&[base.as_slice(), &[("lens_blur_px = 0.7", "lens_blur_px = 0.0")]].concat()),
+        &scene_with(
+            &[
+                base.as_slice(),
+                &[("lens_blur_px = 0.7", "lens_blur_px = 0.0")],
+            ]
+            .concat(),
+        ),
         &empty(),
         1,
     ));
@@ -98,11 +107,20 @@ fn the_lens_blur_matches_imageproc() {
     let dim = [LINEAR.as_slice(), &[("exposure = 1.0", "exposure = 0.6")]].concat();
     let snapshot = zone_snapshot(&Scene::default(), 1, 5).unwrap();
     let sharp = render(
-        &scene_with(&[dim.as_slice(), &[("lens_blur_px = 0.7", "lens_blur_px = 0.0")]].concat()),
+        &scene_with(
+            &[
+                dim.as_slice(),
+                &[("lens_blur_px = 0.7", "lens_blur_px = 0.0")],
+            ]
+            .concat(),
+        ),
         &snapshot,
         1,
     );
-    assert!(sharp.as_raw().iter().all(|&v| v < 250), "the frame saturates");
+    assert!(
+        sharp.as_raw().iter().all(|&v| v < 250),
+        "the frame saturates"
+    );
     let as_f32: ImageBuffer<Luma<f32>, Vec<f32>> =
         ImageBuffer::from_fn(640, 480, |x, y| Luma([sharp.get_pixel(x, y)[0] as f32]));
     let compare = |a: &GrayImage, b: &ImageBuffer<Luma<f32>, Vec<f32>>| {
@@ -188,7 +206,10 @@ fn documented_kernel(sigma: f64) -> Vec<f32> {
             hi = mid;
         }
     }
-    kernel(0.5 * (lo + hi)).into_iter().map(|v| v as f32).collect()
+    kernel(0.5 * (lo + hi))
+        .into_iter()
+        .map(|v| v as f32)
+        .collect()
 }
 
 /// Mean grey level of the pixels whose centres lie between `r0` and `r1` px of `c`.
@@ -227,16 +248,24 @@ fn leds_bloom_but_their_saturated_core_keeps_their_size() {
                 eprintln!(
                     "{what}: ring {near:.1} (without bloom {near_plain:.1}), surround {far:.1}"
                 );
-                assert!(near > far + 12.0, "{what}: halo {near:.1} vs surround {far:.1}");
+                assert!(
+                    near > far + 12.0,
+                    "{what}: halo {near:.1} vs surround {far:.1}"
+                );
                 assert!(
                     near > near_plain + 8.0,
                     "{what}: ring {near:.1} with bloom, {near_plain:.1} without"
                 );
-                assert!((far - far_plain).abs() < 1.5, "{what}: the halo reaches far");
+                assert!(
+                    (far - far_plain).abs() < 1.5,
+                    "{what}: the halo reaches far"
+                );
                 // The saturated core: the pixels above GL 245 round the LED.
                 let reach = radius_px as i64 + 8;
                 let core = ((c[1] as i64 - reach)..=(c[1] as i64 + reach))
-                    .flat_map(|y| ((c[0] as i64 - reach)..=(c[0] as i64 + reach)).map(move |x| (x, y)))
+                    .flat_map(|y| {
+                        ((c[0] as i64 - reach)..=(c[0] as i64 + reach)).map(move |x| (x, y))
+                    })
                     .filter(|&(x, y)| img.get_pixel(x as u32, y as u32)[0] > 245)
                     .count() as f64;
                 let disc = std::f64::consts::PI * radius_px * radius_px;
@@ -289,7 +318,13 @@ fn box_row(img: &GrayImage, y: u32, len: f64) -> Vec<f64> {
 #[test]
 fn a_running_belt_smears_by_speed_times_shutter_and_a_stopped_one_does_not() {
     // No lens blur and no noise: only the motion spreads the edges.
-    let scene = scene_with(&[LINEAR.as_slice(), &[("lens_blur_px = 0.7", "lens_blur_px = 0.0")]].concat());
+    let scene = scene_with(
+        &[
+            LINEAR.as_slice(),
+            &[("lens_blur_px = 0.7", "lens_blur_px = 0.0")],
+        ]
+        .concat(),
+    );
     let speed = 50.0f32;
     let stopped = Snapshot {
         time_s: 0.0,
@@ -350,7 +385,10 @@ fn a_running_belt_smears_by_speed_times_shutter_and_a_stopped_one_does_not() {
     for b in &mut frozen.bodies {
         b.velocity_mm_s = Vec3::ZERO;
     }
-    assert_eq!(render(&cell, &snap, 9).as_raw(), render(&cell, &frozen, 9).as_raw());
+    assert_eq!(
+        render(&cell, &snap, 9).as_raw(),
+        render(&cell, &frozen, 9).as_raw()
+    );
 }
 
 #[test]
@@ -364,8 +402,16 @@ fn the_pegs_ride_a_running_belt_at_its_speed_in_the_snapshot() {
     }
     let snap = world.snapshot();
     assert_eq!(snap.belt_speed_mm_s, scene.conveyor.speed_mm_s.0);
-    for b in snap.bodies.iter().filter(|b| matches!(b.kind, BodyKind::Peg { .. })) {
-        assert!((b.velocity_mm_s.x as f64 - 50.0).abs() < 1.0, "{:?}", b.velocity_mm_s);
+    for b in snap
+        .bodies
+        .iter()
+        .filter(|b| matches!(b.kind, BodyKind::Peg { .. }))
+    {
+        assert!(
+            (b.velocity_mm_s.x as f64 - 50.0).abs() < 1.0,
+            "{:?}",
+            b.velocity_mm_s
+        );
     }
     // Rendered, it is smeared, and the same seed gives the same bytes.
     let a = render(&scene, &snap, 11);

@@ -98,7 +98,7 @@ fn kernel_variance(w: &[f64]) -> f64 {
 /// [`MAX_KERNEL_RADIUS`]) whose width is set so that the cut kernel keeps the variance.
 /// `[1]` for no blur, or one under 0.1 px (a variance under 0.01 px^2).
 pub(crate) fn gaussian_kernel(sigma_px: f64) -> Vec<f64> {
-    if !(sigma_px >= 0.1) {
+    if sigma_px.is_nan() || sigma_px < 0.1 {
         return vec![1.0];
     }
     let radius = ((2.0 * sigma_px - 0.5).ceil().max(1.0) as usize).min(MAX_KERNEL_RADIUS);
@@ -655,7 +655,10 @@ impl Renderer {
             let d = &self.device;
             let sensor_src = format!(
                 "{SENSOR_WGSL}\n{}",
-                LENS_WGSL.replace("    // LENS TAPS\n", &lens_taps_wgsl(&lens, self.filterable))
+                LENS_WGSL.replace(
+                    "    // LENS TAPS\n",
+                    &lens_taps_wgsl(&lens, self.filterable)
+                )
             );
             let sensor_module = d.create_shader_module(wgpu::ShaderModuleDescriptor {
                 label: Some("sensor.wgsl + lens.wgsl"),
@@ -1148,8 +1151,12 @@ impl Renderer {
         let src = usize::from(moves);
         // The halo the sensor reads: blurred, or the block means themselves.
         let halo_read = usize::from(k.halo.len() == 1);
-        let mut post: Vec<(&str, &wgpu::TextureView, &wgpu::RenderPipeline, &wgpu::BindGroup)> =
-            Vec::with_capacity(5);
+        let mut post: Vec<(
+            &str,
+            &wgpu::TextureView,
+            &wgpu::RenderPipeline,
+            &wgpu::BindGroup,
+        )> = Vec::with_capacity(5);
         if moves {
             post.push((
                 "motion",
