@@ -1,6 +1,7 @@
 //! Benchmarks of the two per-frame costs of the twin: rendering one 640x480 frame with
-//! shadows and reading it back (target: median <= 10 ms on lavapipe), and one physics step
-//! of the cell with three pegs riding the belt (target: median <= 0.5 ms).
+//! shadows, the lens blur and the LED bloom, and reading it back (target: median <= 10 ms
+//! on lavapipe), and one physics step of the cell with three pegs riding the belt
+//! (target: median <= 0.5 ms). A frame grabbed from the running belt adds the motion pass.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
@@ -66,6 +67,34 @@ fn physics(c: &mut Criterion) {
                 left -= n;
             }
             total
+        })
+    });
+}
+
+/// A zone-1 frame grabbed while the belt runs (the motion pass smears the pegs riding it),
+/// which the cell itself never takes: it stops the belt first.
+fn render_moving(c: &mut Criterion) {
+    let Ok(mut renderer) = Renderer::new() else {
+        return;
+    };
+    let scene = Scene::default();
+    let mut world = World::new(&scene, 1).expect("world");
+    world.settle(1.0).expect("settle");
+    for _ in 0..300 {
+        world.step();
+    }
+    let snapshot = world.snapshot();
+    let lighting = Lighting::draw(&scene, 1, 1.0);
+    renderer
+        .render(&scene, 1, &snapshot, &lighting, 1)
+        .expect("render");
+    c.bench_function("render_readback_640x480_shadows_zone1_belt_running", |b| {
+        b.iter(|| {
+            black_box(
+                renderer
+                    .render(&scene, 1, &snapshot, &lighting, 1)
+                    .expect("render"),
+            )
         })
     });
 }
@@ -169,5 +198,12 @@ fn render_min_times(_c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, render, physics, render_variants, render_min_times);
+criterion_group!(
+    benches,
+    render,
+    physics,
+    render_moving,
+    render_variants,
+    render_min_times
+);
 criterion_main!(benches);

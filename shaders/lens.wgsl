@@ -18,14 +18,16 @@ fn lens_tap(p: vec2<i32>, last: vec2<i32>, di: i32, dj: i32) -> f32 {
     return textureLoad(radiance, clamp(p + vec2<i32>(di, dj), vec2<i32>(0, 0), last), 0).x;
 }
 
-// The radiance read bilinearly at `at` (px), where the radiance is filterable.
-fn lens_bilinear(at: vec2<f32>) -> f32 {
-    let uv = at / vec2<f32>(textureDimensions(radiance));
+// The radiance read bilinearly at `uv` (texture coordinates), where it is filterable.
+fn lens_bilinear(uv: vec2<f32>) -> f32 {
     return textureSampleLevel(radiance, linear_sampler, uv, 0.0).x;
 }
 
 fn lens_blur(p: vec2<i32>) -> f32 {
-    let last = vec2<i32>(textureDimensions(radiance)) - vec2<i32>(1, 1);
+    let size = textureDimensions(radiance);
+    // For the per-offset reads, and the bilinear ones.
+    let last = vec2<i32>(size) - vec2<i32>(1, 1);
+    let inv = 1.0 / vec2<f32>(size);
     var sum = 0.0;
     // LENS TAPS
     return sum;

@@ -146,7 +146,7 @@ fn lens_taps_wgsl(w: &[f64], filterable: bool) -> String {
             .iter()
             .map(|(dx, dy)| {
                 format!(
-                    "    sum += 0.25 * lens_bilinear(vec2<f32>(p) + vec2<f32>({:e}, {:e}));\n",
+                    "    sum += 0.25 * lens_bilinear((vec2<f32>(p) + vec2<f32>({:e}, {:e})) * inv);\n",
                     0.5 + dx,
                     0.5 + dy
                 )
