@@ -1250,3 +1250,31 @@ impl Renderer {
         GrayImage::from_raw(w, h, pixels).context("readback size mismatch")
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn kernels_sum_to_one_and_have_the_variance_of_their_sigma() {
+        for sigma in [0.3, 0.7, 0.75, 0.8, 1.5, 3.0, 5.0] {
+            let w = gaussian_kernel(sigma);
+            let total = w[0] + 2.0 * w[1..].iter().sum::<f64>();
+            assert!((total - 1.0).abs() < 1e-12, "{sigma}: {total}");
+            let v = kernel_variance(&w);
+            assert!((v - sigma * sigma).abs() < 1e-9, "{sigma}: {v}");
+            assert!(w.windows(2).all(|p| p[0] >= p[1]), "{sigma}: {w:?}");
+        }
+        assert_eq!(gaussian_kernel(0.0), vec![1.0]);
+    }
+
+    #[test]
+    fn the_halo_chain_spreads_by_the_bloom_radius() {
+        // At 2 px the block average and the bilinear read alone are (almost) the blur.
+        assert!(halo_quarter_sigma(2.0) < 0.1);
+        // Wider: box + tent + (4 sigma_q)^2 = radius^2.
+        let q = halo_quarter_sigma(4.0);
+        let total = 15.0 / 12.0 + 16.0 / 6.0 + 16.0 * q * q;
+        assert!((total - 16.0).abs() < 1e-9, "{total}");
+    }
+}
