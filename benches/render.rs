@@ -45,6 +45,37 @@ fn render(c: &mut Criterion) {
     }
 }
 
+/// The cost of the optics: zone 1 without the lens blur and the bloom, then with each
+/// alone (the frame before the optics were added, and each one's share).
+fn render_optics(c: &mut Criterion) {
+    let Ok(mut renderer) = Renderer::new() else {
+        return;
+    };
+    let variants = [("none", 0.0, 0.0), ("lens", 0.7, 0.0), ("bloom", 0.0, 1.0)];
+    for (name, lens, bloom) in variants {
+        let text = twin::scene::DEFAULT_SCENE_TOML
+            .replace("lens_blur_px = 0.7", &format!("lens_blur_px = {lens}"))
+            .replace("bloom_strength = 1.0", &format!("bloom_strength = {bloom}"));
+        let scene = Scene::from_toml_str(&text, "optics variant").expect("scene");
+        let snapshot = zone_snapshot(&scene, 1, 1).expect("snapshot");
+        let lighting = Lighting::draw(&scene, 1, 1.0);
+        renderer
+            .render(&scene, 1, &snapshot, &lighting, 1)
+            .expect("render");
+        let mut seed = 0u64;
+        c.bench_function(&format!("render_readback_zone1_optics_{name}"), |b| {
+            b.iter(|| {
+                seed += 1;
+                black_box(
+                    renderer
+                        .render(&scene, 1, &snapshot, &lighting, seed)
+                        .expect("render"),
+                )
+            })
+        });
+    }
+}
+
 fn physics(c: &mut Criterion) {
     let scene = Scene::default();
     c.bench_function("physics_step_three_pegs_on_belt", |b| {
@@ -202,6 +233,7 @@ criterion_group!(
     benches,
     render,
     physics,
+    render_optics,
     render_moving,
     render_variants,
     render_min_times

@@ -39,13 +39,15 @@ fn pipeline(c: &mut Criterion) {
     });
 
     let mut g = c.benchmark_group("stage");
-    g.bench_function("6.3.2 LEDs and zone frame", |b| {
-        b.iter(|| zone::pair_leds(&zone::find_leds(black_box(&img), &cal), &cal))
-    });
+    // The stages as the pipeline runs them: the half-resolution frame first, then the
+    // LEDs looked for on it.
     g.bench_function("half resolution", |b| {
         b.iter(|| illumination::half_resolution(black_box(&img)))
     });
     let half = illumination::half_resolution(&img);
+    g.bench_function("6.3.2 LEDs and zone frame", |b| {
+        b.iter(|| zone::pair_leds(&zone::find_leds_in(black_box(&img), &half, &cal), &cal))
+    });
     g.bench_function("background fit", |b| {
         b.iter(|| illumination::Background::fit(black_box(&half)))
     });
@@ -55,10 +57,12 @@ fn pipeline(c: &mut Criterion) {
         b.iter(|| illumination::LevelTable::of(black_box(&bg), hw, hh))
     });
     let table = illumination::LevelTable::of(&bg, hw, hh);
+    // The half-resolution frame is sampled at half the calibration's stride.
+    let stride = cal.histogram_stride_px / 2;
     g.bench_function("6.3.3 flattened histogram", |b| {
-        b.iter(|| illumination::flattened_histogram(black_box(&half), &table, 2))
+        b.iter(|| illumination::flattened_histogram(black_box(&half), &table, stride))
     });
-    let hist = illumination::flattened_histogram(&half, &table, 2);
+    let hist = illumination::flattened_histogram(&half, &table, stride);
     g.bench_function("6.3.3 two-peak threshold", |b| {
         b.iter(|| histogram::two_peak_threshold(black_box(&hist)))
     });
