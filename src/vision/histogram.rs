@@ -128,14 +128,9 @@ fn valley_between(h: &[f64; 256], lo: usize, hi: usize) -> Option<Threshold> {
 /// separates the female blocks' tops from everything else (table, shadows, holes), so
 /// that the holes are what the tops enclose, however the table and the shadows fall.
 pub fn brightest_mode_threshold(hist: &Histogram) -> Option<Threshold> {
-    let (h, total) = hist.smoothed_with_total()?;
-    let mass_near = |g: usize| -> f64 { h[near(g)].iter().sum() };
-    let is_peak = |g: usize| h[g] > 0.0 && near(g).all(|k| h[k] < h[g] || (h[k] == h[g] && k >= g));
-    let peaks: Vec<usize> = (0..256)
-        .filter(|&g| is_peak(g) && mass_near(g) >= 0.01 * total)
-        .collect();
-    let (&hi, rest) = peaks.split_last()?;
-    let &lo = rest.last()?;
+    let (h, peaks) = modes(hist)?;
+    let (&(hi, _), rest) = peaks.split_last()?;
+    let &(lo, _) = rest.last()?;
     valley_between(&h, lo, hi)
 }
 
@@ -145,17 +140,27 @@ pub fn brightest_mode_threshold(hist: &Histogram) -> Option<Threshold> {
 /// mode, and every piece brighter than the surround above that valley, however the
 /// pieces differ among themselves.
 pub fn valley_above_main_mode(hist: &Histogram) -> Option<Threshold> {
+    let (h, peaks) = modes(hist)?;
+    let &(lo, _) = peaks.iter().max_by(|a, b| a.1.total_cmp(&b.1))?;
+    let &(hi, _) = peaks.iter().find(|&&(g, _)| g > lo)?;
+    valley_between(&h, lo, hi)
+}
+
+/// A histogram's peaks: (grey level, pixels within [`NEAR`] levels), darkest first.
+type Peaks = Vec<(usize, f64)>;
+
+/// The smoothed histogram and its peaks that hold at least 1% of the pixels within
+/// [`NEAR`] levels; `None` when it is empty.
+fn modes(hist: &Histogram) -> Option<([f64; 256], Peaks)> {
     let (h, total) = hist.smoothed_with_total()?;
     let mass_near = |g: usize| -> f64 { h[near(g)].iter().sum() };
     let is_peak = |g: usize| h[g] > 0.0 && near(g).all(|k| h[k] < h[g] || (h[k] == h[g] && k >= g));
-    let peaks: Vec<usize> = (0..256)
-        .filter(|&g| is_peak(g) && mass_near(g) >= 0.01 * total)
+    let peaks = (0..256)
+        .filter(|&g| is_peak(g))
+        .map(|g| (g, mass_near(g)))
+        .filter(|&(_, m)| m >= 0.01 * total)
         .collect();
-    let &lo = peaks
-        .iter()
-        .max_by(|&&a, &&b| mass_near(a).total_cmp(&mass_near(b)))?;
-    let &hi = peaks.iter().find(|&&g| g > lo)?;
-    valley_between(&h, lo, hi)
+    Some((h, peaks))
 }
 
 /// Otsu's threshold: the level that maximises the between-class variance of the

@@ -383,17 +383,18 @@ fn recognize_bright(
         min_area_px,
         share: if sees_walls { 0.75 } else { 0.5 },
     };
+    let described = |piece: Cut| {
+        describe(
+            &piece.blob,
+            piece.centroid_px,
+            zone.as_ref(),
+            calibration,
+            classifier,
+        )
+    };
     for blob in search::find_blobs(&mask, 127) {
         match bright.piece_of(&blob, None) {
-            Found::Piece(piece) => {
-                rec.pieces.push(describe(
-                    &piece.blob,
-                    piece.centroid_px,
-                    zone.as_ref(),
-                    calibration,
-                    classifier,
-                ));
-            }
+            Found::Piece(piece) => rec.pieces.push(described(piece)),
             Found::Left(rejected) => {
                 let touches = rejected.reason == RejectReason::TouchesBorder;
                 rec.rejected.push(rejected);
@@ -405,13 +406,7 @@ fn recognize_bright(
                 // above its own main mode, the surround's.
                 for (part, levels) in bright.split_from_surround(&blob) {
                     if let Found::Piece(piece) = bright.piece_of(&part, Some(levels)) {
-                        rec.pieces.push(describe(
-                            &piece.blob,
-                            piece.centroid_px,
-                            zone.as_ref(),
-                            calibration,
-                            classifier,
-                        ));
+                        rec.pieces.push(described(piece));
                     }
                 }
             }
