@@ -7,7 +7,6 @@
 use crate::util;
 
 use std::path::Path;
-use std::process::Command;
 use twin::experiment::CycleRecord;
 use twin::experiment::plots::{self, Figure};
 use twin::experiment::report::{self, CycleFrames};
@@ -51,23 +50,7 @@ fn python_csv_reads_every_row_with_every_field() {
     let dir = util::scratch("experiment_outputs_python_csv");
     let path = dir.join("table1.csv");
     std::fs::write(&path, table::csv(&records)).unwrap();
-    let script = r#"
-import csv, json, sys
-with open(sys.argv[1], newline="") as f:
-    rows = list(csv.reader(f))
-print(json.dumps(rows))
-"#;
-    let out = Command::new("python3")
-        .args(["-c", script])
-        .arg(&path)
-        .output()
-        .expect("python3 runs");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let rows: Vec<Vec<String>> = serde_json::from_slice(&out.stdout).unwrap();
+    let rows = util::python_csv_rows(&path);
     let width = table::COLUMNS.len() + table::EXTRA_COLUMNS.len();
     assert_eq!(rows.len(), records.len() + 1);
     assert_eq!(rows[0][..17].join(","), CONTRACT);

@@ -630,16 +630,8 @@ parts = [dict(type=fields[2 + 6*k], x=float(fields[3 + 6*k]), y=float(fields[4 +
          for k in range(n)]
 print(json.dumps(dict(head=fields[0], n=n, parts=parts, same=out[0] == out[1], err=out[2])))
 "#;
-    let out = std::process::Command::new("python3")
-        .args(["-c", script, &s.addr.port().to_string()])
-        .output()
-        .expect("python3 runs");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let port = s.addr.port().to_string();
+    let v: serde_json::Value = crate::util::python_json(script, &[port.as_ref()]);
     assert_eq!(v["head"], "INF#2");
     assert_eq!(v["same"], true);
     assert!(v["err"].as_str().unwrap().starts_with("ERR#-,ZONE,"), "{v}");

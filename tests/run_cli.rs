@@ -127,22 +127,7 @@ fn run_18_cycles_gives_the_same_files_whatever_jobs_and_a_complete_report() {
     assert!(json.is_object(), "table1.json is an object");
 
     // The contract columns, read by python3's csv module (a reader we did not write).
-    let script = r#"
-import csv, json, sys
-with open(sys.argv[1], newline="") as f:
-    print(json.dumps(list(csv.reader(f))))
-"#;
-    let py = std::process::Command::new("python3")
-        .args(["-c", script])
-        .arg(a.join("table1.csv"))
-        .output()
-        .expect("python3 runs");
-    assert!(
-        py.status.success(),
-        "{}",
-        String::from_utf8_lossy(&py.stderr)
-    );
-    let rows: Vec<Vec<String>> = serde_json::from_slice(&py.stdout).expect("rows");
+    let rows = util::python_csv_rows(&a.join("table1.csv"));
     assert_eq!(rows.len(), 19, "a header and 18 cycles");
     assert_eq!(rows[0][..17], CONTRACT, "the contract's first 17 columns");
     for (k, row) in rows[1..].iter().enumerate() {

@@ -82,6 +82,33 @@ pub fn ok(args: &[&str]) -> String {
     String::from_utf8(out.stdout).unwrap()
 }
 
+/// Runs a python3 script (`python3 -c script args...`), a consumer the project did not
+/// write, asserts that it succeeds (showing its stderr otherwise) and parses the JSON it
+/// prints.
+pub fn python_json<T: serde::de::DeserializeOwned>(script: &str, args: &[&std::ffi::OsStr]) -> T {
+    let out = Command::new("python3")
+        .args(["-c", script])
+        .args(args)
+        .output()
+        .expect("python3 runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("python3 printed JSON")
+}
+
+/// The rows of a CSV file as python3's csv module reads them.
+pub fn python_csv_rows(path: &Path) -> Vec<Vec<String>> {
+    let script = r#"
+import csv, json, sys
+with open(sys.argv[1], newline="") as f:
+    print(json.dumps(list(csv.reader(f))))
+"#;
+    python_json(script, &[path.as_os_str()])
+}
+
 /// A fresh scratch directory for one test.
 pub fn scratch(name: &str) -> PathBuf {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
