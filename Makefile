@@ -1,6 +1,7 @@
 # The two entry points of the README. Each installs what is missing (the Rust check,
 # Mesa's software Vulkan driver for the headless renderer, netcat for the protocol tests,
-# pycocotools for the test of the COCO files),
+# a Python virtual environment in target/venv with the reference consumers that tests
+# check against: pycocotools and scikit-image),
 # builds and runs.
 
 CARGO ?= cargo
@@ -12,7 +13,7 @@ deps:
 	@scripts/ensure-rust.sh
 	@sh scripts/install-vulkan.sh
 	@sh scripts/install-test-tools.sh
-	@sh scripts/install-pycocotools.sh
+	@sh scripts/install-python-tools.sh
 
 # The main job: the chapter's 18 assembly cycles (7.2) in the simulated cell; prints Table 1
 # and the summary, and writes table1.csv, table1.json, figures 20-22 and report.html.

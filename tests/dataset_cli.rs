@@ -152,15 +152,15 @@ fn rendered_set_trains_and_its_coco_file_is_complete() {
 
     // And the reference loader reads it, its masks agreeing with area and bbox.
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/check_coco.py");
-    let out = std::process::Command::new("python3")
+    let out = util::python()
         .arg(script)
         .arg(set.join("coco.json"))
         .output()
-        .expect("python3 runs");
+        .expect("python runs");
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(
         !stderr.contains("No module named 'pycocotools'"),
-        "pycocotools is missing: run `make deps` (scripts/install-pycocotools.sh)"
+        "pycocotools is missing: run `make deps` (scripts/install-python-tools.sh)"
     );
     assert!(out.status.success(), "{stderr}");
     assert!(

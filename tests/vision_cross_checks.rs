@@ -1,5 +1,6 @@
 //! Guards the hand-written stages against well-kept library implementations: the
-//! two-peak threshold against imageproc's Otsu level, and the boundary trace against
+//! two-peak threshold against imageproc's Otsu level, zone 2's three-class Otsu fallback
+//! against scikit-image's `threshold_multiotsu`, and the boundary trace against
 //! imageproc's contour finding (Suzuki-Abe). A tracing bug (a skipped or doubled boundary
 //! pixel, a wrong start, a lost diagonal step) or a threshold that drifts off the valley
 //! shows up here before it shows up as a pose error.
@@ -8,7 +9,7 @@ use crate::util;
 
 use std::collections::BTreeSet;
 use twin::synthetic::draw;
-use twin::vision::histogram::{Histogram, two_peak_threshold};
+use twin::vision::histogram::{Histogram, otsu_three_class_threshold, two_peak_threshold};
 use twin::vision::search::find_blobs;
 use util::{Conditions, three_part_frame};
 
@@ -38,6 +39,65 @@ fn two_peak_threshold_segments_like_otsu() {
             "gain {gain}: {a} vs {b} foreground pixels"
         );
     }
+}
+
+/// The three-class Otsu levels of scikit-image (`threshold_multiotsu`, classes 3, one bin
+/// per grey level) name the last level of each lower class, as ours does: the upper one
+/// must be ours exactly, on the sampled pixels of rendered zone-2 frames (holes, table,
+/// tops, shadows and blur as the renderer makes them) and of a drawn zone-1 frame.
+#[test]
+fn three_class_otsu_matches_scikit_image() {
+    let scene = twin::scene::Scene::default();
+    let dir = util::scratch("three_class_otsu");
+    let mut samples: Vec<(String, Vec<u8>)> = Vec::new();
+    for (seed, gain) in [(1, 0.5), (44, 0.5), (7, 1.0), (27, 1.5)] {
+        let (img, _) = twin::cell::camera::render_zone(&scene, 2, seed, gain).unwrap();
+        samples.push((format!("zone 2 seed {seed} gain {gain}"), sampled(&img)));
+    }
+    let (img, _) = draw(&three_part_frame(25.0, 17.0, conditions(1.0, 3)));
+    samples.push(("drawn zone 1".into(), sampled(&img)));
+    let script = r#"
+import json, sys
+import numpy as np
+from skimage.filters import threshold_multiotsu
+out = []
+for path in sys.argv[1:]:
+    a = np.fromfile(path, dtype=np.uint8)
+    out.append([int(t) for t in threshold_multiotsu(a, classes=3, nbins=256)])
+print(json.dumps(out))
+"#;
+    let paths: Vec<_> = samples
+        .iter()
+        .enumerate()
+        .map(|(k, (_, px))| {
+            let p = dir.join(format!("{k}.u8"));
+            std::fs::write(&p, px).unwrap();
+            p
+        })
+        .collect();
+    let args: Vec<&std::ffi::OsStr> = paths.iter().map(|p| p.as_os_str()).collect();
+    let theirs: Vec<[u8; 2]> = util::python_json(script, &args);
+    for ((what, px), [_, upper]) in samples.iter().zip(theirs) {
+        let mut hist = Histogram { counts: [0; 256] };
+        for &p in px {
+            hist.counts[p as usize] += 1;
+        }
+        let ours = otsu_three_class_threshold(&hist).unwrap();
+        assert_eq!(
+            ours.level, upper,
+            "{what}: ours {ours:?}, scikit-image {upper}"
+        );
+    }
+}
+
+/// The pixels zone 2's histogram counts: every 8th of every 8th row.
+fn sampled(img: &image::GrayImage) -> Vec<u8> {
+    let w = img.width() as usize;
+    img.as_raw()
+        .chunks_exact(w)
+        .step_by(8)
+        .flat_map(|row| row.iter().step_by(8).copied())
+        .collect()
 }
 
 #[test]

@@ -131,8 +131,8 @@ fn inf_of(zone: u8, rec: &Recognition, calibration: &Calibration) -> Result<Repl
             ));
         }
     }
-    if rec.pieces.is_empty() {
-        return Err("no part found in the zone".into());
+    if let Some(why) = rec.why_no_piece() {
+        return Err(format!("no part found in the zone: {why}"));
     }
     let parts = rec
         .pieces

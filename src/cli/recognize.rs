@@ -156,13 +156,16 @@ fn write_table(
     match rec.threshold {
         Some(t) => writeln!(
             out,
-            "  threshold: {} (dark peak {}, bright peak {})",
-            t.level, t.background, t.foreground
+            "  threshold: {} ({}; dark peak {}, bright peak {})",
+            t.level,
+            t.rule.name(),
+            t.background,
+            t.foreground
         )?,
-        None => writeln!(out, "  threshold: none (the histogram has one mode)")?,
+        None => writeln!(out, "  threshold: none (the histogram has no two modes)")?,
     }
-    if rec.pieces.is_empty() {
-        writeln!(out, "  no pieces")?;
+    if let Some(why) = rec.why_no_piece() {
+        writeln!(out, "  no pieces: {why}")?;
     } else {
         writeln!(
             out,

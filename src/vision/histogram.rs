@@ -25,6 +25,30 @@ pub struct Threshold {
     pub background: u8,
     /// The brighter peak (the pegs in zone 1; the block tops in zone 2), grey level.
     pub foreground: u8,
+    /// The rule that chose the level.
+    pub rule: ThresholdRule,
+}
+
+/// How a [`Threshold`] was chosen.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ThresholdRule {
+    /// The chapter's: the middle of the valley between two peaks of the histogram.
+    Valley,
+    /// Otsu's two-class threshold, where the histogram has no clear valley.
+    Otsu,
+    /// Otsu's three-class thresholds, the upper one (zone 2's fallback).
+    OtsuThreeClass,
+}
+
+impl ThresholdRule {
+    /// The name that outputs use.
+    pub fn name(self) -> &'static str {
+        match self {
+            ThresholdRule::Valley => "valley",
+            ThresholdRule::Otsu => "otsu",
+            ThresholdRule::OtsuThreeClass => "otsu-3-class",
+        }
+    }
 }
 
 impl Histogram {
@@ -120,18 +144,79 @@ fn valley_between(h: &[f64; 256], lo: usize, hi: usize) -> Option<Threshold> {
         level: ((first + last) / 2) as u8,
         background: lo as u8,
         foreground: hi as u8,
+        rule: ThresholdRule::Valley,
     })
 }
 
 /// The threshold below the brightest mode: the valley between the brightest peak that
-/// holds at least 1% of the pixels and the next such peak below it. In zone 2 that
-/// separates the female blocks' tops from everything else (table, shadows, holes), so
-/// that the holes are what the tops enclose, however the table and the shadows fall.
+/// holds at least 1% of the pixels and the main peak below it, the one that holds the
+/// most pixels. In zone 2 that separates the female blocks' tops from everything else
+/// (table, shadows, holes), so that the holes are what the tops enclose, however the
+/// table and the shadows fall.
+///
+/// Why the main peak and not the nearest: the block sides, the penumbrae of the blocks'
+/// shadows and the lit inner walls of the holes make small local maxima between the
+/// table and the tops, a percent of a sparsely sampled histogram each. Taken as the
+/// other mode, such a bump either failed the valley test (no threshold at all: one
+/// zone-2 frame in fifteen lost its holes) or put the level on the walls' own grey,
+/// where a hole's outline wandered by a pixel.
 pub fn brightest_mode_threshold(hist: &Histogram) -> Option<Threshold> {
     let (h, peaks) = modes(hist)?;
     let (&(hi, _), rest) = peaks.split_last()?;
-    let &(lo, _) = rest.last()?;
+    let &(lo, _) = rest.iter().max_by(|a, b| a.1.total_cmp(&b.1))?;
     valley_between(&h, lo, hi)
+}
+
+/// Otsu's method for three classes (Liao, Chen and Chung's multilevel form): the two
+/// levels `t1 < t2` that maximise the between-class variance of the histogram split into
+/// `g <= t1`, `t1 < g <= t2` and `g > t2`. Returned as the upper split, the one that
+/// parts the brightest class from the middle one, with the two classes' mean levels as
+/// its peaks. Zone 2's fallback when the valley rule finds no block tops: holes and
+/// shadows, table, tops are three classes however the light falls. `None` for a
+/// histogram of fewer than three levels.
+pub fn otsu_three_class_threshold(hist: &Histogram) -> Option<Threshold> {
+    // Prefix sums of counts and of level x count: each class's weight and mean in O(1).
+    let mut w = [0.0f64; 257];
+    let mut s = [0.0f64; 257];
+    for g in 0..256 {
+        let c = hist.counts[g] as f64;
+        w[g + 1] = w[g] + c;
+        s[g + 1] = s[g] + g as f64 * c;
+    }
+    // The class of levels a..b (exclusive) contributes sum^2 / weight; the total's square
+    // over the total weight is constant, so maximising the sum of these maximises the
+    // between-class variance.
+    let class = |a: usize, b: usize| -> Option<(f64, f64)> {
+        let wt = w[b] - w[a];
+        (wt > 0.0).then(|| {
+            let st = s[b] - s[a];
+            (st * st / wt, st / wt)
+        })
+    };
+    let mut best: Option<(f64, usize, usize)> = None;
+    for t1 in 0..254 {
+        let Some((c0, _)) = class(0, t1 + 1) else {
+            continue;
+        };
+        for t2 in t1 + 1..255 {
+            let (Some((c1, _)), Some((c2, _))) = (class(t1 + 1, t2 + 1), class(t2 + 1, 256)) else {
+                continue;
+            };
+            let v = c0 + c1 + c2;
+            if best.is_none_or(|b| v > b.0) {
+                best = Some((v, t1, t2));
+            }
+        }
+    }
+    let (_, t1, t2) = best?;
+    let (_, middle) = class(t1 + 1, t2 + 1)?;
+    let (_, top) = class(t2 + 1, 256)?;
+    Some(Threshold {
+        level: t2 as u8,
+        background: middle.round() as u8,
+        foreground: top.round() as u8,
+        rule: ThresholdRule::OtsuThreeClass,
+    })
 }
 
 /// The threshold above the main mode: the valley between the peak that holds the most
@@ -198,6 +283,7 @@ pub fn otsu_threshold(hist: &Histogram) -> Option<Threshold> {
         level: g as u8,
         background: m0.round() as u8,
         foreground: m1.round() as u8,
+        rule: ThresholdRule::Otsu,
     })
 }
 
@@ -295,6 +381,178 @@ mod tests {
             t.background.abs_diff(50) <= 3 && t.foreground.abs_diff(180) <= 3,
             "{t:?}"
         );
+    }
+
+    /// A histogram of Gaussian modes (level, share of 4800 samples, sigma), as the
+    /// every-8th-pixel histogram of a 640x480 frame is.
+    fn modes_of(modes: &[(f64, f64, f64)]) -> Histogram {
+        let mut counts = [0u32; 256];
+        for (g, c) in counts.iter_mut().enumerate() {
+            let d: f64 = modes
+                .iter()
+                .map(|&(m, share, s)| {
+                    4800.0 * share * (-0.5 * ((g as f64 - m) / s).powi(2)).exp()
+                        / (s * (2.0 * std::f64::consts::PI).sqrt())
+                })
+                .sum();
+            *c = d.round() as u32;
+        }
+        Histogram { counts }
+    }
+
+    #[test]
+    fn regression_a_bump_below_the_block_tops_is_not_their_lower_mode() {
+        // Cause: zone 2's rule took the nearest peak below the tops as the other mode. The
+        // block sides make a bump of a percent of the samples between the table (57) and
+        // the tops (102), as in `twin render --zone 2 --seed 44 --light-gain 0.5`; no
+        // valley parts it from the tops, so the rule gave no threshold and the frame
+        // lost all six holes.
+        // The histogram itself (every 8th pixel of every 8th row), as (level, count).
+        let mut hist = Histogram { counts: [0; 256] };
+        for (g, n) in [
+            (0, 6),
+            (1, 21),
+            (2, 81),
+            (3, 108),
+            (4, 69),
+            (5, 42),
+            (6, 41),
+            (7, 49),
+            (8, 43),
+            (9, 37),
+            (10, 63),
+            (11, 83),
+            (12, 80),
+            (13, 128),
+            (14, 241),
+            (15, 208),
+            (16, 122),
+            (17, 35),
+            (18, 4),
+            (19, 8),
+            (20, 2),
+            (21, 4),
+            (22, 13),
+            (23, 18),
+            (24, 17),
+            (25, 15),
+            (26, 2),
+            (29, 2),
+            (31, 3),
+            (32, 2),
+            (33, 1),
+            (34, 2),
+            (35, 3),
+            (36, 7),
+            (37, 6),
+            (38, 13),
+            (39, 14),
+            (40, 18),
+            (41, 10),
+            (42, 9),
+            (43, 6),
+            (44, 5),
+            (45, 5),
+            (46, 2),
+            (47, 5),
+            (48, 2),
+            (49, 8),
+            (50, 6),
+            (51, 8),
+            (52, 23),
+            (53, 76),
+            (54, 174),
+            (55, 237),
+            (56, 321),
+            (57, 376),
+            (58, 336),
+            (59, 253),
+            (60, 142),
+            (61, 42),
+            (62, 7),
+            (63, 7),
+            (64, 2),
+            (65, 1),
+            (66, 1),
+            (67, 6),
+            (68, 10),
+            (69, 10),
+            (70, 6),
+            (71, 10),
+            (72, 7),
+            (73, 1),
+            (74, 2),
+            (75, 1),
+            (76, 7),
+            (77, 2),
+            (78, 2),
+            (79, 2),
+            (80, 2),
+            (81, 3),
+            (82, 10),
+            (83, 11),
+            (84, 7),
+            (85, 2),
+            (87, 1),
+            (88, 1),
+            (89, 3),
+            (90, 9),
+            (91, 5),
+            (92, 14),
+            (93, 30),
+            (94, 48),
+            (95, 37),
+            (96, 39),
+            (97, 45),
+            (98, 57),
+            (99, 70),
+            (100, 104),
+            (101, 114),
+            (102, 112),
+            (103, 100),
+            (104, 122),
+            (105, 65),
+            (106, 24),
+            (107, 14),
+            (108, 6),
+            (167, 1),
+            (169, 1),
+            (255, 2),
+        ] {
+            hist.counts[g] = n;
+        }
+        assert_eq!(hist.total(), 4800);
+        let (h, peaks) = modes(&hist).unwrap();
+        let levels: Vec<usize> = peaks.iter().map(|p| p.0).collect();
+        let bump = *levels
+            .iter()
+            .find(|&&g| g > 62 && g < 97)
+            .expect("a bump peak");
+        let tops = *levels.last().unwrap();
+        assert_eq!(valley_between(&h, bump, tops), None, "no valley parts it");
+        let t = brightest_mode_threshold(&hist).expect("a threshold");
+        assert_eq!(
+            (t.background as usize, t.foreground as usize),
+            (57, tops),
+            "{t:?}"
+        );
+        assert!(t.level > 62 && t.level < 97, "{t:?}");
+    }
+
+    #[test]
+    fn three_class_otsu_parts_the_brightest_class() {
+        let hist = modes_of(&[(20.0, 0.3, 4.0), (60.0, 0.5, 4.0), (110.0, 0.2, 4.0)]);
+        let t = otsu_three_class_threshold(&hist).unwrap();
+        assert!(t.level > 70 && t.level < 100, "{t:?}");
+        assert!(
+            t.background.abs_diff(60) <= 2 && t.foreground.abs_diff(110) <= 2,
+            "{t:?}"
+        );
+        assert_eq!(t.rule, ThresholdRule::OtsuThreeClass);
+        // Two levels cannot make three classes.
+        let mut two = Histogram { counts: [0; 256] };
+        (two.counts[10], two.counts[200]) = (50, 50);
+        assert_eq!(otsu_three_class_threshold(&two), None);
     }
 
     #[test]

@@ -187,6 +187,29 @@ pub struct Recognition {
     pub rejected: Vec<Rejected>,
 }
 
+impl Recognition {
+    /// Why no piece was reported, in a line of ASCII for a log or an error reply: which
+    /// step came out empty. `None` when there are pieces.
+    pub fn why_no_piece(&self) -> Option<String> {
+        if !self.pieces.is_empty() {
+            return None;
+        }
+        let Some(t) = self.threshold else {
+            return Some("no threshold: the histogram has no two modes to part".into());
+        };
+        let count = |r: RejectReason| self.rejected.iter().filter(|x| x.reason == r).count();
+        Some(format!(
+            "none at threshold {} ({}; peaks {} and {}): {} blobs at the border, {} too small",
+            t.level,
+            t.rule.name(),
+            t.background,
+            t.foreground,
+            count(RejectReason::TouchesBorder),
+            count(RejectReason::Noise)
+        ))
+    }
+}
+
 /// Recognises the parts in a frame with the prototype classifier of the Primitive
 /// Knowledge Base.
 pub fn recognize(frame: &GrayImage, calibration: &Calibration) -> Recognition {
@@ -214,6 +237,11 @@ pub fn recognize_with(
 /// the half-resolution frame, and the holes are searched at full resolution only inside
 /// each top's box, so that the dark surround of the blocks (most of the frame) is never
 /// traced or filled.
+///
+/// A frame whose LEDs are found but whose valley rule gives no level, or a level at which
+/// the tops enclose no hole, is looked at again at Otsu's three-class level (holes and
+/// shadows, table, tops): the zone is known to hold blocks, so finding none is a reason
+/// to look again, never a silent answer.
 fn recognize_holes(
     frame: &GrayImage,
     half: &GrayImage,
@@ -224,105 +252,135 @@ fn recognize_holes(
 ) -> Recognition {
     let zone = led_search.frame();
     let hist = histogram::Histogram::of(frame, calibration.histogram_stride_px);
-    let threshold = histogram::brightest_mode_threshold(&hist);
-    let mut rec = Recognition {
+    let min_area_px = match &zone {
+        Some(z) => (calibration.min_piece_area_mm2 * z.scale_px_per_mm.powi(2)).ceil() as u64,
+        None => calibration.min_piece_area_px,
+    };
+    let holes = Holes {
+        frame,
+        half,
+        leds,
+        min_area_px,
+    };
+    let mut threshold = histogram::brightest_mode_threshold(&hist);
+    let mut found = threshold.map(|t| holes.at(t.level)).unwrap_or_default();
+    let fallback = (found.0.is_empty() && zone.is_some())
+        .then(|| histogram::otsu_three_class_threshold(&hist))
+        .flatten();
+    if let Some(fallback) = fallback {
+        let again = holes.at(fallback.level);
+        if !again.0.is_empty() || threshold.is_none() {
+            (threshold, found) = (Some(fallback), again);
+        }
+    }
+    let (mut pieces, mut rejected) = found;
+    // Scan order of the frame: each piece's first boundary pixel, top to bottom, then left
+    // to right.
+    pieces.sort_by_key(|(y, x, _)| (*y, *x));
+    rejected.sort_by_key(|(y, x, _)| (*y, *x));
+    Recognition {
         width_px: frame.width(),
         height_px: frame.height(),
         zone,
         led_search,
         threshold,
-        pieces: Vec::new(),
-        rejected: Vec::new(),
-    };
-    let Some(threshold) = threshold else {
-        return rec;
-    };
-    let min_area_px = match &zone {
-        Some(z) => (calibration.min_piece_area_mm2 * z.scale_px_per_mm.powi(2)).ceil() as u64,
-        None => calibration.min_piece_area_px,
-    };
-    // The level itself is background on both sides: pieces are strictly darker.
-    let foreground = search::Foreground::Darker(threshold.level.saturating_add(1));
-    let (w, h) = frame.dimensions();
-    let mut found: Vec<(u32, u32, Piece)> = Vec::new();
-    let mut left_out: Vec<(u32, u32, Rejected)> = Vec::new();
-    for top in search::find_blobs(half, threshold.level) {
-        // A block top is bigger than any hole it holds.
-        if top.area_px * 4 < min_area_px {
-            continue;
-        }
-        let enclosed = search::fill(half, &top, search::Foreground::Brighter(threshold.level));
-        let [tx0, ty0, tx1, ty1] = top.bbox_px;
-        let (cx0, cy0) = ((2 * tx0).saturating_sub(3), (2 * ty0).saturating_sub(3));
-        let (cx1, cy1) = ((2 * tx1 + 3).min(w), (2 * ty1 + 3).min(h));
-        let crop = image::imageops::crop_imm(frame, cx0, cy0, cx1 - cx0, cy1 - cy0).to_image();
-        let (crw, crh) = crop.dimensions();
-        let crop_px = crw as u64 * crh as u64;
-        let mut holes: Vec<search::Filled> = Vec::new();
-        for blob in search::find_blobs_of(&crop, foreground) {
-            let [fx, fy] = blob.boundary[0];
-            let (gx, gy) = (fx + cx0, fy + cy0);
-            // Each hole belongs to the top that encloses it (crops of close blocks overlap).
-            if !enclosed.contains(gx / 2, gy / 2) {
-                continue;
-            }
-            // A dark piece inside a hole already found is part of that hole.
-            if holes.iter().any(|f| f.contains(fx, fy)) {
-                continue;
-            }
-            let moved = blob.shifted(cx0, cy0);
-            if leds.iter().any(|led| led.is_blob(&moved)) {
-                continue;
-            }
-            let at_frame_edge = moved.touches_border(w, h);
-            if blob.touches_border(crw, crh) && (!at_frame_edge || blob.area_px * 4 >= crop_px) {
-                // The dark surround of the block, seen in the corners of its box.
-                continue;
-            }
-            let reason = if at_frame_edge {
-                Some(RejectReason::TouchesBorder)
-            } else if blob.area_px < min_area_px {
-                Some(RejectReason::Noise)
-            } else {
-                None
-            };
-            if let Some(reason) = reason {
-                left_out.push((
-                    gy,
-                    gx,
-                    Rejected {
-                        reason,
-                        bbox_px: moved.bbox_px,
-                        area_px: moved.area_px,
-                    },
-                ));
-                continue;
-            }
-            let filled = search::fill(&crop, &blob, foreground);
-            let piece = search::Blob {
-                area_px: filled.area_px,
-                sum_x: filled.sum_x + cx0 as u64 * filled.area_px,
-                sum_y: filled.sum_y + cy0 as u64 * filled.area_px,
-                ..moved
-            };
-            holes.push(filled);
-            let described = describe(
-                &piece,
-                piece.centroid_px(),
-                zone.as_ref(),
-                calibration,
-                classifier,
-            );
-            found.push((gy, gx, described));
-        }
+        pieces: pieces
+            .into_iter()
+            .map(|(_, _, b)| describe(&b, b.centroid_px(), zone.as_ref(), calibration, classifier))
+            .collect(),
+        rejected: rejected.into_iter().map(|(_, _, r)| r).collect(),
     }
-    // Scan order of the frame: each piece's first boundary pixel, top to bottom, then left
-    // to right.
-    found.sort_by_key(|(y, x, _)| (*y, *x));
-    left_out.sort_by_key(|(y, x, _)| (*y, *x));
-    rec.pieces = found.into_iter().map(|(_, _, p)| p).collect();
-    rec.rejected = left_out.into_iter().map(|(_, _, r)| r).collect();
-    rec
+}
+
+/// What zone 2 looks at to find the holes at one level.
+struct Holes<'a> {
+    frame: &'a GrayImage,
+    half: &'a GrayImage,
+    leds: &'a [zone::Led],
+    min_area_px: u64,
+}
+
+/// Blobs found at one place of the frame, keyed by their first boundary pixel (y, x) for
+/// the scan order.
+type AtPixel<T> = Vec<(u32, u32, T)>;
+
+impl Holes<'_> {
+    /// The holes that the block tops brighter than `level` enclose (with their area and
+    /// sums filled at full resolution), and the dark blobs left out.
+    fn at(&self, level: u8) -> (AtPixel<search::Blob>, AtPixel<Rejected>) {
+        let (frame, half, min_area_px) = (self.frame, self.half, self.min_area_px);
+        // The level itself is background on both sides: pieces are strictly darker.
+        let foreground = search::Foreground::Darker(level.saturating_add(1));
+        let (w, h) = frame.dimensions();
+        let mut found = Vec::new();
+        let mut left_out = Vec::new();
+        for top in search::find_blobs(half, level) {
+            // A block top is bigger than any hole it holds.
+            if top.area_px * 4 < min_area_px {
+                continue;
+            }
+            let enclosed = search::fill(half, &top, search::Foreground::Brighter(level));
+            let [tx0, ty0, tx1, ty1] = top.bbox_px;
+            let (cx0, cy0) = ((2 * tx0).saturating_sub(3), (2 * ty0).saturating_sub(3));
+            let (cx1, cy1) = ((2 * tx1 + 3).min(w), (2 * ty1 + 3).min(h));
+            let crop = image::imageops::crop_imm(frame, cx0, cy0, cx1 - cx0, cy1 - cy0).to_image();
+            let (crw, crh) = crop.dimensions();
+            let crop_px = crw as u64 * crh as u64;
+            let mut holes: Vec<search::Filled> = Vec::new();
+            for blob in search::find_blobs_of(&crop, foreground) {
+                let [fx, fy] = blob.boundary[0];
+                let (gx, gy) = (fx + cx0, fy + cy0);
+                // Each hole belongs to the top that encloses it (crops of close blocks
+                // overlap).
+                if !enclosed.contains(gx / 2, gy / 2) {
+                    continue;
+                }
+                // A dark piece inside a hole already found is part of that hole.
+                if holes.iter().any(|f| f.contains(fx, fy)) {
+                    continue;
+                }
+                let moved = blob.shifted(cx0, cy0);
+                if self.leds.iter().any(|led| led.is_blob(&moved)) {
+                    continue;
+                }
+                let at_frame_edge = moved.touches_border(w, h);
+                if blob.touches_border(crw, crh) && (!at_frame_edge || blob.area_px * 4 >= crop_px)
+                {
+                    // The dark surround of the block, seen in the corners of its box.
+                    continue;
+                }
+                let reason = if at_frame_edge {
+                    Some(RejectReason::TouchesBorder)
+                } else if blob.area_px < min_area_px {
+                    Some(RejectReason::Noise)
+                } else {
+                    None
+                };
+                if let Some(reason) = reason {
+                    left_out.push((
+                        gy,
+                        gx,
+                        Rejected {
+                            reason,
+                            bbox_px: moved.bbox_px,
+                            area_px: moved.area_px,
+                        },
+                    ));
+                    continue;
+                }
+                let filled = search::fill(&crop, &blob, foreground);
+                let piece = search::Blob {
+                    area_px: filled.area_px,
+                    sum_x: filled.sum_x + cx0 as u64 * filled.area_px,
+                    sum_y: filled.sum_y + cy0 as u64 * filled.area_px,
+                    ..moved
+                };
+                holes.push(filled);
+                found.push((gy, gx, piece));
+            }
+        }
+        (found, left_out)
+    }
 }
 
 /// Zone 1: bright pieces on the belt. The frame is halved (the mean of the middle two of

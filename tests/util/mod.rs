@@ -82,24 +82,36 @@ pub fn ok(args: &[&str]) -> String {
     String::from_utf8(out.stdout).unwrap()
 }
 
-/// Runs a python3 script (`python3 -c script args...`), a consumer the project did not
-/// write, asserts that it succeeds (showing its stderr otherwise) and parses the JSON it
-/// prints.
+/// The Python of the tests' reference consumers: the virtual environment that
+/// `make deps` (scripts/install-python-tools.sh) makes in target/venv, never the system's.
+pub fn python() -> Command {
+    let venv = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/venv/bin/python");
+    assert!(
+        venv.exists(),
+        "{} is missing: run `make deps` (scripts/install-python-tools.sh)",
+        venv.display()
+    );
+    Command::new(venv)
+}
+
+/// Runs a Python script (`python -c script args...`, in [`python`]'s environment), a
+/// consumer the project did not write, asserts that it succeeds (showing its stderr
+/// otherwise) and parses the JSON it prints.
 pub fn python_json<T: serde::de::DeserializeOwned>(script: &str, args: &[&std::ffi::OsStr]) -> T {
-    let out = Command::new("python3")
+    let out = python()
         .args(["-c", script])
         .args(args)
         .output()
-        .expect("python3 runs");
+        .expect("python runs");
     assert!(
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    serde_json::from_slice(&out.stdout).expect("python3 printed JSON")
+    serde_json::from_slice(&out.stdout).expect("python printed JSON")
 }
 
-/// The rows of a CSV file as python3's csv module reads them.
+/// The rows of a CSV file as Python's csv module reads them.
 pub fn python_csv_rows(path: &Path) -> Vec<Vec<String>> {
     let script = r#"
 import csv, json, sys
