@@ -207,29 +207,6 @@ pub enum DatasetError {
     Render(anyhow::Error),
 }
 
-/// The recognition settings for zone `zone` (1-based) of a scene: its LEDs, its camera
-/// (centroids corrected for perspective), the height of its parts' tops (peg length on the
-/// belt, block height on the table) and what the pieces look like.
-pub fn zone_calibration(scene: &Scene, zone: usize) -> Result<Calibration, SceneError> {
-    let z = scene.zone(zone)?;
-    let cam = CameraModel::at_zone(scene, z);
-    let (part_height_mm, polarity) = match z.surface {
-        Surface::Conveyor => (scene.pegs.length_mm.0, Polarity::BrightPieces),
-        Surface::Table => (scene.block_geometry.height_mm.0, Polarity::DarkHoles),
-    };
-    Ok(Calibration {
-        led_diameter_mm: scene.leds.diameter_mm.0,
-        led_spacing_mm: scene.leds.spacing_mm.0,
-        camera: Some(crate::vision::perspective::CameraModel {
-            focal_px: cam.focal_px,
-            principal_px: cam.principal_point_px,
-        }),
-        part_height_mm,
-        polarity,
-        ..Calibration::default()
-    })
-}
-
 /// A part of a frame as ground truth knows it: what the COCO file annotates.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TrueObject {
@@ -287,7 +264,7 @@ impl<'a> FrameMaker<'a> {
     pub fn new(spec: &'a DatasetSpec, scene: &'a Scene) -> Result<Self, DatasetError> {
         spec.validate()?;
         let calibration = match spec.source {
-            Source::Render => zone_calibration(scene, spec.zone)?,
+            Source::Render => crate::cell::calibration::zone_calibration(scene, spec.zone)?,
             // Drawn frames are orthographic views of the LED plane.
             Source::Drawn => Calibration {
                 polarity: if spec.zone == 2 {

@@ -10,12 +10,13 @@ use proptest::prelude::*;
 use std::io;
 use std::sync::Arc;
 use twin::cell::FrameSource;
+use twin::cell::calibration::{calibrations_for, unknown_cell_calibration, zone_calibration};
 use twin::cell::client::{Client, ClientError, InProcess, Transport};
 use twin::cell::frames::FileFrames;
 use twin::cell::protocol::{
     self, Command, ErrorCode, PartInfo, Reply, Request, checksum, parse_request,
 };
-use twin::cell::service::{VisionService, calibration_for};
+use twin::cell::service::VisionService;
 use twin::scene::Scene;
 use twin::shape::Class;
 use twin::vision::{self, Polarity};
@@ -27,11 +28,7 @@ fn prototype() -> Arc<dyn vision::Classifier + Send + Sync> {
 }
 
 fn service<S: FrameSource>(source: S) -> VisionService<S> {
-    VisionService::new(
-        source,
-        [calibration_for(None, 1), calibration_for(None, 2)],
-        prototype(),
-    )
+    VisionService::new(source, calibrations_for(None).unwrap(), prototype())
 }
 
 /// A camera made of frames in memory (or of failures), cycling per zone.
@@ -431,8 +428,8 @@ fn the_frames_folder_is_listed_in_name_order_and_bad_files_are_named() {
 #[test]
 fn calibration_follows_the_scene() {
     let scene = Scene::default();
-    let c1 = calibration_for(Some(&scene), 1);
-    let c2 = calibration_for(Some(&scene), 2);
+    let c1 = zone_calibration(&scene, 1).unwrap();
+    let c2 = zone_calibration(&scene, 2).unwrap();
     assert_eq!(c1.part_height_mm, scene.pegs.length_mm.0);
     assert_eq!(c2.part_height_mm, scene.block_geometry.height_mm.0);
     assert_eq!(
@@ -441,7 +438,7 @@ fn calibration_follows_the_scene() {
     );
     let cam = c1.camera.expect("the scene's camera");
     assert_eq!(cam.focal_px, scene.camera.focal_px.0);
-    let ortho = calibration_for(None, 2);
+    let ortho = unknown_cell_calibration(2);
     assert_eq!((ortho.camera, ortho.part_height_mm), (None, 0.0));
     assert_eq!(ortho.polarity, Polarity::DarkHoles);
 }

@@ -728,3 +728,61 @@ fn bad_inputs_of_serve_are_named() {
     ]);
     assert_eq!(out.status.code(), Some(1));
 }
+
+/// Regression: `twin serve` on the default cell answered `$ERR#2,VISION,no part found in
+/// the zone` to 3 of 100 `SENDINF#2`. Each request is a new frame under the scene's own
+/// light ranges, and zone 2's threshold took a bump of the block sides for the tops'
+/// lower mode in about one frame in fifteen. A Python client (its own framing and
+/// checksum) asks for zone 2 100 times and for zone 1 10 times; `TWIN_SERVE_REQUESTS=N`
+/// asks N times for each (the full measurement is 1,000). Every reply must be `INF` with
+/// all six holes, or with at least one peg.
+#[test]
+fn regression_every_rendered_request_is_answered_with_parts() {
+    let asked: Option<usize> = std::env::var("TWIN_SERVE_REQUESTS")
+        .ok()
+        .and_then(|s| s.parse().ok());
+    let (n, n_zone1) = asked.map_or((100, 10), |n| (n, n));
+    let s = Served::start("protocol_tcp_many_rendered", &["--seed", "5"]);
+    let script = r#"
+import json, socket, sys
+def frame(body):
+    cs = 0
+    for ch in body.encode():
+        cs ^= ch
+    return ("$%s*%02X\r\n" % (body, cs)).encode()
+sock = socket.create_connection(("127.0.0.1", int(sys.argv[1])), timeout=60)
+f = sock.makefile("rb")
+counts = {}
+bad = []
+for zone, times in ((2, int(sys.argv[2])), (1, int(sys.argv[3]))):
+    for k in range(times):
+        sock.sendall(frame("SENDINF#%d" % zone))
+        line = f.readline().decode()
+        fields = line[1:].split("*")[0].split(",")
+        key = "%s:%s" % (fields[0], fields[1] if fields[0].startswith("INF") else "-")
+        counts[key] = counts.get(key, 0) + 1
+        if not fields[0].startswith("INF") and len(bad) < 10:
+            bad.append(line.strip())
+print(json.dumps(dict(counts=counts, bad=bad)))
+"#;
+    let (port, n2, n1) = (
+        s.addr.port().to_string(),
+        n.to_string(),
+        n_zone1.to_string(),
+    );
+    let v: serde_json::Value =
+        crate::util::python_json(script, &[port.as_ref(), n2.as_ref(), n1.as_ref()]);
+    eprintln!("replies: {}", v["counts"]);
+    let counts = v["counts"].as_object().unwrap();
+    assert_eq!(
+        counts.get("INF#2:6").and_then(|c| c.as_u64()),
+        Some(n as u64),
+        "{v}"
+    );
+    let zone1: u64 = counts
+        .iter()
+        .filter(|(k, _)| k.starts_with("INF#1:") && !k.ends_with(":0"))
+        .map(|(_, c)| c.as_u64().unwrap())
+        .sum();
+    assert_eq!(zone1, n_zone1 as u64, "{v}");
+}

@@ -11,6 +11,7 @@ mod artmap_properties;
 mod artmap_stability;
 mod artmap_validation;
 mod broken_pipe;
+mod cell_calibration;
 mod cell_cycles;
 mod cell_model;
 mod dataset_cli;

@@ -88,7 +88,7 @@ fn holes_of_the_female_blocks_are_located() {
 #[test]
 fn regression_zone_2_frames_whose_histogram_had_a_bump_below_the_tops() {
     let scene = twin::scene::Scene::default();
-    let cal = twin::cell::service::calibration_for(Some(&scene), 2);
+    let cal = twin::cell::calibration::zone_calibration(&scene, 2).unwrap();
     for (seed, gain) in [(44, 0.5), (43, 0.6), (6, 0.6), (14, 0.45), (27, 1.5)] {
         let (img, truth) = twin::cell::camera::render_zone(&scene, 2, seed, gain).unwrap();
         let rec = recognize(&img, &cal);
@@ -124,7 +124,7 @@ fn zone_2_is_found_over_seeds_and_light_gains() {
         .and_then(|s| s.parse().ok())
         .unwrap_or(40);
     let scene = twin::scene::Scene::default();
-    let cal = twin::cell::service::calibration_for(Some(&scene), 2);
+    let cal = twin::cell::calibration::zone_calibration(&scene, 2).unwrap();
     let (mut worst_c, mut worst_a, mut frames) = (0.0f64, 0.0f64, 0);
     let mut failures = Vec::new();
     for seed in 1..=seeds {

@@ -11,7 +11,7 @@ use crate::render::truth::{GroundTruth, ground_truth_from};
 use crate::render::{Lighting, Renderer, placed_blocks};
 use crate::scene::snapshot::Snapshot;
 use crate::scene::{Scene, Surface};
-use crate::vision::{self, Calibration};
+use crate::vision;
 use anyhow::{Context, Result, bail};
 use image::GrayImage;
 use std::sync::{Mutex, OnceLock};
@@ -208,7 +208,8 @@ impl RenderedCamera {
         let reference = nominal
             .project(led_a)
             .context("LED A is behind the camera")?;
-        let criteria = Calibration::default();
+        // The servo looks for the scene's own LEDs, by the rules the recognizer uses.
+        let criteria = super::calibration::zone_calibration(&self.scene, zone as usize)?;
         let max = self.stage.params().max_iterations;
         let tolerance = self.stage.params().tolerance_px;
         for iteration in 0..=max {

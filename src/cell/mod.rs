@@ -4,6 +4,7 @@
 //! | piece | module |
 //! |---|---|
 //! | the wire format (`$SENDINF#1*4F`, `$INF#...`, `$ERR#...`) | [`protocol`] |
+//! | the recognizer's settings for each zone of a cell, made once | [`calibration`] |
 //! | the vision service: request line in, reply line out | [`service`] |
 //! | the service on TCP (`twin serve`) | [`server`] |
 //! | the controller's client: resends on a bad checksum or a timeout | [`client`] |
@@ -12,6 +13,7 @@
 //!
 //! The wire format is documented for people in `docs/protocol.md`.
 
+pub mod calibration;
 pub mod camera;
 pub mod client;
 pub mod frames;

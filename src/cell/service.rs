@@ -5,7 +5,6 @@
 
 use super::FrameSource;
 use super::protocol::{self, Command, ErrorCode, PartInfo, Reply};
-use crate::scene::{Scene, Surface};
 use crate::vision::{self, Calibration, Classifier, Recognition};
 use std::panic::AssertUnwindSafe;
 use std::sync::Arc;
@@ -160,42 +159,4 @@ fn inf_of(zone: u8, rec: &Recognition, calibration: &Calibration) -> Result<Repl
         })
         .collect::<Result<Vec<_>, _>>()?;
     Ok(Reply::Inf { zone, parts })
-}
-
-/// The recognizer's settings for `zone` (1 or 2) of `scene`: the scene's camera
-/// intrinsics (perspective correction) and part height (peg length on the conveyor,
-/// block height on the table), and the polarity of the zone (dark holes in zone 2).
-/// Without a scene (real frames of an unknown cell), the view is taken as orthographic
-/// and Z is 0.
-pub fn calibration_for(scene: Option<&Scene>, zone: u8) -> Calibration {
-    let (camera, part_height_mm) = match scene.map(|s| (s, s.zone(usize::from(zone)))) {
-        Some((scene, Ok(z))) => {
-            let cam = crate::render::camera::CameraModel::at_zone(scene, z);
-            let height = match z.surface {
-                Surface::Conveyor => scene.pegs.length_mm.0,
-                Surface::Table => scene.block_geometry.height_mm.0,
-            };
-            let model = vision::perspective::CameraModel {
-                focal_px: cam.focal_px,
-                principal_px: cam.principal_point_px,
-            };
-            (Some(model), height)
-        }
-        _ => (None, 0.0),
-    };
-    Calibration {
-        camera,
-        part_height_mm,
-        polarity: if zone == 2 {
-            vision::Polarity::DarkHoles
-        } else {
-            vision::Polarity::BrightPieces
-        },
-        ..Calibration::default()
-    }
-}
-
-/// The settings of both zones, for [`VisionService::new`].
-pub fn calibrations_for(scene: Option<&Scene>) -> [Calibration; 2] {
-    [calibration_for(scene, 1), calibration_for(scene, 2)]
 }

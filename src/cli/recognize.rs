@@ -62,7 +62,7 @@ pub fn run(args: &Args) -> anyhow::Result<i32> {
         },
         Some(path) => {
             let scene = super::render::load_scene(Some(path))?;
-            let mut c = crate::dataset::zone_calibration(&scene, args.zone as usize)
+            let mut c = crate::cell::calibration::zone_calibration(&scene, args.zone as usize)
                 .map_err(|e| super::InputError(anyhow::anyhow!("{e}")))?;
             if let Some(h) = args.height_mm {
                 c.part_height_mm = h;

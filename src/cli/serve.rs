@@ -2,10 +2,11 @@
 
 use super::InputError;
 use crate::cell::FrameSource;
+use crate::cell::calibration::calibrations_for;
 use crate::cell::camera::RenderedCamera;
 use crate::cell::frames::FileFrames;
 use crate::cell::server::{self, Server, ServerConfig};
-use crate::cell::service::{VisionService, calibrations_for};
+use crate::cell::service::VisionService;
 use anyhow::Context;
 use std::io::Write;
 use std::path::PathBuf;
@@ -57,7 +58,7 @@ pub fn run(args: &Args) -> anyhow::Result<i32> {
         (None, Some(_)) => None,
         (path, _) => Some(super::render::load_scene(path.as_deref())?),
     };
-    let calibrations = calibrations_for(scene.as_ref());
+    let calibrations = calibrations_for(scene.as_ref()).map_err(|e| InputError(e.into()))?;
     match (&args.frames, scene) {
         (Some(dir), _) => {
             let frames = FileFrames::open(dir).map_err(InputError)?;

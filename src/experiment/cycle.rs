@@ -10,10 +10,11 @@
 
 use super::plan::CycleSpec;
 use super::record::{CycleRecord, StageTimes, ZonePose};
+use crate::cell::calibration::calibrations_for;
 use crate::cell::camera::{Acquisition, RenderedCamera};
 use crate::cell::client::{Client, InProcess};
 use crate::cell::protocol::PartInfo;
-use crate::cell::service::{VisionService, calibration_for};
+use crate::cell::service::VisionService;
 use crate::physics::World;
 use crate::render::Renderer;
 use crate::render::truth::{GroundTruth, PartKind, PartTruth};
@@ -339,10 +340,7 @@ impl Cell {
         // $SENDINF#1 through the vision service, in process.
         let t = Instant::now();
         camera.set_view(world.snapshot());
-        let calibrations = [
-            calibration_for(Some(scene), 1),
-            calibration_for(Some(scene), 2),
-        ];
+        let calibrations = calibrations_for(Some(scene))?;
         let mut service = VisionService::new(&mut *camera, calibrations, self.classifier.clone());
         let parts1 = Client::new(InProcess(&mut service)).send_inf(1);
         let acq1: Option<Acquisition> = service.source().last().cloned();
