@@ -1,8 +1,8 @@
 //! Benchmarks of the assembly cell: one cycle of the chapter's protocol per peg class
 //! (belt, both camera visits with their frames, recognition, pick, insertion), on a cell
 //! whose renderer is already made, and the whole 18-cycle batch with `run_batch` at 1 and 2
-//! jobs (each batch makes its own cells and renderers, as `twin run` does). Issue 9's
-//! target for the batch: <= 5 s in release.
+//! jobs (each batch makes its own cells and renderers, as `twin run` does). The target for
+//! the batch that `twin run` was built to: <= 5 s in release.
 //!
 //! Flat sampling, 10 samples: a cycle takes a few hundred ms and a batch seconds, so
 //! criterion's default linear sampling (55 iterations at least) would take many minutes.

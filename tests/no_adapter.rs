@@ -18,7 +18,13 @@ fn missing_driver_error_names_the_fix() {
         .expect("the twin binary runs");
     let stderr = String::from_utf8_lossy(&out.stderr);
     if out.status.success() {
-        eprintln!("a Vulkan driver was found anyway; nothing to check");
+        // Written to the stream itself, past the test harness's capture (which takes only
+        // the print macros), so that `cargo test` shows that this check did not run.
+        use std::io::Write;
+        let _ = writeln!(
+            std::io::stderr(),
+            "no_adapter: SKIPPED, a Vulkan driver was found despite the staged environment"
+        );
         return;
     }
     assert!(!stderr.contains("panicked"), "{stderr}");

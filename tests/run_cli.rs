@@ -8,7 +8,7 @@ use crate::util::{self, scratch};
 use std::path::{Path, PathBuf};
 use std::process::{Output, Stdio};
 
-/// The columns `table1.csv` opens with, as issue 9 writes the contract (typed here, not
+/// The columns `table1.csv` opens with, as its contract (docs/table1.md) writes them (typed here, not
 /// taken from `twin::experiment::table`).
 const CONTRACT: [&str; 17] = [
     "cycle",
@@ -197,7 +197,7 @@ fn run_refuses_a_bad_scene_naming_the_file() {
     let broken = dir.join("broken.toml");
     std::fs::write(&broken, "[table\nsize_mm = ").unwrap();
     refused(&dir, &["--scene", broken.to_str().unwrap()], &broken);
-    // A scene that parses but whose peg is absurdly dense (issue 9, item 7).
+    // A scene that parses but whose peg is absurdly dense: refused before any cycle runs.
     let dense = dir.join("dense.toml");
     let text = twin::scene::DEFAULT_SCENE_TOML;
     assert!(

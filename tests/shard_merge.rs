@@ -82,7 +82,8 @@ fn three_shards_and_one_merged_equal_the_unsharded_batch_byte_for_byte() {
     let parts: Vec<PathBuf> = (1..=3)
         .map(|k| part(&dir, &format!("p{k}"), "chapter:6", "1", &format!("{k}/3")))
         .collect();
-    // Cycle i belongs to shard ((i - 1) mod 3) + 1, as issue 11 states the rule.
+    // Cycle i belongs to shard ((i - 1) mod 3) + 1: shards interleave, so that each gets
+    // every class and both blocks.
     for (k, p) in parts.iter().enumerate() {
         let expect: Vec<usize> = (1..=6).filter(|i| (i - 1) % 3 == k).collect();
         assert_eq!(csv_cycles(p), expect, "shard {}/3", k + 1);

@@ -1,6 +1,6 @@
 //! Recognition on frames the project did not draw: the independent camera-frame
 //! generator of `util::camera` (its own geometry, rasteriser, optics and sensor), normal
-//! and hard sets at fixed seeds, held to the bounds of issue 12. The seeds of the two
+//! and hard sets at fixed seeds, held to the bounds of the robust-recognition work. The seeds of the two
 //! bound tests were never looked at while tuning the pipeline; tuning used the seeds of
 //! [`tuning_report`] and the per-phenomenon sets of [`phenomena_report`] (both ignored by
 //! default: `cargo test --test tests vision_camera_frames -- --ignored --nocapture`).
@@ -125,7 +125,7 @@ pub fn measure(look: &Look, seeds: std::ops::Range<u64>) -> Figures {
     f
 }
 
-/// Issue 12's bounds for one set.
+/// The robust-recognition bounds for one set.
 struct Bounds {
     class: f64,
     centroid_mean_mm: f64,
