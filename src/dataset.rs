@@ -203,8 +203,8 @@ pub enum DatasetError {
     #[error(transparent)]
     Scene(#[from] SceneError),
     /// The renderer failed (no adapter, a device error).
-    #[error("rendering: {0:#}")]
-    Render(anyhow::Error),
+    #[error("rendering: {0}")]
+    Render(#[from] crate::render::RenderError),
 }
 
 /// A part of a frame as ground truth knows it: what the COCO file annotates.

@@ -60,7 +60,12 @@ fn python_csv_reads_every_row_with_every_field() {
     let col = |name: &str| rows[0].iter().position(|c| c == name).unwrap();
     for (row, r) in rows[1..].iter().zip(&records) {
         assert_eq!(row[col("cycle")], r.cycle.to_string());
-        assert_eq!(row[col("failure")], r.failure.clone().unwrap_or_default());
+        let text = r
+            .failure
+            .as_ref()
+            .map(|f| f.to_string())
+            .unwrap_or_default();
+        assert_eq!(row[col("failure")], text);
         // Reals read back within the 3 decimals written.
         let z1 = r.zone1.as_ref().unwrap();
         let x: f64 = row[col("zone1_err_x_mm")].parse().unwrap();
@@ -82,6 +87,7 @@ fn python_csv_reads_every_row_with_every_field() {
             .failure
             .as_ref()
             .unwrap()
+            .to_string()
             .contains(['"', ',', '\n'])
     );
 }
@@ -198,7 +204,7 @@ fn json_holds_every_record_in_a_documented_stable_layout() {
     assert_eq!(v["cycles"].as_array().unwrap().len(), 18);
     assert_eq!(
         v["cycles"][4]["failure"],
-        records[4].failure.clone().unwrap()
+        records[4].failure.as_ref().unwrap().to_string()
     );
     assert_eq!(
         v["cycles"][6]["zone1"]["reported_deg"],
@@ -262,7 +268,10 @@ fn terminal_table_fits_100_columns_and_names_its_ground_truth() {
         .count();
     assert_eq!(rows, 18);
     assert!(text.contains(" 1:10.0 "), "TC in m:ss.s:\n{text}");
-    assert!(text.contains("cycle 5 failed: jammed at 12.5 mm"), "{text}");
+    assert!(
+        text.contains("cycle 5 failed: insertion: jammed at 12.5 mm"),
+        "{text}"
+    );
 }
 
 fn figures() -> Vec<Figure> {

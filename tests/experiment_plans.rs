@@ -418,7 +418,10 @@ fn an_injected_offset_reaches_the_insertion() {
             pb[0].hypot(pb[1]),
             a.inserted,
             b.inserted,
-            a.failure.as_deref().unwrap_or("")
+            a.failure
+                .as_ref()
+                .map(|f| f.to_string())
+                .unwrap_or_default()
         );
     }
 }
@@ -455,8 +458,10 @@ fn a_peg_size_changes_the_peg_and_a_size_that_does_not_fit_fails_its_cycle() {
         .record
         .failure
         .expect("a 40 mm peg has no chamfered hole that fits");
+    assert_eq!(why.stage, twin::experiment::Stage::Scene, "{why}");
+    // The text names the size and the cause, for the person who reads Table 1.
     assert!(
-        why.contains("peg size 40 mm") && why.contains("leaves no wall"),
+        why.detail.contains("peg size 40 mm") && why.detail.contains("leaves no wall"),
         "{why}"
     );
     assert!(o.zone1.is_none() && !o.record.inserted);

@@ -9,7 +9,7 @@
 //! (they stand 58 mm apart), and nothing of the true poses, which only the record sees.
 
 use super::plan::CycleSpec;
-use super::record::{CycleRecord, StageTimes, ZonePose};
+use super::record::{CycleRecord, Failure, Stage, StageTimes, ZonePose};
 use crate::cell::calibration::calibrations_for;
 use crate::cell::camera::{Acquisition, RenderedCamera};
 use crate::cell::client::{Client, InProcess};
@@ -22,7 +22,7 @@ use crate::robot::{self, InsertRequest, pick};
 use crate::scene::{Scene, Zone};
 use crate::shape::Class;
 use crate::vision::{Classifier, Recognition};
-use anyhow::{Context, Result, bail};
+use anyhow::Result;
 use glam::{Quat, Vec3};
 use image::GrayImage;
 use std::sync::Arc;
@@ -121,13 +121,16 @@ fn rotate(v: [f64; 2], deg: f64) -> [f64; 2] {
 /// The cell as `spec` has it: the scene's, with the pegs of its piece (and so their
 /// holes, peg size plus clearance) at `spec.size_mm` when it sets one. A size whose hole
 /// mouth leaves no wall in the block is refused, as the scene's own check would.
-fn spec_scene(scene: &Scene, spec: &CycleSpec) -> Result<Scene> {
+fn spec_scene(scene: &Scene, spec: &CycleSpec) -> Result<Scene, Failure> {
     let mut s = scene.clone();
     let Some(size) = spec.size_mm else {
         return Ok(s);
     };
     if !(size.is_finite() && size > 0.0) {
-        bail!("peg size: expected a size > 0 mm, got {size}");
+        return Err(Failure::new(
+            Stage::Scene,
+            format!("peg size: expected a size > 0 mm, got {size}"),
+        ));
     }
     for item in s.pegs.items.iter_mut().filter(|i| i.class == spec.piece) {
         item.size_mm = crate::scene::Positive(size);
@@ -141,25 +144,43 @@ fn spec_scene(scene: &Scene, spec: &CycleSpec) -> Result<Scene> {
         };
         let mouth = s.hole_shape(b).size_mm + chamfer;
         if mouth + 2.0 >= g.side_mm.0 {
-            bail!(
-                "peg size {size} mm: the {} hole's mouth ({mouth} mm) leaves no wall in a {} mm block",
-                spec.piece,
-                g.side_mm.0
-            );
+            return Err(Failure::new(
+                Stage::Scene,
+                format!(
+                    "peg size {size} mm: the {} hole's mouth ({mouth} mm) leaves no wall in a {} mm block",
+                    spec.piece, g.side_mm.0
+                ),
+            ));
         }
     }
     Ok(s)
 }
 
 /// The one peg of `spec` on the belt: the scene with only that peg.
-fn cycle_scene(scene: &Scene, piece: Class) -> Result<Scene> {
+fn cycle_scene(scene: &Scene, piece: Class) -> Result<Scene, Failure> {
     let mut s = scene.clone();
     s.pegs.items.retain(|i| i.class == piece);
     s.pegs.items.truncate(1);
     if s.pegs.items.is_empty() {
-        bail!("the scene has no {piece} peg");
+        return Err(Failure::new(
+            Stage::Scene,
+            format!("the scene has no {piece} peg"),
+        ));
     }
     Ok(s)
+}
+
+/// Names the stage of the cycle that an error of a step belongs to.
+trait At<T> {
+    /// The error, if any, as a failure of `stage` with the error's text.
+    fn at(self, stage: Stage) -> Result<T, Failure>;
+}
+
+impl<T, E: std::fmt::Display> At<T> for std::result::Result<T, E> {
+    fn at(self, stage: Stage) -> Result<T, Failure> {
+        // The alternate form: an error with causes (anyhow's) shows all of them.
+        self.map_err(|e| Failure::new(stage, format!("{e:#}")))
+    }
 }
 
 /// The part of `truth` of `kind` nearest `near_mm` (zone frame).
@@ -249,7 +270,7 @@ impl Cell {
         let scene = match spec_scene(&self.scene, spec) {
             Ok(s) => s,
             Err(e) => {
-                record.failure = Some(format!("{e:#}"));
+                record.failure = Some(e);
                 times.total_ms = t_start.elapsed().as_secs_f64() * 1e3;
                 return Ok(CycleOutcome {
                     record,
@@ -278,7 +299,7 @@ impl Cell {
         times.vision_ms -= times.render_ms.min(times.vision_ms);
         self.renderer = camera.into_renderer();
         if let Err(e) = result {
-            record.failure = Some(format!("{e:#}"));
+            record.failure = Some(e);
         }
         times.total_ms = t_start.elapsed().as_secs_f64() * 1e3;
         Ok(CycleOutcome {
@@ -297,50 +318,57 @@ impl Cell {
         record: &mut CycleRecord,
         times: &mut StageTimes,
         frames: &mut (Option<ZoneFrame>, Option<ZoneFrame>),
-    ) -> Result<()> {
-        let zone1 = scene.zone(1)?;
-        let zone2 = scene.zone(2)?;
+    ) -> Result<(), Failure> {
+        let zone1 = scene.zone(1).at(Stage::Scene)?;
+        let zone2 = scene.zone(2).at(Stage::Scene)?;
         let map1 = ZoneMap::of(scene, zone1);
         let map2 = ZoneMap::of(scene, zone2);
 
         // The conveyor brings the peg to its location and stops.
         let t = Instant::now();
         let one = cycle_scene(scene, spec.piece)?;
-        let mut world = World::new(&one, spec.seed).context("building the cell's world")?;
+        let mut world = World::new(&one, spec.seed).at(Stage::World)?;
         let loc = super::plan::LOCATIONS_MM
             .get(spec.location.wrapping_sub(1))
-            .with_context(|| format!("no location {}", spec.location))?;
+            .ok_or_else(|| Failure::new(Stage::Scene, format!("no location {}", spec.location)))?;
         let cam1 = zone1.camera_xy_mm.map(|v| v.0);
         let stop_x = cam1[0] + loc[0];
         let z0 = scene.conveyor.height_mm.0 + scene.pegs.length_mm.0 / 2.0 + 0.5;
-        world.place_peg(
-            0,
-            Vec3::new(
-                (stop_x - TRANSPORT_MM) as f32,
-                (cam1[1] + loc[1]) as f32,
-                z0 as f32,
-            ),
-            Quat::from_rotation_z(spec.placed_deg.to_radians() as f32),
-        )?;
+        world
+            .place_peg(
+                0,
+                Vec3::new(
+                    (stop_x - TRANSPORT_MM) as f32,
+                    (cam1[1] + loc[1]) as f32,
+                    z0 as f32,
+                ),
+                Quat::from_rotation_z(spec.placed_deg.to_radians() as f32),
+            )
+            .at(Stage::World)?;
         let limit_s = 3.0 * TRANSPORT_MM / scene.conveyor.speed_mm_s.0 + 1.0;
         while world
             .peg_pose(0)
             .is_some_and(|(p, _)| f64::from(p.x) < stop_x)
         {
             if world.time_s() > limit_s {
-                bail!("conveyor: the peg did not reach its location in {limit_s:.1} s");
+                return Err(Failure::new(
+                    Stage::Conveyor,
+                    format!("the peg did not reach its location in {limit_s:.1} s"),
+                ));
             }
             world.step();
         }
         world.set_belt_speed_mm_s(0.0);
-        world.settle(1.0).context("conveyor: settling the peg")?;
+        world
+            .settle(1.0)
+            .map_err(|e| Failure::new(Stage::Conveyor, format!("settling the peg: {e}")))?;
         let transport_s = world.time_s();
         times.physics_ms = t.elapsed().as_secs_f64() * 1e3;
 
         // $SENDINF#1 through the vision service, in process.
         let t = Instant::now();
         camera.set_view(world.snapshot());
-        let calibrations = calibrations_for(Some(scene))?;
+        let calibrations = calibrations_for(Some(scene)).at(Stage::Scene)?;
         let mut service = VisionService::new(&mut *camera, calibrations, self.classifier.clone());
         let parts1 = Client::new(InProcess(&mut service)).send_inf(1);
         let acq1: Option<Acquisition> = service.source().last().cloned();
@@ -353,8 +381,8 @@ impl Cell {
         }
         record.stage1 = acq1.as_ref().map(|a| a.visit.clone());
         times.vision_ms += t.elapsed().as_secs_f64() * 1e3;
-        let parts1 = parts1.map_err(|e| anyhow::anyhow!("vision, zone 1: {e}"))?;
-        let acq1 = acq1.context("vision, zone 1: no frame was taken")?;
+        let parts1 = parts1.at(Stage::Vision(1))?;
+        let acq1 = acq1.ok_or_else(|| Failure::new(Stage::Vision(1), "no frame was taken"))?;
         // One peg on the belt: the reply's part nearest the peg's stop.
         let expect = map1.zone_of([stop_x, cam1[1] + loc[1]]);
         let peg = parts1
@@ -363,12 +391,12 @@ impl Cell {
                 let d = |p: &PartInfo| (p.x_mm - expect[0]).hypot(p.y_mm - expect[1]);
                 d(a).total_cmp(&d(b))
             })
-            .context("vision, zone 1: the reply lists no part")?
+            .ok_or_else(|| Failure::new(Stage::Vision(1), "the reply lists no part"))?
             .clone();
         record.network_class = Some(peg.class);
         record.nc = peg.class == spec.piece;
         let truth1 = nearest_truth(&acq1.truth, PartKind::Peg, [peg.x_mm, peg.y_mm])
-            .context("truth: no peg fully in view")?;
+            .ok_or_else(|| Failure::new(Stage::Truth, "no peg fully in view"))?;
         record.zone1 = Some(zone_pose(&peg, truth1));
 
         // The pick, from the pose the controller was sent.
@@ -387,14 +415,7 @@ impl Cell {
         let seen_at_s = world.time_s();
         let picked = pick::pick(&mut world, &one, &pose, seen_at_s);
         times.pick_ms = t.elapsed().as_secs_f64() * 1e3;
-        // The pick's own errors say "pick: ..." already.
-        let picked = picked.map_err(|e| {
-            if e.to_string().starts_with("pick") {
-                e
-            } else {
-                e.context("pick")
-            }
-        })?;
+        let picked = picked.at(Stage::Pick)?;
         let grasp = [picked.grasp_offset_mm[0], picked.grasp_offset_mm[1]];
         record.grasp_offset_mm = Some(grasp);
         record.grasp_angle_deg = Some(picked.grasp_angle_deg);
@@ -412,8 +433,8 @@ impl Cell {
         }
         record.stage2 = acq2.as_ref().map(|a| a.visit.clone());
         times.vision_ms += t.elapsed().as_secs_f64() * 1e3;
-        let parts2 = parts2.map_err(|e| anyhow::anyhow!("vision, zone 2: {e}"))?;
-        let acq2 = acq2.context("vision, zone 2: no frame was taken")?;
+        let parts2 = parts2.at(Stage::Vision(2))?;
+        let acq2 = acq2.ok_or_else(|| Failure::new(Stage::Vision(2), "no frame was taken"))?;
 
         // The block the controller targets: of the class it believes it holds, with the
         // chamfer the protocol asks for; the reported hole of that class nearest its
@@ -423,11 +444,14 @@ impl Cell {
             .iter()
             .enumerate()
             .find(|(_, b)| b.class == peg.class && b.chamfer == spec.chamfer)
-            .with_context(|| {
-                format!(
-                    "the scene has no {} block {} chamfer",
-                    peg.class,
-                    if spec.chamfer { "with" } else { "without" }
+            .ok_or_else(|| {
+                Failure::new(
+                    Stage::Scene,
+                    format!(
+                        "the scene has no {} block {} chamfer",
+                        peg.class,
+                        if spec.chamfer { "with" } else { "without" }
+                    ),
                 )
             })?;
         let nominal = map2.zone_of([block.centre_xy_mm[0].0, block.centre_xy_mm[1].0]);
@@ -438,17 +462,21 @@ impl Cell {
                 let d = |p: &PartInfo| (p.x_mm - nominal[0]).hypot(p.y_mm - nominal[1]);
                 d(a).total_cmp(&d(b))
             })
-            .with_context(|| format!("vision, zone 2: no {} hole reported", peg.class))?
+            .ok_or_else(|| {
+                Failure::new(Stage::Vision(2), format!("no {} hole reported", peg.class))
+            })?
             .clone();
         let truth2 = nearest_truth(&acq2.truth, PartKind::Hole, [hole.x_mm, hole.y_mm])
-            .context("truth: no hole fully in view")?;
+            .ok_or_else(|| Failure::new(Stage::Truth, "no hole fully in view"))?;
         record.zone2 = Some(zone_pose(&hole, truth2));
         if peg.class != spec.piece {
-            bail!(
-                "the network named the {} a {}: it was taken to the wrong hole",
-                spec.piece,
-                peg.class
-            );
+            return Err(Failure::new(
+                Stage::Classification,
+                format!(
+                    "the network named the {} a {}: it was taken to the wrong hole",
+                    spec.piece, peg.class
+                ),
+            ));
         }
 
         // The controller uses the reported hole with the study's injected vision error.
@@ -492,8 +520,8 @@ impl Cell {
 
         // The arm's moves must be reachable before the peg goes down: a pose out of the
         // joints' ranges fails the cycle here, not after an insertion.
-        let timing = robot::cycle_timing(scene, peg_w, peg_yaw, block_index, 0.0)
-            .context("the robot's moves")?;
+        let timing =
+            robot::cycle_timing(scene, peg_w, peg_yaw, block_index, 0.0).at(Stage::Moves)?;
         let t = Instant::now();
         let report = robot::insert(
             scene,
@@ -507,7 +535,7 @@ impl Cell {
             },
         );
         times.insert_ms = t.elapsed().as_secs_f64() * 1e3;
-        let report = report.context("insertion")?;
+        let report = report.at(Stage::Insertion)?;
         record.ta_s = Some(report.ta_s);
         record.peak_force_n = Some(report.peak_force_n);
         record.searched = Some(report.searched);
@@ -519,10 +547,10 @@ impl Cell {
         let camera_s = acq1.visit.time_s + acq2.visit.time_s + 2.0 * VISION_S;
         record.tc_s = Some(transport_s + camera_s + timing.robot_s + report.ta_s);
         if !report.success {
-            bail!(
-                "insertion: {}",
-                report.reason.as_deref().unwrap_or("did not finish")
-            );
+            return Err(Failure::new(
+                Stage::Insertion,
+                report.reason.as_deref().unwrap_or("did not finish"),
+            ));
         }
         Ok(())
     }

@@ -29,7 +29,7 @@ pub mod table;
 
 pub use cycle::{Cell, CycleOutcome, ZoneFrame};
 pub use plan::CycleSpec;
-pub use record::{CycleRecord, StageTimes, StageVisit, ZonePose};
+pub use record::{CycleRecord, Failure, Stage, StageTimes, StageVisit, ZonePose};
 
 use crate::scene::Scene;
 use crate::vision::Classifier;

@@ -26,6 +26,118 @@ pub struct ZonePose {
     pub error_deg: Option<f64>,
 }
 
+/// The stage of a cycle that failed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Stage {
+    /// The cell as the cycle asks for it (a peg size, a block, a location) cannot be made.
+    Scene,
+    /// The physics world of the cell could not be built or set up.
+    World,
+    /// The belt did not bring the peg to rest at its place.
+    Conveyor,
+    /// The vision service gave no usable answer for zone 1 or 2.
+    Vision(u8),
+    /// The rendered frame's truth has no part where vision saw one.
+    Truth,
+    /// The network named the peg wrongly, so it went to the wrong hole.
+    Classification,
+    /// The robot could not pick the peg from the belt.
+    Pick,
+    /// The arm's moves between the zones are out of its reach.
+    Moves,
+    /// The insertion failed or did not finish.
+    Insertion,
+    /// Read back from a file that names no stage this version knows.
+    Other,
+}
+
+impl Stage {
+    /// The words a failure's text opens with for this stage.
+    fn prefix(self) -> String {
+        match self {
+            Stage::Scene => "scene: ".into(),
+            Stage::World => "building the cell's world: ".into(),
+            Stage::Conveyor => "conveyor: ".into(),
+            Stage::Vision(zone) => format!("vision, zone {zone}: "),
+            Stage::Truth => "truth: ".into(),
+            Stage::Classification => "classification: ".into(),
+            Stage::Pick => "pick: ".into(),
+            Stage::Moves => "the robot's moves: ".into(),
+            Stage::Insertion => "insertion: ".into(),
+            Stage::Other => String::new(),
+        }
+    }
+}
+
+/// Why a cycle failed: the stage that failed, and what it said. Written to Table 1 as
+/// one text, the stage's words first (`vision, zone 2: no part found in the zone`), and
+/// read back into the stage from those words.
+#[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct Failure {
+    /// Where the cycle stopped.
+    pub stage: Stage,
+    /// What that stage said.
+    pub detail: String,
+}
+
+impl Failure {
+    /// A failure of `stage` with its `detail`.
+    pub fn new(stage: Stage, detail: impl std::fmt::Display) -> Self {
+        Failure {
+            stage,
+            detail: detail.to_string(),
+        }
+    }
+}
+
+impl std::fmt::Display for Failure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}{}", self.stage.prefix(), self.detail)
+    }
+}
+
+impl std::str::FromStr for Failure {
+    type Err = std::convert::Infallible;
+
+    /// The failure that a text of Table 1 describes; a text no stage opens is `Other`.
+    fn from_str(text: &str) -> Result<Self, Self::Err> {
+        let known = [
+            Stage::Scene,
+            Stage::World,
+            Stage::Conveyor,
+            Stage::Vision(1),
+            Stage::Vision(2),
+            Stage::Truth,
+            Stage::Classification,
+            Stage::Pick,
+            Stage::Moves,
+            Stage::Insertion,
+        ];
+        Ok(known
+            .into_iter()
+            .find_map(|stage| {
+                let detail = text.strip_prefix(&stage.prefix())?;
+                Some(Failure::new(stage, detail))
+            })
+            .unwrap_or_else(|| Failure::new(Stage::Other, text)))
+    }
+}
+
+impl Serialize for Failure {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(self)
+    }
+}
+
+impl<'de> Deserialize<'de> for Failure {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let text = String::deserialize(d)?;
+        Ok(text
+            .parse()
+            .unwrap_or_else(|e: std::convert::Infallible| match e {}))
+    }
+}
+
 /// One assembly cycle: a peg from the belt into its hole.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct CycleRecord {
@@ -46,7 +158,7 @@ pub struct CycleRecord {
     /// Whether the insertion succeeded (IN).
     pub inserted: bool,
     /// Why the cycle failed, when it did.
-    pub failure: Option<String>,
+    pub failure: Option<Failure>,
     /// Assembly cycle time TC, simulated s (`None` when the cycle stopped early).
     pub tc_s: Option<f64>,
     /// Insertion time TA, simulated s (`None` without an insertion).
@@ -104,4 +216,33 @@ pub struct StageTimes {
     pub insert_ms: f64,
     /// The whole cycle.
     pub total_ms: f64,
+}
+
+#[cfg(test)]
+mod failure_tests {
+    use super::*;
+
+    #[test]
+    fn a_failure_reads_back_into_its_stage() {
+        for stage in [
+            Stage::Scene,
+            Stage::World,
+            Stage::Conveyor,
+            Stage::Vision(1),
+            Stage::Vision(2),
+            Stage::Truth,
+            Stage::Classification,
+            Stage::Pick,
+            Stage::Moves,
+            Stage::Insertion,
+        ] {
+            let f = Failure::new(stage, "no part found in the zone: a, b");
+            let json = serde_json::to_string(&f).unwrap();
+            let back: Failure = serde_json::from_str(&json).unwrap();
+            assert_eq!(back, f, "{json}");
+        }
+        let old: Failure = "something a newer twin wrote".parse().unwrap();
+        assert_eq!(old.stage, Stage::Other);
+        assert_eq!(old.to_string(), "something a newer twin wrote");
+    }
 }

@@ -242,7 +242,12 @@ fn table1_html(out: &mut String, records: &[CycleRecord]) {
         let _ = writeln!(
             out,
             "<td class=\"l\">{}</td></tr>",
-            escape(r.failure.as_deref().unwrap_or(""))
+            escape(
+                &r.failure
+                    .as_ref()
+                    .map(|f| f.to_string())
+                    .unwrap_or_default()
+            )
         );
     }
     out.push_str("</tbody>\n</table>\n");

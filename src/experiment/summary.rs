@@ -170,20 +170,18 @@ pub struct Summary {
 /// The summary of a batch's records.
 pub fn summarize(records: &[CycleRecord]) -> Summary {
     let rows: Vec<Row> = records.iter().map(Row::of).collect();
-    let mut failures: BTreeMap<&str, usize> = BTreeMap::new();
+    // Counted by the text Table 1 shows, so that the order is the texts' order.
+    let mut failures: BTreeMap<String, usize> = BTreeMap::new();
     for r in records {
         if let Some(reason) = &r.failure {
-            *failures.entry(reason.as_str()).or_default() += 1;
+            *failures.entry(reason.to_string()).or_default() += 1;
         }
     }
     Summary {
         ours: Figures::of(&rows),
         failures: failures
             .into_iter()
-            .map(|(reason, cycles)| FailureCount {
-                reason: reason.to_string(),
-                cycles,
-            })
+            .map(|(reason, cycles)| FailureCount { reason, cycles })
             .collect(),
         chapter_table: Figures::of(&table::chapter_rows()),
         chapter_stated: StatedFigures::chapter(),

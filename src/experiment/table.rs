@@ -352,7 +352,13 @@ fn csv_fields(r: &CycleRecord) -> Vec<String> {
     ]);
     out.extend(stage(&r.stage1));
     out.extend(stage(&r.stage2));
-    out.extend([r.resends.to_string(), r.failure.clone().unwrap_or_default()]);
+    out.extend([
+        r.resends.to_string(),
+        r.failure
+            .as_ref()
+            .map(|f| f.to_string())
+            .unwrap_or_default(),
+    ]);
     out.extend([
         fixed(r.size_mm),
         fixed(Some(r.vision_offset_mm[0])),
@@ -515,7 +521,12 @@ pub fn terminal(records: &[CycleRecord]) -> String {
     let _ = writeln!(out, "{rule}");
     for r in records {
         if let Some(reason) = &r.failure {
-            let _ = writeln!(out, "cycle {} failed: {}", r.cycle, one_line(reason));
+            let _ = writeln!(
+                out,
+                "cycle {} failed: {}",
+                r.cycle,
+                one_line(&reason.to_string())
+            );
         }
     }
     out

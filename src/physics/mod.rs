@@ -12,7 +12,32 @@ use crate::scene::parts::block_parts;
 use crate::scene::snapshot::{BodyKind, BodyPose, Snapshot};
 use crate::scene::{Scene, Surface};
 use crate::shape::{Class, Shape};
-use anyhow::{Context, Result, bail};
+/// What can go wrong in the physics of the cell: a scene it cannot build, a peg it does
+/// not have, pegs that do not settle.
+#[derive(Debug, thiserror::Error)]
+pub enum PhysicsError {
+    /// The scene cannot be built as bodies (its text says why).
+    #[error("{0}")]
+    Scene(&'static str),
+    /// The pegs do not fit apart on the belt.
+    #[error("cannot place {pegs} pegs apart on the belt")]
+    NoRoom {
+        /// How many pegs were to be placed.
+        pegs: usize,
+    },
+    /// A peg index past the scene's pegs.
+    #[error("no peg {0} in the world")]
+    NoSuchPeg(usize),
+    /// The pegs still moved when the time ran out.
+    #[error("the pegs did not come to rest within {max_time_s} s")]
+    Unsettled {
+        /// The simulated time allowed, s.
+        max_time_s: f64,
+    },
+}
+
+/// The physics' results.
+pub type Result<T> = std::result::Result<T, PhysicsError>;
 use glam::{Quat, Vec3};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -180,7 +205,7 @@ impl World {
             for piece in &parts.pieces {
                 let pts: Vec<Vec3> = piece.iter().map(|p| v3(*p)).collect();
                 let collider = ColliderBuilder::convex_hull(&pts)
-                    .context("a female-block piece is degenerate")?
+                    .ok_or(PhysicsError::Scene("a female-block piece is degenerate"))?
                     .friction(0.3);
                 world.insert_collider(collider, Some(body));
             }
@@ -199,7 +224,9 @@ impl World {
             .zones
             .iter()
             .find(|z| z.surface == Surface::Conveyor)
-            .context("the scene has no zone on the conveyor to place pegs in")?;
+            .ok_or(PhysicsError::Scene(
+                "the scene has no zone on the conveyor to place pegs in",
+            ))?;
         let p = &scene.pegs;
         let length = p.length_mm.0;
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -216,7 +243,9 @@ impl World {
         let half_view_x = scene.camera.width_px as f64 / 2.0 / scene.camera.focal_px.0 * top_dist;
         let half_x = (half_view_x - max_r - 12.0).min(c.length_mm.0 / 2.0 - max_r);
         if half_y <= 0.0 || half_x <= 0.0 {
-            bail!("the belt or the view is too small for the pegs");
+            return Err(PhysicsError::Scene(
+                "the belt or the view is too small for the pegs",
+            ));
         }
         let mut placed: Vec<(f64, f64, f64)> = Vec::new();
         let mut pegs = Vec::new();
@@ -233,7 +262,9 @@ impl World {
                 }
                 tries += 1;
                 if tries > 10_000 {
-                    bail!("cannot place {} pegs apart on the belt", p.items.len());
+                    return Err(PhysicsError::NoRoom {
+                        pegs: p.items.len(),
+                    });
                 }
             };
             placed.push((x, y, *r));
@@ -317,12 +348,12 @@ impl World {
 
     /// Moves peg `i` to a pose (origin at its centroid, mid-height), at rest.
     pub fn place_peg(&mut self, i: usize, position_mm: Vec3, rotation: Quat) -> Result<()> {
-        let handle = self.pegs.get(i).context("no such peg")?.body;
+        let handle = self.pegs.get(i).ok_or(PhysicsError::NoSuchPeg(i))?.body;
         let body = self
             .world
             .bodies
             .get_mut(handle)
-            .context("peg body missing")?;
+            .ok_or(PhysicsError::NoSuchPeg(i))?;
         body.set_position(Pose::from_parts(position_mm, rotation), true);
         body.set_linvel(Vec3::ZERO, true);
         body.set_angvel(Vec3::ZERO, true);
@@ -370,7 +401,7 @@ impl World {
         while calm < 20 {
             if self.time_s - start > max_time_s {
                 self.hooks.speed_mm_s = speed;
-                bail!("the pegs did not come to rest within {max_time_s} s");
+                return Err(PhysicsError::Unsettled { max_time_s });
             }
             self.step();
             calm = if self.is_at_rest() { calm + 1 } else { 0 };

@@ -2,10 +2,13 @@
 
 use super::Lighting;
 use super::camera::CameraModel;
+use super::error::RenderError;
 use super::mesh::{MATERIAL_COUNT, Material, Vertex, frame_mesh};
 use crate::scene::Scene;
 use crate::scene::snapshot::Snapshot;
-use anyhow::{Context, Result, anyhow, bail};
+
+/// The renderer's results.
+type Result<T> = std::result::Result<T, RenderError>;
 use glam::Vec3;
 use image::GrayImage;
 
@@ -309,7 +312,7 @@ fn request(backends: wgpu::Backends) -> Result<(wgpu::Adapter, wgpu::Device, wgp
         compatible_surface: None,
         apply_limit_buckets: false,
     }))
-    .map_err(|e| anyhow!("{e}"))?;
+    .map_err(|e| RenderError::device("requesting an adapter", e))?;
     let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
         label: Some("twin"),
         // Bilinear reads of the 32-bit radiance save the lens blur half its taps.
@@ -317,7 +320,7 @@ fn request(backends: wgpu::Backends) -> Result<(wgpu::Adapter, wgpu::Device, wgp
         required_limits: adapter.limits(),
         ..Default::default()
     }))
-    .map_err(|e| anyhow!("{e}"))?;
+    .map_err(|e| RenderError::device("requesting a device", e))?;
     Ok((adapter, device, queue))
 }
 
@@ -345,7 +348,10 @@ impl Renderer {
             }
         }
         let Some((adapter, device, queue)) = found else {
-            bail!("{NO_ADAPTER_HINT} ({})", errors.join("; "));
+            return Err(RenderError::NoAdapter {
+                hint: NO_ADAPTER_HINT,
+                tried: errors.join("; "),
+            });
         };
         let flags = adapter
             .get_texture_format_features(RADIANCE_MSAA_FORMAT)
@@ -1058,7 +1064,7 @@ impl Renderer {
             .vertices
             .as_ref()
             .map(|(b, _)| b.clone())
-            .context("vertex buffer")?;
+            .ok_or_else(|| RenderError::device("the vertex buffer", "not made"))?;
         self.queue.write_buffer(&vbuf, 0, bytes);
         let count = mesh.vertices.len() as u32;
         // The longest smear of any surface in the frame, px.
@@ -1076,8 +1082,14 @@ impl Renderer {
 
         self.kernels(lens_kernel, halo_kernel);
         self.targets(w, h, samples, shadow_px);
-        let t = self.targets.as_ref().context("render targets")?;
-        let k = self.kernels.as_ref().context("kernels")?;
+        let t = self
+            .targets
+            .as_ref()
+            .ok_or_else(|| RenderError::device("the render targets", "not made"))?;
+        let k = self
+            .kernels
+            .as_ref()
+            .ok_or_else(|| RenderError::device("the kernels", "not made"))?;
         let mut enc = self.device.create_command_encoder(&Default::default());
         {
             let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -1233,21 +1245,22 @@ impl Renderer {
         });
         self.device
             .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| anyhow!("waiting for the GPU: {e}"))?;
+            .map_err(|e| RenderError::device("waiting for the GPU", e))?;
         rx.recv()
-            .context("the readback was dropped")?
-            .map_err(|e| anyhow!("mapping the readback buffer: {e}"))?;
+            .map_err(|e| RenderError::device("the readback", e))?
+            .map_err(|e| RenderError::device("mapping the readback buffer", e))?;
         let mut pixels = Vec::with_capacity((w * h) as usize);
         {
             let data = slice
                 .get_mapped_range()
-                .map_err(|e| anyhow!("reading back: {e}"))?;
+                .map_err(|e| RenderError::device("reading back", e))?;
             for row in data.chunks(t.padded_row as usize).take(h as usize) {
                 pixels.extend_from_slice(&row[..w as usize]);
             }
         }
         t.readback.unmap();
-        GrayImage::from_raw(w, h, pixels).context("readback size mismatch")
+        GrayImage::from_raw(w, h, pixels)
+            .ok_or_else(|| RenderError::device("the readback", "its size does not match the frame"))
     }
 }
 

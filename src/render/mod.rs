@@ -13,11 +13,13 @@
 #![warn(missing_docs)]
 
 pub mod camera;
+pub mod error;
 mod gpu;
 pub mod mesh;
 pub mod truth;
 
 pub use camera::CameraModel;
+pub use error::RenderError;
 pub use gpu::{NO_ADAPTER_HINT, Renderer};
 pub use truth::{CameraIntrinsics, GroundTruth, PartKind, PartTruth};
 

@@ -22,7 +22,7 @@
 // Small dense matrix arithmetic reads as the formulas do with indices.
 #![allow(clippy::needless_range_loop)]
 
-use anyhow::{Result, bail};
+use super::error::{Result, RobotError};
 
 /// Number of joints.
 pub const JOINTS: usize = 6;
@@ -230,7 +230,9 @@ pub fn inverse(target: &Frame, seed: &Joints) -> Result<Joints> {
             b[r] = (0..6).map(|i| jac[i][r] * e[i]).sum();
         }
         let Some(dq) = solve6(a, b) else {
-            bail!("inverse kinematics: singular system");
+            return Err(RobotError::Kinematics(
+                "inverse kinematics: singular system".to_string(),
+            ));
         };
         // Short steps keep the solution on the seed's branch (long ones wander off by
         // whole turns of the wrist).
@@ -271,24 +273,24 @@ pub fn inverse(target: &Frame, seed: &Joints) -> Result<Joints> {
     let pos_err = (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt();
     let rot_err = (e[3] * e[3] + e[4] * e[4] + e[5] * e[5]).sqrt() / W;
     if pos_err > 1e-4 || rot_err > 1e-6 {
-        bail!(
+        return Err(RobotError::Kinematics(format!(
             "pose at ({:.1}, {:.1}, {:.1}) mm is out of reach: residual {pos_err:.3} mm, \
              {:.4} deg",
             target.p[0],
             target.p[1],
             target.p[2],
             rot_err.to_degrees()
-        );
+        )));
     }
     if !within_limits(&q) {
         let deg: Vec<String> = q.iter().map(|a| format!("{:.1}", a.to_degrees())).collect();
-        bail!(
+        return Err(RobotError::Kinematics(format!(
             "pose at ({:.1}, {:.1}, {:.1}) mm needs joints [{}] deg, outside the ranges",
             target.p[0],
             target.p[1],
             target.p[2],
             deg.join(", ")
-        );
+        )));
     }
     Ok(q)
 }
@@ -335,7 +337,9 @@ impl Trapezoid {
     /// The fastest profile over `distance` with speed and acceleration limits (> 0).
     pub fn new(distance: f64, v_max: f64, a_max: f64) -> Result<Trapezoid> {
         if !(v_max > 0.0 && a_max > 0.0 && distance.is_finite()) {
-            bail!("a motion profile needs finite distance and positive limits");
+            return Err(RobotError::Kinematics(
+                "a motion profile needs finite distance and positive limits".to_string(),
+            ));
         }
         let d = distance.abs();
         let (peak, duration) = if d * a_max >= v_max * v_max {
@@ -420,7 +424,9 @@ impl PtpMove {
     /// Plans the move; both ends must be inside the joint ranges.
     pub fn new(from: &Joints, to: &Joints) -> Result<PtpMove> {
         if !within_limits(from) || !within_limits(to) {
-            bail!("a joint move must start and end inside the joint ranges");
+            return Err(RobotError::Kinematics(
+                "a joint move must start and end inside the joint ranges".to_string(),
+            ));
         }
         let mut profiles = [Trapezoid::new(0.0, 1.0, 1.0)?; JOINTS];
         for j in 0..JOINTS {

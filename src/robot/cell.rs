@@ -11,13 +11,13 @@
 //! force shift the peg without turning it, and a wall's moment turn it about its tip,
 //! which is what makes a chamfer guide the peg in.
 
+use super::error::{Result, RobotError};
 use crate::physics::round_hole::{self, RoundHole};
 use crate::physics::{GRAVITY_MM_S2, integration_parameters, peg_colliders};
 use crate::scene::parts::block_parts;
 use crate::scene::{Block, Scene};
 use crate::shape::Class;
 use crate::shape::Shape;
-use anyhow::{Context, Result};
 use glam::{Quat, Vec3};
 use rapier3d::prelude::*;
 use std::collections::HashMap;
@@ -365,7 +365,7 @@ impl AssemblyCell {
                     .map(|p| Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32))
                     .collect();
                 let collider = ColliderBuilder::convex_hull(&pts)
-                    .context("a female-block piece is degenerate")?
+                    .ok_or_else(|| RobotError::Scene("a female-block piece is degenerate".into()))?
                     .friction(BLOCK_FRICTION)
                     .active_hooks(ActiveHooks::FILTER_CONTACT_PAIRS)
                     .build();

@@ -42,10 +42,10 @@
 
 use super::arm::{self, Frame, Joints};
 use super::cell::{ASSEMBLY_DT_S, AssemblyCell};
+use super::error::{During, Result, RobotError};
 use super::sensor::{ForceSensor, Wrench};
 use super::{InsertReport, InsertRequest, TraceRow};
 use crate::scene::Scene;
-use anyhow::{Context, Result, bail};
 use glam::{Quat, Vec3};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -173,28 +173,32 @@ pub fn run(scene: &Scene, req: &InsertRequest) -> Result<InsertReport> {
         ("tilt_deg", req.tilt_deg),
     ] {
         if !v.is_finite() {
-            bail!("insert request: {name} is not finite ({v})");
+            return Err(RobotError::Request(format!(
+                "insert request: {name} is not finite ({v})"
+            )));
         }
     }
     if req.tilt_deg.abs() > 10.0 {
-        bail!(
+        return Err(RobotError::Request(format!(
             "insert request: a tilt of {} deg is beyond what the gripper's fingers allow (10)",
             req.tilt_deg
-        );
+        )));
     }
     if req.offset_mm[0].hypot(req.offset_mm[1]) > 100.0 {
-        bail!("insert request: an offset over 100 mm does not reach the block at all");
+        return Err(RobotError::Request(
+            "insert request: an offset over 100 mm does not reach the block at all".to_string(),
+        ));
     }
     let block = scene
         .blocks
         .iter()
         .find(|b| b.class == req.shape && b.chamfer == req.chamfer)
-        .with_context(|| {
-            format!(
+        .ok_or_else(|| {
+            RobotError::Scene(format!(
                 "the scene has no {} block {} a chamfer",
                 req.shape,
                 if req.chamfer { "with" } else { "without" }
-            )
+            ))
         })?;
     let peg_shape = scene
         .pegs
@@ -202,7 +206,7 @@ pub fn run(scene: &Scene, req: &InsertRequest) -> Result<InsertReport> {
         .iter()
         .find(|p| p.class == req.shape)
         .map(|p| p.shape())
-        .with_context(|| format!("the scene has no {} peg", req.shape))?;
+        .ok_or_else(|| RobotError::Scene(format!("the scene has no {} peg", req.shape)))?;
 
     // Where the controller believes the hole is: the true hole shifted by the error.
     let yaw = block.yaw_deg.0.to_radians() as f32;
@@ -223,7 +227,7 @@ pub fn run(scene: &Scene, req: &InsertRequest) -> Result<InsertReport> {
     let mouth_depth = hole.chamfer_depth_mm + 1.0;
 
     let mut q: Joints = arm::inverse(&tool_frame(&cmd, length), &arm::home())
-        .context("the handover pose above the hole is outside the arm's workspace")?;
+        .during("the handover pose above the hole is outside the arm's workspace")?;
 
     let mut sensor = ForceSensor::new(ChaCha8Rng::seed_from_u64(req.seed), 1.0);
     let mut tare = Wrench::default();
@@ -247,7 +251,7 @@ pub fn run(scene: &Scene, req: &InsertRequest) -> Result<InsertReport> {
     let dt = f64::from(cell.world.integration_parameters.dt);
     let tare_cycles = 8;
 
-    let outcome: Result<(), String> = loop {
+    let outcome: std::result::Result<(), String> = loop {
         // --- sense ---
         let tip = cell.peg_tip_mm();
         let local_tip = hole.to_local(tip);
@@ -477,8 +481,8 @@ pub fn run(scene: &Scene, req: &InsertRequest) -> Result<InsertReport> {
 
         // --- the arm must follow ---
         let tool = tool_frame(&next, length);
-        let q_next = arm::inverse(&tool, &q)
-            .map_err(|e| e.context("the arm cannot follow the insertion motion"))?;
+        let q_next =
+            arm::inverse(&tool, &q).during("the arm cannot follow the insertion motion")?;
         for j in 0..arm::JOINTS {
             let rate = (q_next[j] - q[j]).abs() / CONTROL_PERIOD_S;
             stats.peak_joint_speed_ratio = stats

@@ -16,13 +16,15 @@
 
 pub mod arm;
 pub mod cell;
+pub mod error;
 pub mod insert;
 pub mod pick;
 pub mod sensor;
 
 use crate::scene::Scene;
 use crate::shape::Class;
-use anyhow::{Context, Result, bail};
+use error::During;
+pub use error::{Result, RobotError};
 use std::fmt::Write as _;
 
 /// Physics honesty bound: no body moves faster than this in an insertion, mm/s. The
@@ -145,12 +147,14 @@ pub fn cycle_timing(
     insertion_s: f64,
 ) -> Result<CycleTiming> {
     if !(insertion_s.is_finite() && insertion_s >= 0.0) {
-        bail!("insertion time must be finite and >= 0, got {insertion_s}");
+        return Err(RobotError::Request(format!(
+            "insertion time must be finite and >= 0, got {insertion_s}"
+        )));
     }
     let block = scene
         .blocks
         .get(block_index)
-        .with_context(|| format!("no block {block_index}"))?;
+        .ok_or_else(|| RobotError::Scene(format!("no block {block_index}")))?;
     let length = scene.pegs.length_mm.0;
     let grasp_z = scene.conveyor.height_mm.0 + length - 10.0;
     let hole_top = scene.block_geometry.height_mm.0;
@@ -168,8 +172,8 @@ pub fn cycle_timing(
     let place = arm::Frame::tool_down([b[0], b[1], handover_z], yaw);
     let above = arm::Frame::tool_down([b[0], b[1], handover_z + APPROACH_MM], yaw);
     let home = arm::home();
-    let q_lift = arm::inverse(&lift, &home).context("the pick approach pose")?;
-    let q_above = arm::inverse(&above, &q_lift).context("the place approach pose")?;
+    let q_lift = arm::inverse(&lift, &home).during("the pick approach pose")?;
+    let q_above = arm::inverse(&above, &q_lift).during("the place approach pose")?;
     let mut segments = Vec::new();
     let to_pick = arm::PtpMove::new(&home, &q_lift)?;
     segments.push((

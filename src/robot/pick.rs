@@ -13,11 +13,11 @@
 //! worst case for the insertion that follows.
 
 use super::arm::{self, Frame, LinMove, PtpMove};
+use super::error::{During, Result, RobotError};
 use super::{APPROACH_MM, GRIPPER_S};
 use crate::physics::World;
 use crate::scene::Scene;
 use crate::shape::Class;
-use anyhow::{Context, Result, bail};
 use glam::{Quat, Vec3};
 use rapier3d::prelude::*;
 
@@ -77,10 +77,14 @@ pub fn pick(
         && pose.orientation_deg.is_finite()
         && seen_at_s.is_finite())
     {
-        bail!("pick: the vision pose has a non-finite value");
+        return Err(RobotError::Pick(
+            "the vision pose has a non-finite value".to_string(),
+        ));
     }
     if seen_at_s > world.time_s() + 1e-9 {
-        bail!("pick: the image time {seen_at_s} s is in the future");
+        return Err(RobotError::Pick(format!(
+            "the image time {seen_at_s} s is in the future"
+        )));
     }
     let v_belt = world.belt_speed_mm_s();
     let start_s = world.time_s();
@@ -101,12 +105,12 @@ pub fn pick(
     for _ in 0..4 {
         let p = predict(arrive);
         let above = Frame::tool_down([p[0], p[1], tcp_z + APPROACH_MM], yaw);
-        let q = arm::inverse(&above, &home).context("pick: the approach pose")?;
+        let q = arm::inverse(&above, &home).during("the approach pose")?;
         let m = PtpMove::new(&home, &q)?;
         arrive = world.time_s() + m.duration_s;
         ptp = Some((m, above));
     }
-    let (ptp, above) = ptp.context("pick: no approach")?;
+    let (ptp, above) = ptp.ok_or_else(|| RobotError::Pick("no approach".into()))?;
     let p = predict(arrive);
     let grasp = Frame::tool_down([p[0], p[1], tcp_z], yaw);
     let descent = LinMove::new(&above, &grasp, &ptp.to, arm::NEAR_PARTS)?;
@@ -133,15 +137,16 @@ pub fn pick(
             };
             d(a).total_cmp(&d(b))
         })
-        .context("pick: no peg of that class on the belt")?;
-    let peg_body = world.peg_body(peg).context("pick: peg body")?;
-    let (p0, _) = world.peg_pose(peg).context("pick: peg pose")?;
+        .ok_or_else(|| RobotError::Pick("no peg of that class on the belt".into()))?;
+    let missing = |what: &str| RobotError::Pick(format!("no {what} of peg {peg}"));
+    let peg_body = world.peg_body(peg).ok_or_else(|| missing("body"))?;
+    let (p0, _) = world.peg_pose(peg).ok_or_else(|| missing("pose"))?;
     let miss = (f64::from(p0.x) - here[0]).hypot(f64::from(p0.y) - here[1]);
     if miss > 10.0 {
-        bail!(
-            "pick: no {} within 10 mm of the predicted pose ({miss:.1} mm)",
+        return Err(RobotError::Pick(format!(
+            "no {} within 10 mm of the predicted pose ({miss:.1} mm)",
             pose.class
-        );
+        )));
     }
 
     let rot = Quat::from_rotation_z(yaw as f32);
@@ -174,8 +179,16 @@ pub fn pick(
 
     // The fingers close: the peg is held where it is.
     let rapier = world.rapier_mut();
-    let g_pose = *rapier.bodies.get(gripper).context("gripper")?.position();
-    let peg_pose = *rapier.bodies.get(peg_body).context("peg")?.position();
+    let g_pose = *rapier
+        .bodies
+        .get(gripper)
+        .ok_or_else(|| missing("gripper"))?
+        .position();
+    let peg_pose = *rapier
+        .bodies
+        .get(peg_body)
+        .ok_or_else(|| missing("body"))?
+        .position();
     let rel = g_pose.inv_mul(&peg_pose);
     let joint = FixedJointBuilder::new()
         .local_frame1(rel)
@@ -187,7 +200,7 @@ pub fn pick(
     let lift = LinMove::new(&grasp, &above, &descent.end_joints, arm::NEAR_PARTS)?;
     let lp = lift.profile;
     track(world, lp.duration_s, &|s| tcp_z + lp.position(s));
-    let (p_end, _) = world.peg_pose(peg).context("pick: peg pose")?;
+    let (p_end, _) = world.peg_pose(peg).ok_or_else(|| missing("pose"))?;
 
     Ok(PickReport {
         grasp_offset_mm: [

@@ -269,7 +269,12 @@ pub fn fixture_records() -> Vec<twin::experiment::CycleRecord> {
                 light_gain: 0.75 + 0.025 * k as f64,
                 key_intensity: 0.8 + 0.01 * k as f64,
                 inserted: !failed,
-                failure: failed.then(|| "jammed at 12.5 mm, \"stuck\"\nafter 3 tries".into()),
+                failure: failed.then(|| {
+                    twin::experiment::Failure::new(
+                        twin::experiment::Stage::Insertion,
+                        "jammed at 12.5 mm, \"stuck\"\nafter 3 tries",
+                    )
+                }),
                 tc_s: (!failed).then_some(70.0 + 0.5 * k as f64),
                 ta_s: (!failed).then_some(28.0 + 0.25 * k as f64),
                 zone1: Some(zone1),
