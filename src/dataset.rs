@@ -43,6 +43,16 @@ pub struct Sample {
     pub class: Class,
 }
 
+impl Sample {
+    /// The labelled network inputs of `samples`, scaled by `scale`.
+    pub fn artmap_dataset(
+        samples: &[Sample],
+        scale: &crate::network::FeatureScale,
+    ) -> Result<crate::artmap::Dataset, crate::network::NetworkError> {
+        scale.dataset(samples.iter().map(|s| (&s.descriptor, s.class)))
+    }
+}
+
 /// Where the frames of a training set come from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]

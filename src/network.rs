@@ -13,7 +13,6 @@
 //! This sits downstream of both `vision` and `artmap`, which know nothing of each other.
 
 use crate::artmap::{Dataset, FuzzyArtmap};
-use crate::dataset::Sample;
 use crate::shape::Class;
 use crate::vision::{CfdPose, Classification, Classifier};
 
@@ -65,11 +64,14 @@ impl FeatureScale {
         f
     }
 
-    /// The labelled network inputs of a set of samples.
-    pub fn dataset(&self, samples: &[Sample]) -> Result<Dataset, NetworkError> {
+    /// The labelled network inputs of descriptors and their classes.
+    pub fn dataset<'a>(
+        &self,
+        labelled: impl IntoIterator<Item = (&'a CfdPose, Class)>,
+    ) -> Result<Dataset, NetworkError> {
         let mut data = Dataset::with_columns(self.columns())?;
-        for s in samples {
-            data.push(&self.features(&s.descriptor), s.class.name())?;
+        for (descriptor, class) in labelled {
+            data.push(&self.features(descriptor), class.name())?;
         }
         Ok(data)
     }

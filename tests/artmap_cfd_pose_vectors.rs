@@ -15,8 +15,8 @@ fn fuzzy_artmap_learns_2808_cfd_pose_patterns() {
     let scale = FeatureScale::default();
     let train = generate(2808, 1, 2).expect("training set");
     let test = generate(936, 2, 2).expect("test set");
-    let train_set = scale.dataset(&train).unwrap();
-    let test_set = scale.dataset(&test).unwrap();
+    let train_set = twin::dataset::Sample::artmap_dataset(&train, &scale).unwrap();
+    let test_set = twin::dataset::Sample::artmap_dataset(&test, &scale).unwrap();
     let mut net = FuzzyArtmap::new(train_set.dimension(), Params::default()).unwrap();
     let mut epochs = Vec::new();
     for epoch in 0..5u64 {

@@ -193,7 +193,7 @@ fn summary_puts_ours_beside_the_chapter_table_and_text() {
 #[test]
 fn json_holds_every_record_in_a_documented_stable_layout() {
     let (records, s) = batch();
-    let text = table::json(&records, &s);
+    let text = summary::table1_json(&records, &s);
     let v: serde_json::Value = serde_json::from_str(&text).unwrap();
     let keys: Vec<&str> = v.as_object().unwrap().keys().map(|k| k.as_str()).collect();
     assert_eq!(
@@ -548,8 +548,8 @@ fn same_records_give_the_same_bytes() {
     let again = util::fixture_records();
     assert_eq!(table::csv(&records), table::csv(&again));
     assert_eq!(
-        table::json(&records, &s),
-        table::json(&again, &summary::summarize(&again))
+        summary::table1_json(&records, &s),
+        summary::table1_json(&again, &summary::summarize(&again))
     );
     assert_eq!(table::terminal(&records), table::terminal(&again));
     // Drawn on another thread too: nothing global leaks into the bytes.

@@ -49,7 +49,7 @@ impl Frames {
 }
 
 impl FrameSource for Frames {
-    fn acquire(&mut self, zone: u8) -> anyhow::Result<GrayImage> {
+    fn acquire(&mut self, zone: u8) -> Result<GrayImage, twin::cell::CameraError> {
         let i = usize::from(zone - 1);
         let list = if zone == 1 { &self.zone1 } else { &self.zone2 };
         let item = list[self.taken[i] % list.len()].clone();
@@ -57,7 +57,7 @@ impl FrameSource for Frames {
         match item {
             Ok(img) => Ok(img),
             Err(msg) if msg == "panic" => panic!("the camera fell over"),
-            Err(msg) => Err(anyhow::anyhow!(msg)),
+            Err(msg) => Err(twin::cell::CameraError::Device(msg)),
         }
     }
 }

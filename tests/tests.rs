@@ -23,6 +23,7 @@ mod experiment_plans;
 mod experiment_stats;
 mod golden;
 mod ground_truth;
+mod house;
 mod insert_cli;
 mod learn_cli;
 mod light_levels;

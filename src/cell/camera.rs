@@ -3,6 +3,7 @@
 //! belt before they are drawn is done here too, so that [`crate::render`] only ever draws
 //! snapshots.
 
+use super::CameraError;
 use super::FrameSource;
 use super::stage::{Stage, StageParams, StageVisit, correction_mm};
 use crate::physics::World;
@@ -12,7 +13,9 @@ use crate::render::{Lighting, Renderer, placed_blocks};
 use crate::scene::snapshot::Snapshot;
 use crate::scene::{Scene, Surface};
 use crate::vision;
-use anyhow::{Context, Result, bail};
+
+/// The camera's results.
+type Result<T> = std::result::Result<T, CameraError>;
 use image::GrayImage;
 use std::sync::{Mutex, OnceLock};
 use std::time::{Duration, Instant};
@@ -26,8 +29,10 @@ pub fn zone_snapshot(scene: &Scene, zone: usize, seed: u64) -> Result<Snapshot> 
     let z = scene.zone(zone)?;
     match z.surface {
         Surface::Conveyor => {
-            let mut world = World::new(scene, seed).context("building the physics world")?;
-            world.settle(1.0).context("settling the pegs")?;
+            let physics = |step| move |source| CameraError::Physics { step, source };
+            let mut world =
+                World::new(scene, seed).map_err(physics("building the physics world"))?;
+            world.settle(1.0).map_err(physics("settling the pegs"))?;
             // The pegs were brought to rest on a stopped belt, and the frame is grabbed
             // before it runs again (as the cell's controller does: no motion blur).
             world.set_belt_speed_mm_s(0.0);
@@ -68,11 +73,12 @@ pub fn render_zone(
     let lock = SHARED.get_or_init(|| Mutex::new(None));
     let mut guard = lock
         .lock()
-        .map_err(|_| anyhow::anyhow!("the shared renderer was poisoned"))?;
-    if guard.is_none() {
-        *guard = Some(Renderer::new()?);
-    }
-    let renderer = guard.as_mut().context("renderer missing")?;
+        .map_err(|_| CameraError::Setting("the shared renderer was poisoned".into()))?;
+    let renderer = match guard.take() {
+        Some(r) => r,
+        None => Renderer::new()?,
+    };
+    let renderer = guard.insert(renderer);
     render_zone_with(renderer, scene, zone, seed, light_gain)
 }
 
@@ -138,7 +144,9 @@ impl RenderedCamera {
         scene.zone(1)?;
         let park = scene.zone(2)?.camera_xy_mm.map(|v| v.0);
         if !(light_gain.is_finite() && light_gain > 0.0) {
-            bail!("the light gain must be a positive number, not {light_gain}");
+            return Err(CameraError::Setting(format!(
+                "the light gain must be a positive number, not {light_gain}"
+            )));
         }
         Ok(RenderedCamera {
             scene,
@@ -207,7 +215,7 @@ impl RenderedCamera {
         let led_a = self.scene.led_centres_mm(&z)[0];
         let reference = nominal
             .project(led_a)
-            .context("LED A is behind the camera")?;
+            .ok_or_else(|| CameraError::Positioning("LED A is behind the camera".into()))?;
         // The servo looks for the scene's own LEDs, by the rules the recognizer uses.
         let criteria = super::calibration::zone_calibration(&self.scene, zone as usize)?;
         let max = self.stage.params().max_iterations;
@@ -218,10 +226,11 @@ impl RenderedCamera {
             cam.position_mm[0] = p[0];
             cam.position_mm[1] = p[1];
             let noise_seed = self.next_seed();
-            if self.renderer.is_none() {
-                self.renderer = Some(Renderer::new()?);
-            }
-            let renderer = self.renderer.as_mut().context("renderer missing")?;
+            let renderer = match self.renderer.take() {
+                Some(r) => r,
+                None => Renderer::new()?,
+            };
+            let renderer = self.renderer.insert(renderer);
             let t0 = Instant::now();
             let frame = renderer.render_from(
                 &self.scene,
@@ -235,11 +244,11 @@ impl RenderedCamera {
             time_s += FRAME_S;
             let leds = vision::zone::find_leds(&frame, &criteria);
             let Some(found) = vision::zone::pair_leds(&leds, &criteria).frame() else {
-                bail!(
-                    "positioning: no LED pair in view over zone {zone} (camera {:.1} mm from \
+                return Err(CameraError::Positioning(format!(
+                    "no LED pair in view over zone {zone} (camera {:.1} mm from \
                      its place after {iteration} corrections)",
                     (p[0] - target[0]).hypot(p[1] - target[1])
-                );
+                )));
             };
             let e = [
                 found.led_a_px[0] - reference[0],
@@ -266,9 +275,9 @@ impl RenderedCamera {
                 time_s += self.stage.move_by(step);
             }
         }
-        bail!(
-            "positioning: LED A did not come within {tolerance} px of its place over zone {zone} in {max} corrections"
-        )
+        Err(CameraError::Positioning(format!(
+            "LED A did not come within {tolerance} px of its place over zone {zone} in {max} corrections"
+        )))
     }
 }
 

@@ -1,8 +1,7 @@
 //! Frames from files, for the vision service on a real cell (`twin serve --frames DIR`):
 //! whatever writes the camera's images into a folder is the camera.
 
-use super::FrameSource;
-use anyhow::Context;
+use super::{CameraError, FrameSource};
 use image::GrayImage;
 use std::path::{Path, PathBuf};
 
@@ -20,13 +19,15 @@ pub struct FileFrames {
 impl FileFrames {
     /// Lists the frames of `dir`; an error if the folder cannot be read or holds no
     /// frame of either zone.
-    pub fn open(dir: &Path) -> anyhow::Result<FileFrames> {
-        let entries = std::fs::read_dir(dir)
-            .with_context(|| format!("{}: cannot read the frames folder", dir.display()))?;
+    pub fn open(dir: &Path) -> Result<FileFrames, CameraError> {
+        let unreadable = |e: std::io::Error| CameraError::Folder {
+            dir: dir.to_path_buf(),
+            what: format!("cannot read the frames folder: {e}"),
+        };
+        let entries = std::fs::read_dir(dir).map_err(unreadable)?;
         let mut zones: [Vec<PathBuf>; 2] = [Vec::new(), Vec::new()];
         for entry in entries {
-            let entry = entry
-                .with_context(|| format!("{}: cannot read the frames folder", dir.display()))?;
+            let entry = entry.map_err(unreadable)?;
             let name = entry.file_name();
             let Some(name) = name.to_str() else { continue };
             let ext_ok = Path::new(name)
@@ -49,10 +50,11 @@ impl FileFrames {
             z.sort_by(|a, b| a.file_name().cmp(&b.file_name()));
         }
         if zones.iter().all(Vec::is_empty) {
-            anyhow::bail!(
-                "{}: no frames (files named zone1*.png, zone1*.pgm, zone2*.png or zone2*.pgm)",
-                dir.display()
-            );
+            return Err(CameraError::Folder {
+                dir: dir.to_path_buf(),
+                what: "no frames (files named zone1*.png, zone1*.pgm, zone2*.png or zone2*.pgm)"
+                    .into(),
+            });
         }
         Ok(FileFrames {
             dir: dir.to_path_buf(),
@@ -71,21 +73,26 @@ impl FileFrames {
 }
 
 impl FrameSource for FileFrames {
-    fn acquire(&mut self, zone: u8) -> anyhow::Result<GrayImage> {
+    fn acquire(&mut self, zone: u8) -> Result<GrayImage, CameraError> {
         if !(1..=2).contains(&zone) {
-            anyhow::bail!("no zone {zone}: the zones are 1 and 2");
+            return Err(CameraError::NoZone(zone));
         }
         let i = usize::from(zone - 1);
         let files = &self.zones[i];
         if files.is_empty() {
-            anyhow::bail!(
-                "{}: no frame of zone {zone} (no file whose name starts with zone{zone} and \
-                 ends in .png or .pgm)",
-                self.dir.display()
-            );
+            return Err(CameraError::Folder {
+                dir: self.dir.clone(),
+                what: format!(
+                    "no frame of zone {zone} (no file whose name starts with zone{zone} and \
+                     ends in .png or .pgm)"
+                ),
+            });
         }
         let path = &files[self.next[i] % files.len()];
         self.next[i] = (self.next[i] + 1) % files.len();
-        crate::frame::load(path).with_context(|| path.display().to_string())
+        crate::frame::load(path).map_err(|source| CameraError::File {
+            path: path.clone(),
+            source,
+        })
     }
 }

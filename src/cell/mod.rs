@@ -16,12 +16,14 @@
 pub mod calibration;
 pub mod camera;
 pub mod client;
+pub mod error;
 pub mod frames;
 pub mod protocol;
 pub mod server;
 pub mod service;
 pub mod stage;
 
+pub use error::CameraError;
 use image::GrayImage;
 
 /// Where the vision service gets its frames: a camera that can be sent to a zone.
@@ -29,13 +31,13 @@ use image::GrayImage;
 /// `Send` so that one source can serve many connections from behind a lock.
 pub trait FrameSource: Send {
     /// Moves the camera to `zone` (1 or 2) and grabs one frame there.
-    fn acquire(&mut self, zone: u8) -> anyhow::Result<GrayImage>;
+    fn acquire(&mut self, zone: u8) -> Result<GrayImage, CameraError>;
 }
 
 /// A borrowed source serves as well: the cell lends its camera to the service and reads
 /// the camera's records between requests.
 impl<T: FrameSource + ?Sized> FrameSource for &mut T {
-    fn acquire(&mut self, zone: u8) -> anyhow::Result<GrayImage> {
+    fn acquire(&mut self, zone: u8) -> Result<GrayImage, CameraError> {
         (**self).acquire(zone)
     }
 }

@@ -217,7 +217,7 @@ pub(super) fn write_outputs(
     write(&out.join("table1.csv"), table::csv(records).as_bytes())?;
     write(
         &out.join("table1.json"),
-        table::json(records, &summary).as_bytes(),
+        summary::table1_json(records, &summary).as_bytes(),
     )?;
     let figures = plots::figures(records)?;
     for f in &figures {

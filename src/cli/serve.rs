@@ -61,12 +61,12 @@ pub fn run(args: &Args) -> anyhow::Result<i32> {
     let calibrations = calibrations_for(scene.as_ref()).map_err(|e| InputError(e.into()))?;
     match (&args.frames, scene) {
         (Some(dir), _) => {
-            let frames = FileFrames::open(dir).map_err(InputError)?;
+            let frames = FileFrames::open(dir).map_err(|e| InputError(e.into()))?;
             serve(args, VisionService::new(frames, calibrations, classifier))
         }
         (None, scene) => {
             let camera = RenderedCamera::standalone(scene.unwrap_or_default(), args.seed)
-                .map_err(InputError)?;
+                .map_err(|e| InputError(e.into()))?;
             serve(args, VisionService::new(camera, calibrations, classifier))
         }
     }

@@ -10,6 +10,7 @@
 
 use super::plan::CycleSpec;
 use super::record::{CycleRecord, Failure, Stage, StageTimes, ZonePose};
+use crate::cell::CameraError;
 use crate::cell::calibration::calibrations_for;
 use crate::cell::camera::{Acquisition, RenderedCamera};
 use crate::cell::client::{Client, InProcess};
@@ -22,7 +23,6 @@ use crate::robot::{self, InsertRequest, pick};
 use crate::scene::{Scene, Zone};
 use crate::shape::Class;
 use crate::vision::{Classifier, Recognition};
-use anyhow::Result;
 use glam::{Quat, Vec3};
 use image::GrayImage;
 use std::sync::Arc;
@@ -234,7 +234,7 @@ impl Cell {
 
     /// Runs one cycle. A failed cycle is a record with its reason, not an error; the
     /// error is for a cell that cannot run at all (no graphics adapter).
-    pub fn run(&mut self, spec: &CycleSpec) -> Result<CycleOutcome> {
+    pub fn run(&mut self, spec: &CycleSpec) -> Result<CycleOutcome, CameraError> {
         let t_start = Instant::now();
         let mut record = CycleRecord {
             cycle: spec.cycle,

@@ -31,9 +31,24 @@ pub use cycle::{Cell, CycleOutcome, ZoneFrame};
 pub use plan::CycleSpec;
 pub use record::{CycleRecord, Failure, Stage, StageTimes, StageVisit, ZonePose};
 
+use crate::cell::CameraError;
 use crate::scene::Scene;
 use crate::vision::Classifier;
-use anyhow::Result;
+
+/// What the caller of [`run_batch`] may fail with while it takes an outcome (writing a
+/// frame, say): any error, kept whole for the caller to report.
+pub type OutcomeError = Box<dyn std::error::Error + Send + Sync>;
+
+/// Why a batch stopped before its last cycle.
+#[derive(Debug, thiserror::Error)]
+pub enum BatchError {
+    /// A cell could not run at all (no graphics adapter, a camera it cannot set up).
+    #[error(transparent)]
+    Cell(#[from] CameraError),
+    /// Taking an outcome failed.
+    #[error(transparent)]
+    Outcome(OutcomeError),
+}
 use std::collections::BTreeMap;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -49,14 +64,14 @@ pub fn run_batch(
     classifier: Arc<dyn Classifier + Send + Sync>,
     specs: &[CycleSpec],
     jobs: usize,
-    mut on_outcome: impl FnMut(CycleOutcome) -> Result<()>,
-) -> Result<Vec<CycleRecord>> {
+    mut on_outcome: impl FnMut(CycleOutcome) -> Result<(), OutcomeError>,
+) -> Result<Vec<CycleRecord>, BatchError> {
     let jobs = jobs.clamp(1, specs.len().max(1));
     let next = AtomicUsize::new(0);
     let stop = AtomicBool::new(false);
     let mut records = Vec::with_capacity(specs.len());
-    std::thread::scope(|s| -> Result<()> {
-        let (tx, rx) = mpsc::sync_channel::<(usize, Result<CycleOutcome>)>(jobs);
+    std::thread::scope(|s| -> Result<(), BatchError> {
+        let (tx, rx) = mpsc::sync_channel::<(usize, Result<CycleOutcome, CameraError>)>(jobs);
         for _ in 0..jobs {
             let tx = tx.clone();
             let (next, stop, classifier) = (&next, &stop, classifier.clone());
@@ -80,9 +95,9 @@ pub fn run_batch(
             waiting.insert(i, outcome);
             while let Some(outcome) = waiting.remove(&due) {
                 due += 1;
-                let handled = outcome.and_then(|o| {
+                let handled = outcome.map_err(BatchError::from).and_then(|o| {
                     records.push(o.record.clone());
-                    on_outcome(o)
+                    on_outcome(o).map_err(BatchError::Outcome)
                 });
                 if let Err(e) = handled {
                     stop.store(true, Ordering::SeqCst);

@@ -351,6 +351,33 @@ impl Summary {
     }
 }
 
+/// The layout of `table1.json`.
+#[derive(Serialize)]
+struct JsonDocument<'a> {
+    format: &'static str,
+    format_version: u32,
+    errors: &'static str,
+    cycles: &'a [CycleRecord],
+    summary: &'a Summary,
+}
+
+/// `table1.json`: every record in full and the summary, pretty-printed, with the keys in
+/// a fixed order (documented in `docs/table1.md`). Numbers are written as the shortest
+/// decimal that reads back to the same value.
+pub fn table1_json(records: &[CycleRecord], summary: &Summary) -> String {
+    let doc = JsonDocument {
+        format: table::JSON_FORMAT,
+        format_version: table::JSON_FORMAT_VERSION,
+        errors: table::GROUND_TRUTH_NOTE,
+        cycles: records,
+        summary,
+    };
+    // Plain structs of numbers, strings and options always serialise.
+    let mut text = serde_json::to_string_pretty(&doc).expect("plain data serialises");
+    text.push('\n');
+    text
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -5,9 +5,7 @@
 //! Pure functions over [`CycleRecord`]s: the same records give the same bytes.
 
 use super::record::{CycleRecord, StageTimes, ZonePose};
-use super::summary::Summary;
 use crate::shape::Class;
-use serde::Serialize;
 use std::fmt::Write as _;
 
 /// The columns `table1.csv` opens with, in this order: the chapter's Table 1. Scripts rely
@@ -385,33 +383,6 @@ pub fn csv(records: &[CycleRecord]) -> String {
     }
     let bytes = writer.into_inner().expect("in-memory CSV");
     String::from_utf8(bytes).expect("the CSV is built from UTF-8 text")
-}
-
-/// The layout of `table1.json`.
-#[derive(Serialize)]
-struct JsonDocument<'a> {
-    format: &'static str,
-    format_version: u32,
-    errors: &'static str,
-    cycles: &'a [CycleRecord],
-    summary: &'a Summary,
-}
-
-/// `table1.json`: every record in full and the summary, pretty-printed, with the keys in
-/// a fixed order (documented in `docs/table1.md`). Numbers are written as the shortest
-/// decimal that reads back to the same value.
-pub fn json(records: &[CycleRecord], summary: &Summary) -> String {
-    let doc = JsonDocument {
-        format: JSON_FORMAT,
-        format_version: JSON_FORMAT_VERSION,
-        errors: GROUND_TRUTH_NOTE,
-        cycles: records,
-        summary,
-    };
-    // Plain structs of numbers, strings and options always serialise.
-    let mut text = serde_json::to_string_pretty(&doc).expect("plain data serialises");
-    text.push('\n');
-    text
 }
 
 /// A real right-aligned in `width` with `decimals`, or `-` when missing.
