@@ -597,17 +597,22 @@ fn nc_is_a_client() {
     assert_eq!(typed, zone1);
 }
 
-#[test]
-fn python_is_a_client() {
-    let s = start("protocol_tcp_python");
-    // A consumer written in another language: its own checksum and its own parser.
-    let script = r#"
+/// The Python clients' own framing: `$body*CS\r\n`, the checksum computed in Python.
+const PY_FRAME: &str = r#"
 import json, socket, sys
 def frame(body):
     cs = 0
     for ch in body.encode():
         cs ^= ch
     return ("$%s*%02X\r\n" % (body, cs)).encode()
+"#;
+
+#[test]
+fn python_is_a_client() {
+    let s = start("protocol_tcp_python");
+    // A consumer written in another language: its own checksum and its own parser.
+    let script = PY_FRAME.to_string()
+        + r#"
 def check(line):
     assert line.endswith(b"\r\n"), line
     inner = line[1:-2].decode()
@@ -631,7 +636,7 @@ parts = [dict(type=fields[2 + 6*k], x=float(fields[3 + 6*k]), y=float(fields[4 +
 print(json.dumps(dict(head=fields[0], n=n, parts=parts, same=out[0] == out[1], err=out[2])))
 "#;
     let port = s.addr.port().to_string();
-    let v: serde_json::Value = crate::util::python_json(script, &[port.as_ref()]);
+    let v: serde_json::Value = crate::util::python_json(&script, &[port.as_ref()]);
     assert_eq!(v["head"], "INF#2");
     assert_eq!(v["same"], true);
     assert!(v["err"].as_str().unwrap().starts_with("ERR#-,ZONE,"), "{v}");
@@ -743,13 +748,8 @@ fn regression_every_rendered_request_is_answered_with_parts() {
         .and_then(|s| s.parse().ok());
     let (n, n_zone1) = asked.map_or((100, 10), |n| (n, n));
     let s = Served::start("protocol_tcp_many_rendered", &["--seed", "5"]);
-    let script = r#"
-import json, socket, sys
-def frame(body):
-    cs = 0
-    for ch in body.encode():
-        cs ^= ch
-    return ("$%s*%02X\r\n" % (body, cs)).encode()
+    let script = PY_FRAME.to_string()
+        + r#"
 sock = socket.create_connection(("127.0.0.1", int(sys.argv[1])), timeout=60)
 f = sock.makefile("rb")
 counts = {}
@@ -771,7 +771,7 @@ print(json.dumps(dict(counts=counts, bad=bad)))
         n_zone1.to_string(),
     );
     let v: serde_json::Value =
-        crate::util::python_json(script, &[port.as_ref(), n2.as_ref(), n1.as_ref()]);
+        crate::util::python_json(&script, &[port.as_ref(), n2.as_ref(), n1.as_ref()]);
     eprintln!("replies: {}", v["counts"]);
     let counts = v["counts"].as_object().unwrap();
     assert_eq!(

@@ -49,11 +49,7 @@ fn check(rec: &Recognition, truth: &GroundTruth, what: &str) -> (f64, f64) {
     );
     let (mut wc, mut wa) = (0.0f64, 0.0f64);
     for p in &rec.pieces {
-        let d = |q: [f64; 2]| (q[0] - p.centroid_px[0]).hypot(q[1] - p.centroid_px[1]);
-        let t = in_view
-            .iter()
-            .min_by(|a, b| d(a.centroid_px).total_cmp(&d(b.centroid_px)))
-            .unwrap();
+        let t = crate::util::nearest_part(&in_view, p.centroid_px);
         assert_eq!(p.class, t.class, "{what}");
         let m = p.centroid_mm.unwrap();
         let e = (m[0] - t.centroid_mm[0]).hypot(m[1] - t.centroid_mm[1]);

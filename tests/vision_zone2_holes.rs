@@ -143,11 +143,7 @@ fn zone_2_is_found_over_seeds_and_light_gains() {
                 continue;
             }
             for p in &rec.pieces {
-                let d = |q: [f64; 2]| (q[0] - p.centroid_px[0]).hypot(q[1] - p.centroid_px[1]);
-                let t = in_view
-                    .iter()
-                    .min_by(|a, b| d(a.centroid_px).total_cmp(&d(b.centroid_px)))
-                    .unwrap();
+                let t = util::nearest_part(&in_view, p.centroid_px);
                 let m = p.centroid_mm.unwrap();
                 let e = (m[0] - t.centroid_mm[0]).hypot(m[1] - t.centroid_mm[1]);
                 worst_c = worst_c.max(e);

@@ -52,6 +52,20 @@ pub enum Stage {
 }
 
 impl Stage {
+    /// Every stage that a failure's text names (all but [`Stage::Other`]).
+    pub const NAMED: [Stage; 10] = [
+        Stage::Scene,
+        Stage::World,
+        Stage::Conveyor,
+        Stage::Vision(1),
+        Stage::Vision(2),
+        Stage::Truth,
+        Stage::Classification,
+        Stage::Pick,
+        Stage::Moves,
+        Stage::Insertion,
+    ];
+
     /// The words a failure's text opens with for this stage.
     fn prefix(self) -> String {
         match self {
@@ -101,19 +115,7 @@ impl std::str::FromStr for Failure {
 
     /// The failure that a text of Table 1 describes; a text no stage opens is `Other`.
     fn from_str(text: &str) -> Result<Self, Self::Err> {
-        let known = [
-            Stage::Scene,
-            Stage::World,
-            Stage::Conveyor,
-            Stage::Vision(1),
-            Stage::Vision(2),
-            Stage::Truth,
-            Stage::Classification,
-            Stage::Pick,
-            Stage::Moves,
-            Stage::Insertion,
-        ];
-        Ok(known
+        Ok(Stage::NAMED
             .into_iter()
             .find_map(|stage| {
                 let detail = text.strip_prefix(&stage.prefix())?;
@@ -224,18 +226,7 @@ mod failure_tests {
 
     #[test]
     fn a_failure_reads_back_into_its_stage() {
-        for stage in [
-            Stage::Scene,
-            Stage::World,
-            Stage::Conveyor,
-            Stage::Vision(1),
-            Stage::Vision(2),
-            Stage::Truth,
-            Stage::Classification,
-            Stage::Pick,
-            Stage::Moves,
-            Stage::Insertion,
-        ] {
+        for stage in Stage::NAMED {
             let f = Failure::new(stage, "no part found in the zone: a, b");
             let json = serde_json::to_string(&f).unwrap();
             let back: Failure = serde_json::from_str(&json).unwrap();

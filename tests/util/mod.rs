@@ -121,6 +121,19 @@ with open(sys.argv[1], newline="") as f:
     python_json(script, &[path.as_os_str()])
 }
 
+/// Of the rendered parts `in_view`, the one whose centroid is nearest `px` (a piece's
+/// centroid), image px.
+pub fn nearest_part<'a>(
+    in_view: &[&'a twin::render::PartTruth],
+    px: [f64; 2],
+) -> &'a twin::render::PartTruth {
+    let d = |q: [f64; 2]| (q[0] - px[0]).hypot(q[1] - px[1]);
+    in_view
+        .iter()
+        .min_by(|a, b| d(a.centroid_px).total_cmp(&d(b.centroid_px)))
+        .expect("a part in view")
+}
+
 /// A fresh scratch directory for one test.
 pub fn scratch(name: &str) -> PathBuf {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
