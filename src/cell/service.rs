@@ -121,7 +121,8 @@ fn inf_of(zone: u8, rec: &Recognition, calibration: &Calibration) -> Result<Repl
         LedSearch::Found(_) => {}
         LedSearch::NoPair { candidates } => {
             return Err(format!(
-                "no zone frame: no two LEDs 50 +/- 3 mm apart ({candidates} LED-like blobs)"
+                "no zone frame: no two LEDs {} +/- {} mm apart ({candidates} LED-like blobs)",
+                calibration.led_spacing_mm, calibration.led_spacing_tolerance_mm
             ));
         }
         LedSearch::Ambiguous { pairs } => {

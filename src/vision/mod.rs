@@ -65,6 +65,17 @@ pub struct Calibration {
     pub camera: Option<perspective::CameraModel>,
 }
 
+impl Calibration {
+    /// The smallest blob that is a part, px: the area in mm² at the zone frame's scale,
+    /// or the size in px without a zone frame.
+    pub fn min_area_px(&self, zone: Option<&ZoneFrame>) -> u64 {
+        match zone {
+            Some(z) => (self.min_piece_area_mm2 * z.scale_px_per_mm.powi(2)).ceil() as u64,
+            None => self.min_piece_area_px,
+        }
+    }
+}
+
 /// What the pieces look like against their surround.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum Polarity {
@@ -252,10 +263,7 @@ fn recognize_holes(
 ) -> Recognition {
     let zone = led_search.frame();
     let hist = histogram::Histogram::of(frame, calibration.histogram_stride_px);
-    let min_area_px = match &zone {
-        Some(z) => (calibration.min_piece_area_mm2 * z.scale_px_per_mm.powi(2)).ceil() as u64,
-        None => calibration.min_piece_area_px,
-    };
+    let min_area_px = calibration.min_area_px(zone.as_ref());
     let holes = Holes {
         frame,
         half,
@@ -426,10 +434,7 @@ fn recognize_bright(
     // chapter's valley.
     let above = (4.5 * belt_sigma).max(6.0).min(valley.max(6.0));
     let mask = illumination::binarise(half, &table, above);
-    let min_area_px = match &zone {
-        Some(z) => (calibration.min_piece_area_mm2 * z.scale_px_per_mm.powi(2)).ceil() as u64,
-        None => calibration.min_piece_area_px,
-    };
+    let min_area_px = calibration.min_area_px(zone.as_ref());
     let sees_walls = calibration.camera.is_some() && calibration.part_height_mm > 0.0;
     let bright = Bright {
         frame,
