@@ -37,6 +37,14 @@ fn pipeline(c: &mut Criterion) {
     c.bench_function("recognize zone 2, 3 holes", |b| {
         b.iter(|| vision::recognize(black_box(&img2), &cal2))
     });
+    // A rendered frame of the default cell's six blocks, as the cycle recognises it.
+    let scene = twin::scene::Scene::default();
+    let (img3, _) = twin::cell::camera::render_zone(&scene, 2, 44, 0.5).expect("a renderer");
+    let cal3 = twin::cell::calibration::zone_calibration(&scene, 2).expect("zone 2");
+    assert_eq!(vision::recognize(&img3, &cal3).pieces.len(), 6);
+    c.bench_function("recognize zone 2, rendered cell, 6 holes", |b| {
+        b.iter(|| vision::recognize(black_box(&img3), &cal3))
+    });
 
     let mut g = c.benchmark_group("stage");
     // The stages as the pipeline runs them: the half-resolution frame first, then the
@@ -65,6 +73,13 @@ fn pipeline(c: &mut Criterion) {
     let hist = illumination::flattened_histogram(&half, &table, stride);
     g.bench_function("6.3.3 two-peak threshold", |b| {
         b.iter(|| histogram::two_peak_threshold(black_box(&hist)))
+    });
+    let hist2 = histogram::Histogram::of(&img2, cal2.histogram_stride_px);
+    g.bench_function("6.3.3 zone 2: the valley below the brightest mode", |b| {
+        b.iter(|| histogram::brightest_mode_threshold(black_box(&hist2)))
+    });
+    g.bench_function("6.3.3 zone 2 fallback: three-class Otsu", |b| {
+        b.iter(|| histogram::otsu_three_class_threshold(black_box(&hist2)))
     });
     g.bench_function("binarise", |b| {
         b.iter(|| illumination::binarise(black_box(&half), &table, 12.0))
