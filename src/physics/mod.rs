@@ -63,7 +63,7 @@ struct BeltHooks {
 impl PhysicsHooks for BeltHooks {
     fn modify_solver_contacts(&self, context: &mut ContactModificationContext) {
         // The tangent velocity is a relative surface velocity of the pair, so its sign
-        // depends on which side of the pair the belt is (checked by tests/physics.rs).
+        // depends on which side of the pair the belt is (checked by tests/physics/settling.rs).
         let sign = if context.collider1 == self.belt {
             1.0
         } else if context.collider2 == self.belt {

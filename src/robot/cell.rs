@@ -35,7 +35,7 @@ pub const ASSEMBLY_DT_S: f64 = 2e-3;
 /// The cell's integration parameters (`crate::physics`), with a 2 ms step and a 0.02 mm
 /// contact range.
 ///
-/// Measured on the insertion tests (`tests/robot_insert.rs`): at 2 ms every peak
+/// Measured on the insertion tests (`tests/robot/insert.rs`): at 2 ms every peak
 /// penetration stays under 0.04 mm; at 2.4 ms a radiused square overlapped a wall by
 /// 0.17 mm. A 0.02 mm contact range (the conveyor's is 0.2 mm) is ten times a step's
 /// travel at the controller's speeds, and it lets the clearance filter drop every wall

@@ -32,7 +32,7 @@
 //! controller itself only counts a peg as in when it feels the floor (a peg beside the
 //! block reaches the depth in free air).
 //!
-//! Capture range, as tested (`tests/robot_insert.rs`, and seeds 1, 2, 3, 11 by hand):
+//! Capture range, as tested (`tests/robot/insert.rs`, and seeds 1, 2, 3, 11 by hand):
 //! chamfered holes from the corners of a +-2 mm square of lateral error (2.8 mm radial),
 //! upright or tilted by 1 degree; chamferless holes from 1 mm along an axis with 1 degree
 //! of tilt and from (1, 1) mm upright. Not covered: a turn (yaw) error of 1 degree or

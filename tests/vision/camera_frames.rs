@@ -3,7 +3,7 @@
 //! and hard sets at fixed seeds, held to the bounds of the robust-recognition work. The seeds of the two
 //! bound tests were never looked at while tuning the pipeline; tuning used the seeds of
 //! [`tuning_report`] and the per-phenomenon sets of [`phenomena_report`] (both ignored by
-//! default: `cargo test --test tests vision_camera_frames -- --ignored --nocapture`).
+//! default: `cargo test --test tests vision::camera_frames -- --ignored --nocapture`).
 
 use crate::util::camera::{self, Look, Truth};
 use twin::vision::{Calibration, Recognition, RejectReason, recognize};

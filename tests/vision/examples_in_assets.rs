@@ -1,7 +1,7 @@
 //! Guards the example frames in `assets/`: they must be exactly what the drawing code
 //! draws (so the README and `make run` show what the tests test), and the pipeline must
 //! recognise them as their ground truth says. `TWIN_BLESS=1 cargo test --test
-//! examples_in_assets` rewrites them after a deliberate change to the drawing code.
+//! tests vision::examples_in_assets` rewrites them after a deliberate change to the drawing code.
 
 use std::path::Path;
 use twin::report::FrameReport;

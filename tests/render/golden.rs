@@ -1,7 +1,7 @@
 //! Guards the rendered look of each zone against unintended changes (materials, lights,
 //! camera, sensor model, scene): a fresh render must match the committed PNG within a mean
 //! absolute difference of 2 grey levels, loose enough for Vulkan and GL to both pass.
-//! Regenerate after an intended change with `TWIN_BLESS=1 cargo test --test tests golden`.
+//! Regenerate after an intended change with `TWIN_BLESS=1 cargo test --test tests render::golden`.
 
 use std::path::PathBuf;
 use twin::cell::camera::render_zone;

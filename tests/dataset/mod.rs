@@ -1,0 +1,3 @@
+//! Training sets: `twin dataset`, its files and the COCO annotations.
+
+mod cli;

@@ -1,0 +1,8 @@
+//! Batch experiments: `twin run`, protocols, outputs, statistics, shards.
+
+mod learning_cli;
+mod outputs;
+mod plans;
+mod run_cli;
+mod shard_merge;
+mod stats;

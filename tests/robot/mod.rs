@@ -1,0 +1,8 @@
+//! The robot: kinematics, the pick, the wrist sensor, the insertion.
+
+mod insert;
+mod insert_cli;
+mod kinematics;
+mod pick;
+mod refuse;
+mod sensor;

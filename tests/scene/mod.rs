@@ -1,0 +1,4 @@
+//! Scene files: errors and fuzzing.
+
+mod errors;
+mod fuzz;
