@@ -1,7 +1,7 @@
 //! What can go wrong while the cell's camera takes a frame, as values a caller can tell
 //! apart.
 
-use crate::frame::FrameError;
+use crate::io::frame::FrameError;
 use crate::physics::PhysicsError;
 use crate::render::RenderError;
 use crate::scene::SceneError;

@@ -90,7 +90,7 @@ impl FrameSource for FileFrames {
         }
         let path = &files[self.next[i] % files.len()];
         self.next[i] = (self.next[i] + 1) % files.len();
-        crate::frame::load(path).map_err(|source| CameraError::File {
+        crate::io::frame::load(path).map_err(|source| CameraError::File {
             path: path.clone(),
             source,
         })

@@ -4,8 +4,8 @@
 use super::learn::{load_scene_text, progress_bar};
 use crate::artmap::Dataset;
 use crate::dataset::store::{self, Arguments, Formats};
-use crate::learning::{self, Config};
-use crate::output::write_atomic;
+use crate::experiment::learning::{self, Config};
+use crate::io::output::write_atomic;
 use anyhow::Context;
 use std::path::{Path, PathBuf};
 use std::time::Instant;

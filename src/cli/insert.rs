@@ -1,6 +1,6 @@
 //! `twin insert`: one force-guided peg-in-hole insertion in the simulated cell.
 
-use crate::output::write_atomic;
+use crate::io::output::write_atomic;
 use crate::robot::{self, InsertRequest};
 use crate::shape::Class;
 use anyhow::Context;

@@ -4,7 +4,7 @@ use super::InputError;
 use crate::artmap::{Dataset, FuzzyArtmap, Params};
 use crate::dataset::store::{self, Arguments, Formats};
 use crate::dataset::{DatasetSpec, Source};
-use crate::output::write_atomic;
+use crate::io::output::write_atomic;
 use crate::scene::{DEFAULT_SCENE_TOML, Scene};
 use crate::shape::Class;
 use anyhow::Context;

@@ -1,8 +1,8 @@
 //! `twin recognize`: frames in, poses out.
 
-use crate::frame;
+use crate::frame_json::FrameReport;
+use crate::io::frame;
 use crate::network::{ArtmapClassifier, FeatureScale};
-use crate::report::FrameReport;
 use crate::vision::{self, Calibration, Recognition};
 use std::io::Write;
 use std::path::PathBuf;

@@ -1,8 +1,8 @@
 //! `twin render`: a frame of the cell and its ground truth.
 
 use super::InputError;
-use crate::output::{write_atomic, write_png_atomic};
-use crate::report::FrameReport;
+use crate::frame_json::FrameReport;
+use crate::io::output::{write_atomic, write_png_atomic};
 use crate::scene::Scene;
 use anyhow::Context;
 use std::path::{Path, PathBuf};

@@ -4,7 +4,7 @@ use super::InputError;
 use crate::experiment::report::{self, CycleFrames};
 use crate::experiment::shard::{Shard, ShardManifest};
 use crate::experiment::{self, CycleRecord, StageTimes, plan, plots, stats, summary, table};
-use crate::output::write_atomic;
+use crate::io::output::write_atomic;
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use sha2::{Digest, Sha256};

@@ -19,8 +19,8 @@
 use super::coco::{self, Annotation, Document};
 use super::{DatasetError, DatasetSpec, FrameMaker};
 use crate::artmap::Dataset;
+use crate::io::output::write_atomic;
 use crate::network::FeatureScale;
-use crate::output::write_atomic;
 use crate::scene::Scene;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};

@@ -18,6 +18,7 @@
 //! the outputs do not depend on the number of jobs.
 
 pub mod cycle;
+pub mod learning;
 pub mod plan;
 pub mod plots;
 pub mod record;

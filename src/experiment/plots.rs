@@ -68,13 +68,21 @@ pub enum PlotError {
     },
 }
 
-/// Registers the built-in font with plotters, once per process.
-fn font_ready() -> Result<(), PlotError> {
+/// Registers the built-in font with plotters, once per process, for every figure of the
+/// crate (figures 16 and 20-22); whether it is usable.
+pub(crate) fn register_font() -> bool {
     static READY: OnceLock<bool> = OnceLock::new();
-    let ok = *READY.get_or_init(|| {
+    *READY.get_or_init(|| {
         plotters::style::register_font("sans-serif", FontStyle::Normal, FONT).is_ok()
-    });
-    if ok { Ok(()) } else { Err(PlotError::Font) }
+    })
+}
+
+fn font_ready() -> Result<(), PlotError> {
+    if register_font() {
+        Ok(())
+    } else {
+        Err(PlotError::Font)
+    }
 }
 
 /// What one figure shows.

@@ -63,7 +63,7 @@ impl FrameSource for Frames {
 }
 
 fn asset(name: &str) -> GrayImage {
-    twin::frame::load(
+    twin::io::frame::load(
         &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("assets")
             .join(name),

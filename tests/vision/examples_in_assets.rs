@@ -4,7 +4,7 @@
 //! tests vision::examples_in_assets` rewrites them after a deliberate change to the drawing code.
 
 use std::path::Path;
-use twin::report::FrameReport;
+use twin::frame_json::FrameReport;
 use twin::synthetic::{draw, examples};
 use twin::vision::{Calibration, Polarity, recognize};
 
@@ -24,11 +24,11 @@ fn assets_match_the_drawing_code_and_their_truth() {
         let json = dir.join(format!("{name}.truth.json"));
         let truth_text = serde_json::to_string_pretty(&report).unwrap() + "\n";
         if bless {
-            twin::output::write_png_atomic(&png, &img).unwrap();
-            twin::output::write_atomic(&json, truth_text.as_bytes()).unwrap();
+            twin::io::output::write_png_atomic(&png, &img).unwrap();
+            twin::io::output::write_atomic(&json, truth_text.as_bytes()).unwrap();
         }
         let committed =
-            twin::frame::load(&png).unwrap_or_else(|e| panic!("{}: {e}", png.display()));
+            twin::io::frame::load(&png).unwrap_or_else(|e| panic!("{}: {e}", png.display()));
         assert!(
             committed == img,
             "{} differs from the drawing code: bless it",

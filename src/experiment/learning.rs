@@ -18,7 +18,6 @@ use image::ImageEncoder;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use serde::Serialize;
-use std::sync::OnceLock;
 use std::time::Instant;
 
 /// Patterns of the chapter's training set.
@@ -341,10 +340,6 @@ pub fn run(
     ))
 }
 
-/// The font the figure's text is laid out with (DejaVu Sans 2.37, unmodified; Bitstream
-/// Vera licence in `assets/fonts`): no system font is looked up.
-const FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
-
 /// Size of the figure, px.
 pub const FIGURE_SIZE_PX: (u32, u32) = (720, 540);
 
@@ -354,7 +349,7 @@ const CHAPTER: RGBColor = RGBColor(200, 60, 20);
 
 /// Why the figure could not be drawn.
 #[derive(Debug, thiserror::Error)]
-pub enum PlotError {
+pub enum Figure16Error {
     /// The built-in font did not load.
     #[error("the built-in font (assets/fonts/DejaVuSans.ttf) is not a usable font")]
     Font,
@@ -363,12 +358,13 @@ pub enum PlotError {
     Draw(String),
 }
 
-fn font_ready() -> Result<(), PlotError> {
-    static READY: OnceLock<bool> = OnceLock::new();
-    let ok = *READY.get_or_init(|| {
-        plotters::style::register_font("sans-serif", FontStyle::Normal, FONT).is_ok()
-    });
-    if ok { Ok(()) } else { Err(PlotError::Font) }
+fn font_ready() -> Result<(), Figure16Error> {
+    // The same built-in font as figures 20-22, registered once for both.
+    if super::plots::register_font() {
+        Ok(())
+    } else {
+        Err(Figure16Error::Font)
+    }
 }
 
 fn draw_figure16<DB: DrawingBackend>(
@@ -480,23 +476,23 @@ fn draw_figure16<DB: DrawingBackend>(
 }
 
 /// Figure 16 as SVG text and PNG bytes.
-pub fn figure16(curve: &LearningCurve) -> Result<(String, Vec<u8>), PlotError> {
+pub fn figure16(curve: &LearningCurve) -> Result<(String, Vec<u8>), Figure16Error> {
     font_ready()?;
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, FIGURE_SIZE_PX).into_drawing_area();
-        draw_figure16(&root, curve).map_err(|e| PlotError::Draw(e.to_string()))?;
+        draw_figure16(&root, curve).map_err(|e| Figure16Error::Draw(e.to_string()))?;
     }
     let (w, h) = FIGURE_SIZE_PX;
     let mut rgb = vec![0u8; w as usize * h as usize * 3];
     {
         let root = BitMapBackend::with_buffer(&mut rgb, FIGURE_SIZE_PX).into_drawing_area();
-        draw_figure16(&root, curve).map_err(|e| PlotError::Draw(e.to_string()))?;
+        draw_figure16(&root, curve).map_err(|e| Figure16Error::Draw(e.to_string()))?;
     }
     let mut png = Vec::new();
     image::codecs::png::PngEncoder::new(&mut png)
         .write_image(&rgb, w, h, image::ExtendedColorType::Rgb8)
-        .map_err(|e| PlotError::Draw(format!("PNG encoding: {e}")))?;
+        .map_err(|e| Figure16Error::Draw(format!("PNG encoding: {e}")))?;
     Ok((svg, png))
 }
 

@@ -18,9 +18,9 @@
 pub mod coco;
 pub mod store;
 
+use crate::frame_json::FrameReport;
 use crate::render::truth::{GroundTruth, ground_truth};
 use crate::render::{CameraModel, Lighting, Renderer};
-use crate::report::FrameReport;
 use crate::scene::snapshot::{BodyKind, BodyPose, Snapshot};
 use crate::scene::{Scene, SceneError, Surface};
 use crate::shape::{Class, Shape};
@@ -309,7 +309,7 @@ impl<'a> FrameMaker<'a> {
         let rec = recognize(&image, &self.calibration);
         // Label each piece with the part nearest its centroid (within 5 px, each part
         // once): scan order alone can swap two parts whose top rows are a pixel apart.
-        let in_view: Vec<&crate::report::PieceReport> = truth.pieces.iter().collect();
+        let in_view: Vec<&crate::frame_json::PieceReport> = truth.pieces.iter().collect();
         let mut taken = vec![false; in_view.len()];
         let mut samples = Vec::new();
         let mut unmatched_pieces = 0;
