@@ -3,6 +3,7 @@
 #![allow(dead_code)]
 
 pub mod camera;
+pub mod camera_figures;
 pub mod serve;
 
 use std::path::{Path, PathBuf};
