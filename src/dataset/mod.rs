@@ -625,12 +625,7 @@ fn rendered_objects(
                 (shape, Vec3::new(0.0, 0.0, length_mm as f32 / 2.0), gc)
             }
             BodyKind::Block { hole, chamfer } => {
-                let mouth = hole.size_mm
-                    + if chamfer {
-                        2.0 * g.chamfer_width_mm.0
-                    } else {
-                        0.0
-                    };
+                let mouth = g.mouth_mm(hole.size_mm, chamfer);
                 // The block frame is under the hole's bounding-square centre.
                 (
                     Shape::new(hole.class, mouth),

@@ -137,12 +137,7 @@ fn spec_scene(scene: &Scene, spec: &CycleSpec) -> Result<Scene, Failure> {
     }
     let g = &s.block_geometry;
     for b in s.blocks.iter().filter(|b| b.class == spec.piece) {
-        let chamfer = if b.chamfer {
-            2.0 * g.chamfer_width_mm.0
-        } else {
-            0.0
-        };
-        let mouth = s.hole_shape(b).size_mm + chamfer;
+        let mouth = g.mouth_mm(s.hole_shape(b).size_mm, b.chamfer);
         if mouth + 2.0 >= g.side_mm.0 {
             return Err(Failure::new(
                 Stage::Scene,

@@ -156,13 +156,7 @@ pub fn ground_truth_from(
             }
             BodyKind::Block { hole, chamfer } => {
                 let g = &scene.block_geometry;
-                let mouth = hole.size_mm
-                    + if chamfer {
-                        2.0 * g.chamfer_width_mm.0
-                    } else {
-                        0.0
-                    };
-                let mouth = Shape::new(hole.class, mouth);
+                let mouth = Shape::new(hole.class, g.mouth_mm(hole.size_mm, chamfer));
                 let c = mouth.centroid_mm();
                 let local = Vec3::new(c[0] as f32, c[1] as f32, g.height_mm.0 as f32);
                 (

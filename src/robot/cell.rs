@@ -345,12 +345,10 @@ impl AssemblyCell {
                 floor_z_mm: parts.floor_z_mm as f32,
                 chamfer_z_mm: parts.chamfer_z_mm as f32,
                 top_z_mm: parts.top_z_mm as f32,
-                mouth_radius_mm: (hole_shape.size_mm / 2.0
-                    + if block.chamfer {
-                        scene.block_geometry.chamfer_width_mm.0
-                    } else {
-                        0.0
-                    }) as f32,
+                mouth_radius_mm: (scene
+                    .block_geometry
+                    .mouth_mm(hole_shape.size_mm, block.chamfer)
+                    / 2.0) as f32,
                 half_side_mm: parts.half_side_mm as f32,
             };
             world.narrow_phase = round_hole::narrow_phase();

@@ -238,6 +238,17 @@ pub struct BlockGeometry {
 }
 
 impl BlockGeometry {
+    /// The size of a hole's mouth at the block top, mm: the hole's size, widened by the
+    /// chamfer on both sides when it has one.
+    pub fn mouth_mm(&self, hole_size_mm: f64, chamfer: bool) -> f64 {
+        hole_size_mm
+            + if chamfer {
+                2.0 * self.chamfer_width_mm.0
+            } else {
+                0.0
+            }
+    }
+
     /// Depth of the chamfer below the block top, mm.
     pub fn chamfer_depth_mm(&self) -> f64 {
         self.chamfer_width_mm.0 / self.chamfer_angle_deg.0.to_radians().tan()
@@ -556,13 +567,7 @@ impl Scene {
             ));
         }
         for (i, b) in self.blocks.iter().enumerate() {
-            let hole = self.hole_shape(b).size_mm;
-            let mouth = hole
-                + if b.chamfer {
-                    2.0 * g.chamfer_width_mm.0
-                } else {
-                    0.0
-                };
+            let mouth = g.mouth_mm(self.hole_shape(b).size_mm, b.chamfer);
             if mouth + 2.0 >= g.side_mm.0 {
                 return Err(err(
                     "blocks",
