@@ -244,7 +244,8 @@ pub fn recognize_with(
 }
 
 /// Zone 2: the holes of the female blocks, dark pieces in bright block tops. The frame's
-/// threshold is the valley below its brightest mode (the tops); the tops are found on
+/// threshold is the valley between its brightest mode (the tops) and the main mode below
+/// it (the table, [`histogram::brightest_mode_threshold`]); the tops are found on
 /// the half-resolution frame, and the holes are searched at full resolution only inside
 /// each top's box, so that the dark surround of the blocks (most of the frame) is never
 /// traced or filled.
