@@ -13,12 +13,12 @@ use crate::render::{Lighting, Renderer, placed_blocks};
 use crate::scene::snapshot::Snapshot;
 use crate::scene::{Scene, Surface};
 use crate::vision;
-
-/// The camera's results.
-type Result<T> = std::result::Result<T, CameraError>;
 use image::GrayImage;
 use std::sync::{Mutex, OnceLock};
 use std::time::{Duration, Instant};
+
+/// The camera's results.
+type Result<T> = std::result::Result<T, CameraError>;
 
 /// Time to grab one frame, s (a 30 frame/s CCD such as the chapter's Pulnix).
 pub const FRAME_S: f64 = 1.0 / 30.0;
@@ -73,7 +73,7 @@ pub fn render_zone(
     let lock = SHARED.get_or_init(|| Mutex::new(None));
     let mut guard = lock
         .lock()
-        .map_err(|_| CameraError::Setting("the shared renderer was poisoned".into()))?;
+        .map_err(|_| CameraError::Device("the shared renderer was poisoned by a panic".into()))?;
     let renderer = match guard.take() {
         Some(r) => r,
         None => Renderer::new()?,

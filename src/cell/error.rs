@@ -42,8 +42,8 @@ pub enum CameraError {
         /// What is wrong with it.
         what: String,
     },
-    /// The camera itself failed (a frame grabber's error, a lost connection), for
-    /// frame sources outside the twin.
+    /// The camera itself failed: a frame grabber's error or a lost connection of a frame
+    /// source outside the twin, or the shared renderer left poisoned by a panic.
     #[error("{0}")]
     Device(String),
     /// A frame file that cannot be read.

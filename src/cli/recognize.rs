@@ -49,16 +49,10 @@ pub enum ClassifierKind {
 
 /// Recognises every frame; returns exit code 2 if any could not be read.
 pub fn run(args: &Args) -> anyhow::Result<i32> {
-    let polarity = if args.zone == 2 {
-        vision::Polarity::DarkHoles
-    } else {
-        vision::Polarity::BrightPieces
-    };
     let calibration = match &args.scene {
         None => Calibration {
             part_height_mm: args.height_mm.unwrap_or(0.0),
-            polarity,
-            ..Calibration::default()
+            ..crate::cell::calibration::unknown_cell_calibration(args.zone)
         },
         Some(path) => {
             let scene = super::render::load_scene(Some(path))?;

@@ -25,7 +25,7 @@ use crate::scene::snapshot::{BodyKind, BodyPose, Snapshot};
 use crate::scene::{Scene, SceneError, Surface};
 use crate::shape::{Class, Shape};
 use crate::synthetic::{BlockSpec, FrameSpec, PartSpec, draw};
-use crate::vision::{Calibration, CfdPose, Polarity, recognize};
+use crate::vision::{Calibration, CfdPose, recognize};
 use glam::{Quat, Vec3};
 use image::GrayImage;
 use rand::{RngExt, SeedableRng};
@@ -276,14 +276,7 @@ impl<'a> FrameMaker<'a> {
         let calibration = match spec.source {
             Source::Render => crate::cell::calibration::zone_calibration(scene, spec.zone)?,
             // Drawn frames are orthographic views of the LED plane.
-            Source::Drawn => Calibration {
-                polarity: if spec.zone == 2 {
-                    Polarity::DarkHoles
-                } else {
-                    Polarity::BrightPieces
-                },
-                ..Calibration::default()
-            },
+            Source::Drawn => crate::cell::calibration::unknown_cell_calibration(spec.zone as u8),
         };
         Ok(FrameMaker {
             spec,
