@@ -29,6 +29,7 @@ pub use data::{Dataset, LABEL_COLUMN};
 pub use error::{ArtmapError, DataError, InputError, ModelError, ParamsError};
 pub use model::{CategoryRecord, FORMAT_TAG, FORMAT_VERSION, Model};
 pub use network::{
-    EpochStats, Evaluation, FuzzyArtmap, Prediction, TrainConfig, TrainOutcome, shuffled_order,
+    Confusion, EpochStats, Evaluation, FuzzyArtmap, Prediction, TrainConfig, TrainOutcome,
+    shuffled_order,
 };
 pub use params::Params;

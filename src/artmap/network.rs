@@ -114,6 +114,20 @@ pub struct Evaluation {
     pub unknown_class: usize,
 }
 
+/// How a network names a labelled dataset: the confusion matrix and its accuracy.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Confusion {
+    /// The rows: the dataset's classes, the true class of each pattern.
+    pub true_classes: Vec<String>,
+    /// The columns: the network's classes; `counts` has one more column for patterns
+    /// that no category could place.
+    pub predicted_classes: Vec<String>,
+    /// `counts[row][column]`: how many patterns of a true class got a predicted one.
+    pub counts: Vec<Vec<usize>>,
+    /// The accuracy the matrix gives.
+    pub evaluation: Evaluation,
+}
+
 /// A presentation order over `len` patterns, shuffled by ChaCha8 from `seed`.
 pub fn shuffled_order(len: usize, seed: u64) -> Vec<usize> {
     let mut order: Vec<usize> = (0..len).collect();
@@ -282,25 +296,40 @@ impl FuzzyArtmap {
 
     /// Classifies every pattern of `data` and counts the right ones (no learning).
     pub fn evaluate(&self, data: &Dataset) -> Result<Evaluation, ArtmapError> {
+        Ok(self.confusion(data)?.evaluation)
+    }
+
+    /// Classifies every pattern of a labelled dataset (no learning) and counts each true
+    /// class against each predicted one.
+    pub fn confusion(&self, data: &Dataset) -> Result<Confusion, ArtmapError> {
         self.check_dimension(data.dimension())?;
         let map = self.class_map(data);
+        let none = self.labels.len();
+        let mut counts = vec![vec![0usize; none + 1]; data.classes().len()];
         let mut correct = 0;
         let mut unknown_class = 0;
         for i in 0..data.len() {
+            let predicted = self.predict_valid(data.row(i)).map(|p| p.label);
+            counts[data.target(i)][predicted.unwrap_or(none)] += 1;
             match map[data.target(i)] {
                 Some(want) => {
-                    if self.predict_valid(data.row(i)).map(|p| p.label) == Some(want) {
+                    if predicted == Some(want) {
                         correct += 1;
                     }
                 }
                 None => unknown_class += 1,
             }
         }
-        Ok(Evaluation {
-            patterns: data.len(),
-            correct,
-            accuracy: ratio(correct, data.len()),
-            unknown_class,
+        Ok(Confusion {
+            true_classes: data.classes().to_vec(),
+            predicted_classes: self.labels.clone(),
+            counts,
+            evaluation: Evaluation {
+                patterns: data.len(),
+                correct,
+                accuracy: ratio(correct, data.len()),
+                unknown_class,
+            },
         })
     }
 
@@ -602,6 +631,28 @@ mod tests {
                 u.iter().chain(v).map(|x| x.to_bits()).collect::<Vec<_>>()
             })
             .collect()
+    }
+
+    #[test]
+    fn confusion_counts_each_true_class_against_each_prediction() {
+        let mut n = net(2);
+        n.train_one(&[0.1, 0.1], "a").unwrap();
+        n.train_one(&[0.9, 0.9], "b").unwrap();
+        let mut data = Dataset::new(2).unwrap();
+        data.push(&[0.12, 0.1], "a").unwrap();
+        data.push(&[0.1, 0.14], "a").unwrap();
+        data.push(&[0.15, 0.1], "b").unwrap();
+        data.push(&[0.88, 0.9], "b").unwrap();
+        data.push(&[0.9, 0.85], "c").unwrap();
+        let c = n.confusion(&data).unwrap();
+        assert_eq!(c.true_classes, ["a", "b", "c"]);
+        assert_eq!(c.predicted_classes, ["a", "b"]);
+        // Columns: a, b, and the patterns no category placed (none on a trained net).
+        assert_eq!(c.counts, [[2, 0, 0], [1, 1, 0], [0, 1, 0]]);
+        assert_eq!((c.evaluation.correct, c.evaluation.unknown_class), (3, 1));
+        assert_eq!(c.evaluation, n.evaluate(&data).unwrap());
+        let untrained = net(2).confusion(&data).unwrap();
+        assert_eq!(untrained.counts, [[2], [2], [1]]);
     }
 
     #[test]

@@ -52,12 +52,23 @@ pub fn render_zone_with(
     seed: u64,
     light_gain: f64,
 ) -> Result<(GrayImage, GroundTruth)> {
+    check_light_gain(light_gain)?;
     let snapshot = zone_snapshot(scene, zone, seed)?;
     let lighting = Lighting::draw(scene, seed, light_gain);
     let image = renderer.render(scene, zone, &snapshot, &lighting, seed)?;
     let z = scene.zone(zone)?;
     let truth = crate::render::truth::ground_truth(scene, zone, z, &snapshot);
     Ok((image, truth))
+}
+
+/// The light gain, or the error that a lamp cannot be driven at it (zero, negative, not a
+/// number).
+pub fn check_light_gain(light_gain: f64) -> Result<f64> {
+    if light_gain.is_finite() && light_gain > 0.0 {
+        Ok(light_gain)
+    } else {
+        Err(CameraError::LightGain(light_gain))
+    }
 }
 
 static SHARED: OnceLock<Mutex<Option<Renderer>>> = OnceLock::new();
@@ -143,11 +154,7 @@ impl RenderedCamera {
     ) -> Result<RenderedCamera> {
         scene.zone(1)?;
         let park = scene.zone(2)?.camera_xy_mm.map(|v| v.0);
-        if !(light_gain.is_finite() && light_gain > 0.0) {
-            return Err(CameraError::Setting(format!(
-                "the light gain must be a positive number, not {light_gain}"
-            )));
-        }
+        check_light_gain(light_gain)?;
         Ok(RenderedCamera {
             scene,
             renderer,

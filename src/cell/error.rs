@@ -16,9 +16,9 @@ pub enum CameraError {
     /// The scene lacks what the camera needs (a zone, LED A in view).
     #[error(transparent)]
     Scene(#[from] SceneError),
-    /// A setting the camera cannot take (a light gain that is not a positive number).
-    #[error("{0}")]
-    Setting(String),
+    /// A light gain that is not a positive number: the lights cannot take it.
+    #[error("the light gain must be a positive number, not {0}")]
+    LightGain(f64),
     /// The bodies of the frame could not be simulated.
     #[error("{step}: {source}")]
     Physics {

@@ -1,13 +1,11 @@
 //! `twin experiment learning`: the chapter's learning experiments (7.1) on rendered
 //! training sets, with figure 16 and the chapter's figures beside ours.
 
-use super::learn::{load_scene_text, progress_bar};
+use super::common::{load_scene, progress_bar, read_text, write};
 use crate::artmap::Dataset;
 use crate::dataset::store::{self, Arguments, Formats};
 use crate::experiment::learning::{self, Config};
-use crate::io::output::write_atomic;
-use anyhow::Context;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 /// The experiments of `twin experiment`.
@@ -55,10 +53,6 @@ pub fn run(which: &Experiment) -> anyhow::Result<i32> {
     }
 }
 
-fn write(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
-    write_atomic(path, bytes).with_context(|| format!("cannot write {}", path.display()))
-}
-
 fn run_learning(args: &LearningArgs) -> anyhow::Result<i32> {
     let config = Config {
         seed: args.seed,
@@ -67,7 +61,7 @@ fn run_learning(args: &LearningArgs) -> anyhow::Result<i32> {
         test_patterns: args.test_patterns,
         online_patterns: args.test_patterns,
     };
-    let (scene, text) = load_scene_text(args.scene.as_deref())?;
+    let (scene, text) = load_scene(args.scene.as_deref())?;
     let mut sets = Vec::new();
     for (name, spec) in learning::datasets(&config) {
         let dir = args.out.join("data").join(name);
@@ -103,7 +97,7 @@ fn run_learning(args: &LearningArgs) -> anyhow::Result<i32> {
             c.missed_parts
         );
         let csv = dir.join("patterns.csv");
-        let text = super::learn::read_text(&csv)?;
+        let text = read_text(&csv)?;
         let data =
             Dataset::from_csv_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", csv.display()))?;
         sets.push(data);

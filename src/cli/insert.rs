@@ -85,7 +85,7 @@ pub fn run(args: &Args) -> anyhow::Result<i32> {
     if !values_ok {
         anyhow::bail!("--offset-mm, --angle-deg and --tilt-deg must be finite numbers");
     }
-    let scene = super::render::load_scene(args.scene.as_deref())?;
+    let (scene, _) = super::common::load_scene(args.scene.as_deref())?;
     let req = InsertRequest {
         shape: args.shape.into(),
         chamfer: args.chamfer,

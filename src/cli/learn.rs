@@ -1,16 +1,14 @@
 //! `twin dataset`, `twin train` and `twin classify`: training sets and the network.
 
 use super::InputError;
-use crate::artmap::{Dataset, FuzzyArtmap, Params};
+use super::common::{load_scene, progress_bar, read_dataset, read_model};
+use crate::artmap::{FuzzyArtmap, Params};
 use crate::dataset::store::{self, Arguments, Formats};
 use crate::dataset::{DatasetSpec, Source};
 use crate::io::output::write_atomic;
-use crate::scene::{DEFAULT_SCENE_TOML, Scene};
 use crate::shape::Class;
 use anyhow::Context;
-use indicatif::{ProgressBar, ProgressStyle};
-use std::io::IsTerminal;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 /// Where `twin dataset` takes its frames from.
@@ -141,77 +139,6 @@ pub struct ClassifyArgs {
     pub model: PathBuf,
 }
 
-/// Reads a text file, as an input error naming the file.
-pub(super) fn read_text(path: &Path) -> anyhow::Result<String> {
-    std::fs::read_to_string(path).map_err(|e| {
-        InputError(anyhow::anyhow!(
-            "{}: cannot read the file: {e}",
-            path.display()
-        ))
-        .into()
-    })
-}
-
-fn read_dataset(path: &Path) -> anyhow::Result<Dataset> {
-    let text = read_text(path)?;
-    Dataset::from_csv_str(&text)
-        .map_err(|e| InputError(anyhow::anyhow!("{}: {e}", path.display())).into())
-}
-
-/// Reads a model file, as an input error naming the file.
-pub(super) fn read_model(path: &Path) -> anyhow::Result<FuzzyArtmap> {
-    let text = read_text(path)?;
-    FuzzyArtmap::from_json_str(&text)
-        .map_err(|e| InputError(anyhow::anyhow!("{}: {e}", path.display())).into())
-}
-
-/// The network that names the parts in the cell (`twin run`, `twin serve`): the built-in
-/// model, or a model file (an input error naming the file when it is not one).
-pub(super) fn cell_classifier(
-    model: Option<&Path>,
-) -> anyhow::Result<std::sync::Arc<dyn crate::vision::Classifier + Send + Sync>> {
-    Ok(match model {
-        None => {
-            std::sync::Arc::new(crate::network::cell_classifier().context("the built-in model")?)
-        }
-        Some(path) => std::sync::Arc::new(
-            crate::network::ArtmapClassifier::new(
-                read_model(path)?,
-                crate::network::FeatureScale::default(),
-            )
-            .map_err(|e| InputError(anyhow::anyhow!("{}: {e}", path.display())))?,
-        ),
-    })
-}
-
-/// The scene a command names (or the built-in one) and its TOML text.
-pub(super) fn load_scene_text(path: Option<&Path>) -> anyhow::Result<(Scene, String)> {
-    match path {
-        None => Ok((Scene::default(), DEFAULT_SCENE_TOML.to_string())),
-        Some(p) => {
-            let text = read_text(p)?;
-            let scene = Scene::from_toml_str(&text, &p.display().to_string())
-                .map_err(|e| InputError(anyhow::anyhow!("{e}")))?;
-            Ok((scene, text))
-        }
-    }
-}
-
-/// A progress bar on stderr, or a hidden one when stderr is not a terminal (a log, a
-/// pipe): nothing but the results goes there then.
-pub(super) fn progress_bar(len: u64, what: &str) -> ProgressBar {
-    if !std::io::stderr().is_terminal() {
-        return ProgressBar::hidden();
-    }
-    let bar = ProgressBar::new(len);
-    let style = ProgressStyle::with_template(&format!(
-        "{{elapsed_precise}} [{{bar:40}}] {{pos}}/{{len}} {what} ({{per_sec}}, {{eta}} left)"
-    ))
-    .unwrap_or_else(|_| ProgressStyle::default_bar());
-    bar.set_style(style.progress_chars("=> "));
-    bar
-}
-
 /// Makes (or finishes, or checks) a training set directory.
 pub fn run_dataset(args: &DatasetArgs) -> anyhow::Result<i32> {
     let source = match args.source {
@@ -236,7 +163,7 @@ pub fn run_dataset(args: &DatasetArgs) -> anyhow::Result<i32> {
         coco: args.format.contains(&FormatArg::Coco),
         png: args.format.contains(&FormatArg::Png),
     };
-    let (scene, text) = load_scene_text(args.scene.as_deref())?;
+    let (scene, text) = load_scene(args.scene.as_deref())?;
     let arguments = Arguments::new(&spec, formats, &text);
     let bar = progress_bar(spec.patterns as u64, "patterns");
     let started = Instant::now();
@@ -364,52 +291,34 @@ pub fn run_classify(args: &ClassifyArgs) -> anyhow::Result<i32> {
     let read_s = read_started.elapsed().as_secs_f64();
     net.check_dimension(data.dimension())
         .map_err(|e| InputError(anyhow::anyhow!("{}: {e}", args.data.display())))?;
-    // Rows: the true class (the data's classes); columns: the network's classes, then
-    // patterns it could not place.
-    let cols: Vec<String> = net.labels().to_vec();
-    let rows: Vec<String> = data.classes().to_vec();
-    let mut matrix = vec![vec![0usize; cols.len() + 1]; rows.len()];
-    let mut correct = 0;
-    // The network's own time, apart from reading the files and counting.
+    // The network's own time, apart from reading the files.
     let started = Instant::now();
-    let predictions: Vec<Option<usize>> = (0..data.len())
-        .map(|i| net.predict(data.row(i)).map(|p| p.label))
-        .collect();
+    let confusion = net.confusion(&data)?;
     let classify_s = started.elapsed().as_secs_f64();
-    for (i, &predicted) in predictions.iter().enumerate() {
-        let col = predicted.unwrap_or(cols.len());
-        matrix[data.target(i)][col] += 1;
-        if predicted.map(|l| cols[l].as_str()) == Some(data.class_of(i)) {
-            correct += 1;
-        }
-    }
-    let acc = if data.is_empty() {
-        0.0
-    } else {
-        correct as f64 / data.len() as f64
-    };
+    let fit = confusion.evaluation;
+    let (rows, cols) = (&confusion.true_classes, &confusion.predicted_classes);
     outln!(
         "accuracy: {:.3}% ({} of {} patterns)",
-        100.0 * acc,
-        correct,
-        data.len()
+        100.0 * fit.accuracy,
+        fit.correct,
+        fit.patterns
     );
     outln!("confusion matrix (rows: true class, columns: predicted class):");
     let w = rows
         .iter()
-        .chain(&cols)
+        .chain(cols)
         .map(|s| s.len())
         .max()
         .unwrap_or(4)
         .max(6);
     out!("  {:<w$}", "");
-    for c in &cols {
+    for c in cols {
         out!(" {c:>w$}");
     }
     outln!(" {:>w$}", "none");
     for (r, name) in rows.iter().enumerate() {
         out!("  {name:<w$}");
-        for v in &matrix[r] {
+        for v in &confusion.counts[r] {
             out!(" {v:>w$}");
         }
         outln!();

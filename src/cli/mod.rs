@@ -66,6 +66,7 @@ pub fn stdout_gone() -> bool {
     STDOUT_GONE.load(Ordering::Relaxed)
 }
 
+mod common;
 mod experiment_learning;
 mod insert;
 mod learn;

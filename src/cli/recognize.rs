@@ -55,7 +55,7 @@ pub fn run(args: &Args) -> anyhow::Result<i32> {
             ..crate::cell::calibration::unknown_cell_calibration(args.zone)
         },
         Some(path) => {
-            let scene = super::render::load_scene(Some(path))?;
+            let (scene, _) = super::common::load_scene(Some(path))?;
             let mut c = crate::cell::calibration::zone_calibration(&scene, args.zone as usize)
                 .map_err(|e| super::InputError(anyhow::anyhow!("{e}")))?;
             if let Some(h) = args.height_mm {
@@ -72,7 +72,7 @@ pub fn run(args: &Args) -> anyhow::Result<i32> {
         }
         (ClassifierKind::Artmap, None) => anyhow::bail!("--classifier artmap needs --model FILE"),
         (ClassifierKind::Artmap, Some(path)) => {
-            let net = super::learn::read_model(path)?;
+            let net = super::common::read_model(path)?;
             network = ArtmapClassifier::new(net, FeatureScale::default())
                 .map_err(|e| super::InputError(anyhow::anyhow!("{}: {e}", path.display())))?;
             &network

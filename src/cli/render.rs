@@ -1,11 +1,9 @@
 //! `twin render`: a frame of the cell and its ground truth.
 
-use super::InputError;
 use crate::frame_json::FrameReport;
 use crate::io::output::{write_atomic, write_png_atomic};
-use crate::scene::Scene;
 use anyhow::Context;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// Arguments of `twin render`.
 #[derive(clap::Args, Debug)]
@@ -27,23 +25,9 @@ pub struct Args {
     pub out: PathBuf,
 }
 
-/// Loads the scene a command names, or the built-in default.
-pub(super) fn load_scene(path: Option<&Path>) -> anyhow::Result<Scene> {
-    match path {
-        None => Ok(Scene::default()),
-        Some(p) => Scene::from_file(p).map_err(|e| InputError(anyhow::anyhow!("{e}")).into()),
-    }
-}
-
 /// Renders one frame and writes it with its ground truth.
 pub fn run(args: &Args) -> anyhow::Result<i32> {
-    if !(args.light_gain.is_finite() && args.light_gain > 0.0) {
-        anyhow::bail!(
-            "--light-gain must be a positive number, not {}",
-            args.light_gain
-        );
-    }
-    let scene = load_scene(args.scene.as_deref())?;
+    let (scene, _) = super::common::load_scene(args.scene.as_deref())?;
     let (frame, truth) =
         crate::cell::camera::render_zone(&scene, args.zone as usize, args.seed, args.light_gain)?;
     let report = FrameReport::of_render_truth(&truth);

@@ -52,11 +52,11 @@ pub struct Args {
 
 /// Runs the service until SIGINT or SIGTERM; exit code 0 after a clean stop.
 pub fn run(args: &Args) -> anyhow::Result<i32> {
-    let classifier = super::learn::cell_classifier(args.model.as_deref())?;
+    let (classifier, _) = super::common::cell_classifier(args.model.as_deref())?;
     let scene = match (&args.scene, &args.frames) {
         // Real frames of an unknown cell: no intrinsics, no part heights.
         (None, Some(_)) => None,
-        (path, _) => Some(super::render::load_scene(path.as_deref())?),
+        (path, _) => Some(super::common::load_scene(path.as_deref())?.0),
     };
     let calibrations = calibrations_for(scene.as_ref()).map_err(|e| InputError(e.into()))?;
     match (&args.frames, scene) {

@@ -11,6 +11,7 @@
 //! | figures 20-22 | [`plots`] |
 //! | the HTML report and the frames' overlays | [`report`] |
 //! | a batch cut into shards, and the check that parts belong together | [`shard`] |
+//! | the batch's folder: the files written, a part read back | [`outputs`] |
 //! | the statistics of a large batch | [`stats`] |
 //!
 //! [`run_batch`] runs a list of cycles on any number of job threads, each cycle in its
@@ -19,6 +20,7 @@
 
 pub mod cycle;
 pub mod learning;
+pub mod outputs;
 pub mod plan;
 pub mod plots;
 pub mod record;

@@ -216,6 +216,33 @@ impl ShardManifest {
     }
 }
 
+/// A short hash of a file's bytes that names it in a manifest: the first 16 hex digits of
+/// its SHA-256.
+pub fn content_hash(bytes: &[u8]) -> String {
+    use sha2::{Digest, Sha256};
+    Sha256::digest(bytes)[..8]
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
+
+/// A batch's arguments in the canonical spelling a shard's manifest holds: what decides
+/// the records (the cycle list, and the scene and model by content: `None` for the
+/// built-in ones), never `--jobs`, `--out` or `--shard`.
+pub fn canonical_arguments(
+    specs: &[CycleSpec],
+    scene_toml: Option<&[u8]>,
+    model_json: Option<&[u8]>,
+) -> String {
+    format!(
+        "protocol={} cycles={} scene={} model={}",
+        super::plan::fingerprint(specs),
+        specs.len(),
+        scene_toml.map_or_else(|| "default".to_string(), content_hash),
+        model_json.map_or_else(|| "builtin".to_string(), content_hash),
+    )
+}
+
 /// Why parts cannot be merged into one batch.
 #[derive(Clone, Debug, PartialEq, Eq, Error)]
 pub enum MergeError {

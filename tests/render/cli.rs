@@ -113,3 +113,26 @@ fn a_bad_scene_names_file_key_and_line() {
     ]);
     assert_eq!(out.status.code(), Some(2));
 }
+
+/// The lights cannot be driven at a gain of zero, below or not a number: the camera says
+/// so whoever asks (the command line no longer checks on its own), and writes no frame.
+#[test]
+fn a_light_gain_that_is_not_positive_is_refused_by_the_camera() {
+    let dir = scratch("render_cli_light_gain");
+    for gain in ["0", "-0.5", "NaN"] {
+        let png = dir.join(format!("gain{gain}.png"));
+        let out = run(&[
+            "render",
+            &format!("--light-gain={gain}"),
+            "--out",
+            png.to_str().unwrap(),
+        ]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{stderr}");
+        assert!(
+            stderr.contains("the light gain must be a positive number"),
+            "{stderr}"
+        );
+        assert!(!png.exists(), "no frame at gain {gain}");
+    }
+}
