@@ -11,7 +11,7 @@ use criterion::{Criterion, SamplingMode, criterion_group};
 use std::hint::black_box;
 use std::sync::Arc;
 use std::time::Duration;
-use twin::experiment::{Cell, plan, run_batch};
+use twin::experiment::{CellRunner, plan, run_batch};
 use twin::render::Renderer;
 use twin::scene::Scene;
 use twin::vision::Classifier;
@@ -45,7 +45,7 @@ fn one_cycle(c: &mut Criterion) {
     // Cycles 1, 4 and 7: the first square, radiused square and circle (chamfered holes).
     for index in [0usize, 3, 6] {
         let spec = &specs[index];
-        let mut cell = Cell::new(Scene::default(), classifier());
+        let mut cell = CellRunner::new(Scene::default(), classifier());
         // The first cycle makes the renderer and compiles its pipelines; it must succeed,
         // or the benchmark would time a failure's shortcut.
         let first = cell.run(spec).expect("the cell runs");

@@ -28,7 +28,7 @@ pub fn zone_calibration(scene: &Scene, zone: usize) -> Result<Calibration, Scene
         led_spacing_mm: scene.leds.spacing_mm.0,
         led_perimeter_px: default.led_perimeter_px.map(|p| p * led_scale),
         // The principal point at the sensor's centre, as the renderer's camera has it.
-        camera: Some(vision::perspective::CameraModel {
+        camera: Some(vision::perspective::Pinhole {
             focal_px: c.focal_px.0,
             principal_px: [c.width_px as f64 / 2.0, c.height_px as f64 / 2.0],
         }),

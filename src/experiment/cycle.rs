@@ -37,7 +37,7 @@ pub const VISION_S: f64 = 0.05;
 
 /// A frame of the cycle with what the vision system made of it, for the report.
 #[derive(Clone, Debug)]
-pub struct ZoneFrame {
+pub struct RecognizedFrame {
     /// The frame.
     pub frame: GrayImage,
     /// The recognition the reply was made from.
@@ -52,9 +52,9 @@ pub struct CycleOutcome {
     /// Wall-clock time per stage.
     pub times: StageTimes,
     /// The zone-1 frame, when one was taken.
-    pub zone1: Option<ZoneFrame>,
+    pub zone1: Option<RecognizedFrame>,
     /// The zone-2 frame, when one was taken.
-    pub zone2: Option<ZoneFrame>,
+    pub zone2: Option<RecognizedFrame>,
 }
 
 /// The map between a zone's frame (mm, from its LEDs) and the world's x, y: the cell's
@@ -211,16 +211,16 @@ fn zone_pose(reported: &PartInfo, truth: &PartTruth) -> ZonePose {
 
 /// The cell one job thread runs its cycles in: the scene, the network, and a renderer kept
 /// from cycle to cycle (making a device costs tens of ms).
-pub struct Cell {
+pub struct CellRunner {
     scene: Scene,
     classifier: Arc<dyn Classifier + Send + Sync>,
     renderer: Option<Renderer>,
 }
 
-impl Cell {
+impl CellRunner {
     /// A cell over `scene` whose vision system classifies with `classifier`.
-    pub fn new(scene: Scene, classifier: Arc<dyn Classifier + Send + Sync>) -> Cell {
-        Cell {
+    pub fn new(scene: Scene, classifier: Arc<dyn Classifier + Send + Sync>) -> CellRunner {
+        CellRunner {
             scene,
             classifier,
             renderer: None,
@@ -312,7 +312,7 @@ impl Cell {
         camera: &mut RenderedCamera,
         record: &mut CycleRecord,
         times: &mut StageTimes,
-        frames: &mut (Option<ZoneFrame>, Option<ZoneFrame>),
+        frames: &mut (Option<RecognizedFrame>, Option<RecognizedFrame>),
     ) -> Result<(), Failure> {
         let zone1 = scene.zone(1).at(Stage::Scene)?;
         let zone2 = scene.zone(2).at(Stage::Scene)?;
@@ -368,7 +368,7 @@ impl Cell {
         let parts1 = Client::new(InProcess(&mut service)).send_inf(1);
         let acq1: Option<Acquisition> = service.source().last().cloned();
         if let (Some(a), Some(r)) = (&acq1, service.last_recognition(1)) {
-            frames.0 = Some(ZoneFrame {
+            frames.0 = Some(RecognizedFrame {
                 frame: a.frame.clone(),
                 recognition: r.clone(),
             });
@@ -421,7 +421,7 @@ impl Cell {
         let parts2 = Client::new(InProcess(&mut service)).send_inf(2);
         let acq2: Option<Acquisition> = service.source().last().cloned();
         if let (Some(a), Some(r)) = (&acq2, service.last_recognition(2)) {
-            frames.1 = Some(ZoneFrame {
+            frames.1 = Some(RecognizedFrame {
                 frame: a.frame.clone(),
                 recognition: r.clone(),
             });

@@ -30,7 +30,7 @@ pub mod stats;
 pub mod summary;
 pub mod table;
 
-pub use cycle::{Cell, CycleOutcome, ZoneFrame};
+pub use cycle::{CellRunner, CycleOutcome, RecognizedFrame};
 pub use plan::CycleSpec;
 pub use record::{CycleRecord, Failure, Stage, StageTimes, StageVisit, ZonePose};
 
@@ -79,7 +79,7 @@ pub fn run_batch(
             let tx = tx.clone();
             let (next, stop, classifier) = (&next, &stop, classifier.clone());
             s.spawn(move || {
-                let mut cell = Cell::new(scene.clone(), classifier);
+                let mut cell = CellRunner::new(scene.clone(), classifier);
                 loop {
                     let i = next.fetch_add(1, Ordering::SeqCst);
                     if i >= specs.len() || stop.load(Ordering::SeqCst) {

@@ -20,7 +20,7 @@ pub const CONFIDENCE: f64 = 0.95;
 
 /// One column of a batch, summarised.
 #[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct Summary {
+pub struct ColumnStats {
     /// How many values (the finite ones given).
     pub n: usize,
     /// The mean.
@@ -39,7 +39,7 @@ pub struct Summary {
 
 /// Summarises the finite values of `values` (NaN and infinities, a column's empty cells,
 /// are left out); `None` when there is none.
-pub fn summarize(values: &[f64]) -> Option<Summary> {
+pub fn describe(values: &[f64]) -> Option<ColumnStats> {
     let mut v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
     if v.is_empty() {
         return None;
@@ -63,7 +63,7 @@ pub fn summarize(values: &[f64]) -> Option<Summary> {
         let half = t_quantile(0.5 + CONFIDENCE / 2.0, (n - 1) as f64) * std_dev / (n as f64).sqrt();
         [mean - half, mean + half]
     });
-    Some(Summary {
+    Some(ColumnStats {
         n,
         mean,
         std_dev,
@@ -206,14 +206,14 @@ pub fn histogram(values: &[f64], bins: usize) -> Option<Histogram> {
     Some(Histogram { lo, width, counts })
 }
 
-/// The statistics of a batch's records: per error and time column its [`Summary`], and the
+/// The statistics of a batch's records: per error and time column its [`ColumnStats`], and the
 /// insertion (IN) and recognition (NC) rates with Wilson intervals.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct BatchStats {
     /// How many cycles.
     pub cycles: usize,
     /// Per column (named as in `table1.csv`): its summary, `None` without values.
-    pub columns: Vec<(&'static str, Option<Summary>)>,
+    pub columns: Vec<(&'static str, Option<ColumnStats>)>,
     /// Per rate (`IN`, `NC`): the rate over all cycles.
     pub rates: Vec<(&'static str, Option<Rate>)>,
 }
@@ -246,7 +246,7 @@ pub fn batch(records: &[super::CycleRecord]) -> BatchStats {
         .iter()
         .map(|(name, get)| {
             let v: Vec<f64> = records.iter().filter_map(get).collect();
-            (*name, summarize(&v))
+            (*name, describe(&v))
         })
         .collect();
     let count = |f: fn(&super::CycleRecord) -> bool| records.iter().filter(|r| f(r)).count();

@@ -62,7 +62,7 @@ pub struct Calibration {
     /// The camera, when known (simulation): centroids in mm are then corrected for
     /// perspective to the plane under the part's top at `part_height_mm`; without it the
     /// image is taken as an orthographic view of the LED plane.
-    pub camera: Option<perspective::CameraModel>,
+    pub camera: Option<perspective::Pinhole>,
 }
 
 impl Calibration {

@@ -13,14 +13,14 @@ use super::zone::ZoneFrame;
 
 /// The pinhole camera model the correction needs.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct CameraModel {
+pub struct Pinhole {
     /// Focal length, px.
     pub focal_px: f64,
     /// Principal point, px.
     pub principal_px: [f64; 2],
 }
 
-impl CameraModel {
+impl Pinhole {
     /// The camera's height above the LED plane, mm: f / s.
     pub fn height_mm(&self, zone: &ZoneFrame) -> f64 {
         self.focal_px / zone.scale_px_per_mm
@@ -59,7 +59,7 @@ mod tests {
     fn a_raised_point_is_seen_pushed_from_the_principal_point() {
         let zone = ZoneFrame::from_leds([60.0, 40.0], [220.0, 40.0], 50.0);
         // 3.2 px/mm and f = 1600 px: the camera is 500 mm above the plane.
-        let cam = CameraModel {
+        let cam = Pinhole {
             focal_px: 1600.0,
             principal_px: [320.0, 240.0],
         };

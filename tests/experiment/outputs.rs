@@ -426,7 +426,7 @@ fn overlay_traces_every_piece_of_rendered_frames() {
         let (frame, truth) = twin::cell::camera::render_zone(&scene, zone, 2, 1.0).unwrap();
         let z = scene.zone(zone).unwrap();
         let cal = Calibration {
-            camera: Some(twin::vision::perspective::CameraModel {
+            camera: Some(twin::vision::perspective::Pinhole {
                 focal_px: truth.camera.focal_px,
                 principal_px: truth.camera.principal_point_px,
             }),

@@ -5,7 +5,7 @@
 
 use std::sync::Arc;
 use twin::experiment::plan::{self, CycleSpec, PlanError, cycle_seed};
-use twin::experiment::{Cell, run_batch};
+use twin::experiment::{CellRunner, run_batch};
 use twin::scene::Scene;
 use twin::shape::Class;
 
@@ -429,7 +429,7 @@ fn an_injected_offset_reaches_the_insertion() {
 #[test]
 fn a_peg_size_changes_the_peg_and_a_size_that_does_not_fit_fails_its_cycle() {
     let scene = Scene::default();
-    let mut cell = Cell::new(scene, classifier());
+    let mut cell = CellRunner::new(scene, classifier());
     let nominal = CycleSpec::nominal(1, Class::Square, true, 4);
     let small = CycleSpec {
         size_mm: Some(20.0),

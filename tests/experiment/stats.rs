@@ -2,7 +2,7 @@
 //! values and printed t table, Newcombe's published Wilson intervals, and scipy /
 //! numpy / statsmodels answers computed once and written here with their origin.
 
-use twin::experiment::stats::{self, Summary};
+use twin::experiment::stats::{self, ColumnStats};
 
 fn close(a: f64, b: f64, rel: f64, what: &str) {
     assert!(
@@ -52,7 +52,7 @@ fn nist_strd_numerical_accuracy_sets_give_their_certified_values() {
     // (certified mean 10000002, standard deviation 1), NumAcc3 and NumAcc4 (1001 values:
     // one 1000000.2 / 10000000.2, then 500 pairs of .1 and .3 around it; certified mean
     // the first value, standard deviation 0.1). They test digits lost to large means.
-    let s = stats::summarize(&[10000001.0, 10000003.0, 10000002.0]).unwrap();
+    let s = stats::describe(&[10000001.0, 10000003.0, 10000002.0]).unwrap();
     assert_eq!(s.mean, 10000002.0);
     close(s.std_dev, 1.0, 1e-12, "NumAcc1 sd");
     for base in [1000000.0, 10000000.0] {
@@ -61,7 +61,7 @@ fn nist_strd_numerical_accuracy_sets_give_their_certified_values() {
             v.push(base + 0.1);
             v.push(base + 0.3);
         }
-        let s = stats::summarize(&v).unwrap();
+        let s = stats::describe(&v).unwrap();
         assert_eq!(s.n, 1001);
         close(s.mean, base + 0.2, 1e-15, "NumAcc mean");
         // The inputs themselves carry a representation error of about 1e-9 at 1e7,
@@ -75,7 +75,7 @@ fn a_column_summary_matches_numpy_and_scipy() {
     // numpy 2.4.6 / scipy 1.17.1: a.mean(), a.std(ddof=1), np.percentile(a, 95),
     // scipy.stats.t.interval(0.95, n - 1, loc=mean, scale=scipy.stats.sem(a)).
     let a = [2.1, 3.4, 1.9, 5.6, 4.4, 3.3, 2.8, 3.9, 4.1, 2.5];
-    let s = stats::summarize(&a).unwrap();
+    let s = stats::describe(&a).unwrap();
     check(
         &s,
         10,
@@ -90,7 +90,7 @@ fn a_column_summary_matches_numpy_and_scipy() {
         0.12, -0.43, 0.88, 0.05, -0.21, 0.37, 1.42, -0.66, 0.09, 0.31, -0.02, 0.55, -0.18, 0.74,
         0.26, -0.39, 0.11, 0.93, -0.05, 0.47,
     ];
-    let s = stats::summarize(&b).unwrap();
+    let s = stats::describe(&b).unwrap();
     check(
         &s,
         20,
@@ -104,7 +104,16 @@ fn a_column_summary_matches_numpy_and_scipy() {
 }
 
 #[allow(clippy::too_many_arguments)]
-fn check(s: &Summary, n: usize, mean: f64, sd: f64, min: f64, max: f64, p95: f64, ci: [f64; 2]) {
+fn check(
+    s: &ColumnStats,
+    n: usize,
+    mean: f64,
+    sd: f64,
+    min: f64,
+    max: f64,
+    p95: f64,
+    ci: [f64; 2],
+) {
     assert_eq!(s.n, n);
     close(s.mean, mean, 1e-12, "mean");
     close(s.std_dev, sd, 1e-12, "sd");
@@ -117,9 +126,9 @@ fn check(s: &Summary, n: usize, mean: f64, sd: f64, min: f64, max: f64, p95: f64
 
 #[test]
 fn empty_cells_are_left_out_and_one_value_has_no_interval() {
-    assert_eq!(stats::summarize(&[]), None);
-    assert_eq!(stats::summarize(&[f64::NAN, f64::INFINITY]), None);
-    let s = stats::summarize(&[f64::NAN, 4.0]).unwrap();
+    assert_eq!(stats::describe(&[]), None);
+    assert_eq!(stats::describe(&[f64::NAN, f64::INFINITY]), None);
+    let s = stats::describe(&[f64::NAN, 4.0]).unwrap();
     assert_eq!((s.n, s.mean, s.std_dev, s.p95), (1, 4.0, 0.0, 4.0));
     assert_eq!(s.mean_ci95, None);
 }

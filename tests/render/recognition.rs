@@ -9,7 +9,7 @@
 use twin::cell::camera::render_zone;
 use twin::render::truth::GroundTruth;
 use twin::scene::{Scene, Surface};
-use twin::vision::perspective::CameraModel;
+use twin::vision::perspective::Pinhole;
 use twin::vision::{Calibration, Polarity, Recognition, recognize};
 
 fn calibration(scene: &Scene, zone: usize, truth: &GroundTruth) -> Calibration {
@@ -24,7 +24,7 @@ fn calibration(scene: &Scene, zone: usize, truth: &GroundTruth) -> Calibration {
         } else {
             Polarity::BrightPieces
         },
-        camera: Some(CameraModel {
+        camera: Some(Pinhole {
             focal_px: truth.camera.focal_px,
             principal_px: truth.camera.principal_point_px,
         }),
