@@ -105,7 +105,7 @@ pub enum NetworkError {
     Model(#[from] crate::artmap::ModelError),
     /// A feature vector is not a valid network input.
     #[error(transparent)]
-    Input(#[from] crate::artmap::InputError),
+    Input(#[from] crate::artmap::PatternError),
 }
 
 /// A trained Fuzzy ARTMAP network classifying descriptors.

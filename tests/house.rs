@@ -261,3 +261,45 @@ fn the_cycle_finder_finds_a_planted_cycle() {
         ]
     );
 }
+
+/// The names of the types a file declares at its top level (structs, enums, traits,
+/// aliases), public or not.
+fn type_names(path: &Path) -> Vec<String> {
+    code(path)
+        .lines()
+        .filter_map(|l| {
+            let l = ["pub ", "pub(crate) ", "pub(super) "]
+                .iter()
+                .find_map(|v| l.strip_prefix(v))
+                .unwrap_or(l);
+            let rest = ["struct ", "enum ", "trait ", "type "]
+                .iter()
+                .find_map(|k| l.strip_prefix(k))?;
+            let name: String = rest
+                .chars()
+                .take_while(|c| c.is_alphanumeric() || *c == '_')
+                .collect();
+            (!name.is_empty()).then_some(name)
+        })
+        .collect()
+}
+
+/// Two types of one name in two modules make a reader ask which is meant (the cycle's
+/// `ZoneFrame` beside vision's, the job's `Cell` beside the `cell` module), so each name
+/// is given once. Allowed twice: `Args`, which clap's convention gives each command's
+/// module, and `Result`, a module's alias for its own error.
+#[test]
+fn each_type_name_means_one_thing() {
+    let mut seen: BTreeMap<String, Vec<String>> = BTreeMap::new();
+    for (module, path) in modules() {
+        for name in type_names(&path) {
+            seen.entry(name).or_default().push(module.clone());
+        }
+    }
+    let twice: Vec<String> = seen
+        .into_iter()
+        .filter(|(name, places)| places.len() > 1 && name != "Args" && name != "Result")
+        .map(|(name, places)| format!("{name} in {}", places.join(", ")))
+        .collect();
+    assert!(twice.is_empty(), "type names given twice: {twice:#?}");
+}

@@ -7,15 +7,15 @@
 
 use std::borrow::Cow;
 
-use super::error::{DataError, InputError};
+use super::error::{DataError, PatternError};
 
 /// Name of the class column, which must be the last column of the header.
 pub const LABEL_COLUMN: &str = "label";
 
 /// Checks a feature vector: `dim` values, each finite and in [0, 1].
-pub(crate) fn validate_features(input: &[f32], dim: usize) -> Result<(), InputError> {
+pub(crate) fn validate_features(input: &[f32], dim: usize) -> Result<(), PatternError> {
     if input.len() != dim {
-        return Err(InputError::WrongLength {
+        return Err(PatternError::WrongLength {
             row: None,
             expected: dim,
             found: input.len(),
@@ -31,14 +31,14 @@ pub(crate) fn validate_features(input: &[f32], dim: usize) -> Result<(), InputEr
     }
     for (column, &value) in input.iter().enumerate() {
         if !value.is_finite() {
-            return Err(InputError::NotFinite {
+            return Err(PatternError::NotFinite {
                 row: None,
                 column,
                 value,
             });
         }
         if !(0.0..=1.0).contains(&value) {
-            return Err(InputError::OutOfRange {
+            return Err(PatternError::OutOfRange {
                 row: None,
                 column,
                 value,
@@ -49,9 +49,9 @@ pub(crate) fn validate_features(input: &[f32], dim: usize) -> Result<(), InputEr
 }
 
 /// Checks a class label: non-empty, without surrounding whitespace.
-pub(crate) fn validate_label(label: &str) -> Result<(), InputError> {
+pub(crate) fn validate_label(label: &str) -> Result<(), PatternError> {
     if label.is_empty() || label.trim() != label {
-        Err(InputError::BadLabel {
+        Err(PatternError::BadLabel {
             row: None,
             label: label.to_owned(),
         })
@@ -106,7 +106,7 @@ impl Dataset {
     }
 
     /// Appends a pattern; an error names the pattern index it would have had.
-    pub fn push(&mut self, features: &[f32], class: &str) -> Result<(), InputError> {
+    pub fn push(&mut self, features: &[f32], class: &str) -> Result<(), PatternError> {
         let row = self.len();
         validate_features(features, self.dimension()).map_err(|e| e.at_row(row))?;
         validate_label(class).map_err(|e| e.at_row(row))?;
@@ -489,7 +489,7 @@ mod tests {
         d.push(&[0.0, 0.5, 1.0], "a").unwrap();
         assert_eq!(
             d.push(&[0.0, f32::INFINITY, 1.0], "a").unwrap_err(),
-            InputError::NotFinite {
+            PatternError::NotFinite {
                 row: Some(1),
                 column: 1,
                 value: f32::INFINITY
@@ -497,7 +497,7 @@ mod tests {
         );
         assert_eq!(
             d.push(&[0.0, 0.5], "a").unwrap_err(),
-            InputError::WrongLength {
+            PatternError::WrongLength {
                 row: Some(1),
                 expected: 3,
                 found: 2
@@ -505,7 +505,7 @@ mod tests {
         );
         assert!(matches!(
             d.push(&[0.0; 3], " a").unwrap_err(),
-            InputError::BadLabel { row: Some(1), .. }
+            PatternError::BadLabel { row: Some(1), .. }
         ));
         assert_eq!(d.len(), 1);
         assert!(Dataset::new(0).is_err());

@@ -29,7 +29,7 @@ pub struct ParamsError {
 
 /// An input pattern (feature vector or label) that the network cannot take.
 #[derive(Clone, Debug, PartialEq, Error)]
-pub enum InputError {
+pub enum PatternError {
     /// The vector does not have the network's (or dataset's) dimension.
     #[error("{}expected {expected} feature values, found {found}", at_pattern(.row))]
     WrongLength {
@@ -71,49 +71,49 @@ pub enum InputError {
     },
 }
 
-impl InputError {
+impl PatternError {
     /// The same error, attributed to the 0-based pattern index `row`.
     pub fn at_row(self, row: usize) -> Self {
         let r = Some(row);
         match self {
-            InputError::WrongLength {
+            PatternError::WrongLength {
                 expected, found, ..
-            } => InputError::WrongLength {
+            } => PatternError::WrongLength {
                 row: r,
                 expected,
                 found,
             },
-            InputError::NotFinite { column, value, .. } => InputError::NotFinite {
+            PatternError::NotFinite { column, value, .. } => PatternError::NotFinite {
                 row: r,
                 column,
                 value,
             },
-            InputError::OutOfRange { column, value, .. } => InputError::OutOfRange {
+            PatternError::OutOfRange { column, value, .. } => PatternError::OutOfRange {
                 row: r,
                 column,
                 value,
             },
-            InputError::BadLabel { label, .. } => InputError::BadLabel { row: r, label },
+            PatternError::BadLabel { label, .. } => PatternError::BadLabel { row: r, label },
         }
     }
 
     /// The 0-based pattern index the error refers to, when known.
     pub fn row(&self) -> Option<usize> {
         match self {
-            InputError::WrongLength { row, .. }
-            | InputError::NotFinite { row, .. }
-            | InputError::OutOfRange { row, .. }
-            | InputError::BadLabel { row, .. } => *row,
+            PatternError::WrongLength { row, .. }
+            | PatternError::NotFinite { row, .. }
+            | PatternError::OutOfRange { row, .. }
+            | PatternError::BadLabel { row, .. } => *row,
         }
     }
 
     /// The 0-based feature index the error refers to, when it is about one value.
     pub fn column(&self) -> Option<usize> {
         match self {
-            InputError::NotFinite { column, .. } | InputError::OutOfRange { column, .. } => {
+            PatternError::NotFinite { column, .. } | PatternError::OutOfRange { column, .. } => {
                 Some(*column)
             }
-            InputError::WrongLength { .. } | InputError::BadLabel { .. } => None,
+            PatternError::WrongLength { .. } | PatternError::BadLabel { .. } => None,
         }
     }
 }
@@ -123,7 +123,7 @@ impl InputError {
 pub enum ArtmapError {
     /// A pattern or label was rejected.
     #[error(transparent)]
-    Input(#[from] InputError),
+    Input(#[from] PatternError),
     /// The parameters are out of range.
     #[error(transparent)]
     Params(#[from] ParamsError),

@@ -26,7 +26,7 @@ mod params;
 pub mod synth;
 
 pub use data::{Dataset, LABEL_COLUMN};
-pub use error::{ArtmapError, DataError, InputError, ModelError, ParamsError};
+pub use error::{ArtmapError, DataError, ModelError, ParamsError, PatternError};
 pub use model::{CategoryRecord, FORMAT_TAG, FORMAT_VERSION, Model};
 pub use network::{
     Confusion, EpochStats, Evaluation, FuzzyArtmap, Prediction, TrainConfig, TrainOutcome,

@@ -10,7 +10,7 @@ use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
 
 use super::data::{Dataset, validate_features, validate_label};
-use super::error::{ArtmapError, InputError};
+use super::error::{ArtmapError, PatternError};
 use super::kernel::{self, padded_len};
 use super::params::Params;
 
@@ -273,7 +273,7 @@ impl FuzzyArtmap {
     }
 
     /// Like [`Self::predict`], but an invalid input is an error naming the feature.
-    pub fn classify(&self, input: &[f32]) -> Result<Option<Prediction>, InputError> {
+    pub fn classify(&self, input: &[f32]) -> Result<Option<Prediction>, PatternError> {
         validate_features(input, self.dim)?;
         Ok(self.predict_valid(input))
     }
@@ -786,7 +786,7 @@ mod tests {
         let e = n.train_one(&[0.0, 1.5, 0.0], "a").unwrap_err();
         assert_eq!(
             e,
-            ArtmapError::Input(InputError::OutOfRange {
+            ArtmapError::Input(PatternError::OutOfRange {
                 row: None,
                 column: 1,
                 value: 1.5
@@ -801,7 +801,7 @@ mod tests {
         assert_eq!(n.predict(&[0.0, 2.0, 0.0]), None);
         assert_eq!(
             n.classify(&[0.0, 0.0, -1.0]).unwrap_err(),
-            InputError::OutOfRange {
+            PatternError::OutOfRange {
                 row: None,
                 column: 2,
                 value: -1.0
@@ -883,7 +883,7 @@ mod tests {
         let e = net(2).seed_with(bad).unwrap_err();
         assert_eq!(
             e,
-            ArtmapError::Input(InputError::OutOfRange {
+            ArtmapError::Input(PatternError::OutOfRange {
                 row: Some(1),
                 column: 1,
                 value: 7.0

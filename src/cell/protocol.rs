@@ -36,19 +36,19 @@ fn frame(body: &str) -> String {
 
 /// What the controller asks the vision service for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Command {
+pub enum RequestKind {
     /// `SENDINF`: acquire a frame of the zone and send the parts found in it.
     SendInf,
     /// `RESEND`: send the last reply for the zone again, without a new frame.
     Resend,
 }
 
-impl Command {
+impl RequestKind {
     /// The command's name on the wire.
     pub fn name(self) -> &'static str {
         match self {
-            Command::SendInf => "SENDINF",
-            Command::Resend => "RESEND",
+            RequestKind::SendInf => "SENDINF",
+            RequestKind::Resend => "RESEND",
         }
     }
 }
@@ -57,7 +57,7 @@ impl Command {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct Request {
     /// What is asked.
-    pub command: Command,
+    pub command: RequestKind,
     /// Of which zone: 1 (the conveyor) or 2 (the assembly area).
     pub zone: u8,
 }
@@ -66,7 +66,7 @@ impl Request {
     /// The request `SENDINF` of `zone`.
     pub fn send_inf(zone: u8) -> Request {
         Request {
-            command: Command::SendInf,
+            command: RequestKind::SendInf,
             zone,
         }
     }
@@ -74,7 +74,7 @@ impl Request {
     /// The request `RESEND` of `zone`.
     pub fn resend(zone: u8) -> Request {
         Request {
-            command: Command::Resend,
+            command: RequestKind::Resend,
             zone,
         }
     }
@@ -254,8 +254,8 @@ pub fn parse_request(line: &[u8]) -> Result<Request, ProtocolError> {
         ));
     };
     let command = match name {
-        "SENDINF" => Command::SendInf,
-        "RESEND" => Command::Resend,
+        "SENDINF" => RequestKind::SendInf,
+        "RESEND" => RequestKind::Resend,
         _ => {
             return Err(ProtocolError::new(
                 None,

@@ -4,7 +4,7 @@
 //! and the controller may call it in-process through [`super::client::InProcess`].
 
 use super::FrameSource;
-use super::protocol::{self, Command, ErrorCode, PartInfo, Reply};
+use super::protocol::{self, ErrorCode, PartInfo, Reply, RequestKind};
 use crate::vision::{self, Calibration, Classifier, Recognition};
 use std::panic::AssertUnwindSafe;
 use std::sync::Arc;
@@ -46,7 +46,7 @@ impl<S: FrameSource> VisionService<S> {
         };
         let i = usize::from(request.zone - 1);
         match request.command {
-            Command::Resend => match &self.last_reply[i] {
+            RequestKind::Resend => match &self.last_reply[i] {
                 Some(reply) => reply.clone(),
                 None => Reply::error(
                     Some(request.zone),
@@ -56,7 +56,7 @@ impl<S: FrameSource> VisionService<S> {
                 .to_line()
                 .into_bytes(),
             },
-            Command::SendInf => {
+            RequestKind::SendInf => {
                 let reply = self.send_inf(request.zone).to_line().into_bytes();
                 self.last_reply[i] = Some(reply.clone());
                 reply

@@ -9,7 +9,7 @@
 //! (they stand 58 mm apart), and nothing of the true poses, which only the record sees.
 
 use super::plan::CycleSpec;
-use super::record::{CycleRecord, Failure, Stage, StageTimes, ZonePose};
+use super::record::{CycleRecord, CycleStage, Failure, StageTimes, ZonePose};
 use crate::cell::CameraError;
 use crate::cell::calibration::calibrations_for;
 use crate::cell::camera::{Acquisition, RenderedCamera};
@@ -128,7 +128,7 @@ fn spec_scene(scene: &Scene, spec: &CycleSpec) -> Result<Scene, Failure> {
     };
     if !(size.is_finite() && size > 0.0) {
         return Err(Failure::new(
-            Stage::Scene,
+            CycleStage::Scene,
             format!("peg size: expected a size > 0 mm, got {size}"),
         ));
     }
@@ -140,7 +140,7 @@ fn spec_scene(scene: &Scene, spec: &CycleSpec) -> Result<Scene, Failure> {
         let mouth = g.mouth_mm(s.hole_shape(b).size_mm, b.chamfer);
         if mouth + 2.0 >= g.side_mm.0 {
             return Err(Failure::new(
-                Stage::Scene,
+                CycleStage::Scene,
                 format!(
                     "peg size {size} mm: the {} hole's mouth ({mouth} mm) leaves no wall in a {} mm block",
                     spec.piece, g.side_mm.0
@@ -158,7 +158,7 @@ fn cycle_scene(scene: &Scene, piece: Class) -> Result<Scene, Failure> {
     s.pegs.items.truncate(1);
     if s.pegs.items.is_empty() {
         return Err(Failure::new(
-            Stage::Scene,
+            CycleStage::Scene,
             format!("the scene has no {piece} peg"),
         ));
     }
@@ -168,11 +168,11 @@ fn cycle_scene(scene: &Scene, piece: Class) -> Result<Scene, Failure> {
 /// Names the stage of the cycle that an error of a step belongs to.
 trait At<T> {
     /// The error, if any, as a failure of `stage` with the error's text.
-    fn at(self, stage: Stage) -> Result<T, Failure>;
+    fn at(self, stage: CycleStage) -> Result<T, Failure>;
 }
 
 impl<T, E: std::fmt::Display> At<T> for std::result::Result<T, E> {
-    fn at(self, stage: Stage) -> Result<T, Failure> {
+    fn at(self, stage: CycleStage) -> Result<T, Failure> {
         // The alternate form: an error with causes (anyhow's) shows all of them.
         self.map_err(|e| Failure::new(stage, format!("{e:#}")))
     }
@@ -314,18 +314,20 @@ impl CellRunner {
         times: &mut StageTimes,
         frames: &mut (Option<RecognizedFrame>, Option<RecognizedFrame>),
     ) -> Result<(), Failure> {
-        let zone1 = scene.zone(1).at(Stage::Scene)?;
-        let zone2 = scene.zone(2).at(Stage::Scene)?;
+        let zone1 = scene.zone(1).at(CycleStage::Scene)?;
+        let zone2 = scene.zone(2).at(CycleStage::Scene)?;
         let map1 = ZoneMap::of(scene, zone1);
         let map2 = ZoneMap::of(scene, zone2);
 
         // The conveyor brings the peg to its location and stops.
         let t = Instant::now();
         let one = cycle_scene(scene, spec.piece)?;
-        let mut world = World::new(&one, spec.seed).at(Stage::World)?;
+        let mut world = World::new(&one, spec.seed).at(CycleStage::World)?;
         let loc = super::plan::LOCATIONS_MM
             .get(spec.location.wrapping_sub(1))
-            .ok_or_else(|| Failure::new(Stage::Scene, format!("no location {}", spec.location)))?;
+            .ok_or_else(|| {
+                Failure::new(CycleStage::Scene, format!("no location {}", spec.location))
+            })?;
         let cam1 = zone1.camera_xy_mm.map(|v| v.0);
         let stop_x = cam1[0] + loc[0];
         let z0 = scene.conveyor.height_mm.0 + scene.pegs.length_mm.0 / 2.0 + 0.5;
@@ -339,7 +341,7 @@ impl CellRunner {
                 ),
                 Quat::from_rotation_z(spec.placed_deg.to_radians() as f32),
             )
-            .at(Stage::World)?;
+            .at(CycleStage::World)?;
         let limit_s = 3.0 * TRANSPORT_MM / scene.conveyor.speed_mm_s.0 + 1.0;
         while world
             .peg_pose(0)
@@ -347,7 +349,7 @@ impl CellRunner {
         {
             if world.time_s() > limit_s {
                 return Err(Failure::new(
-                    Stage::Conveyor,
+                    CycleStage::Conveyor,
                     format!("the peg did not reach its location in {limit_s:.1} s"),
                 ));
             }
@@ -356,14 +358,14 @@ impl CellRunner {
         world.set_belt_speed_mm_s(0.0);
         world
             .settle(1.0)
-            .map_err(|e| Failure::new(Stage::Conveyor, format!("settling the peg: {e}")))?;
+            .map_err(|e| Failure::new(CycleStage::Conveyor, format!("settling the peg: {e}")))?;
         let transport_s = world.time_s();
         times.physics_ms = t.elapsed().as_secs_f64() * 1e3;
 
         // $SENDINF#1 through the vision service, in process.
         let t = Instant::now();
         camera.set_view(world.snapshot());
-        let calibrations = calibrations_for(Some(scene)).at(Stage::Scene)?;
+        let calibrations = calibrations_for(Some(scene)).at(CycleStage::Scene)?;
         let mut service = VisionService::new(&mut *camera, calibrations, self.classifier.clone());
         let parts1 = Client::new(InProcess(&mut service)).send_inf(1);
         let acq1: Option<Acquisition> = service.source().last().cloned();
@@ -376,8 +378,8 @@ impl CellRunner {
         }
         record.stage1 = acq1.as_ref().map(|a| a.visit.clone());
         times.vision_ms += t.elapsed().as_secs_f64() * 1e3;
-        let parts1 = parts1.at(Stage::Vision(1))?;
-        let acq1 = acq1.ok_or_else(|| Failure::new(Stage::Vision(1), "no frame was taken"))?;
+        let parts1 = parts1.at(CycleStage::Vision(1))?;
+        let acq1 = acq1.ok_or_else(|| Failure::new(CycleStage::Vision(1), "no frame was taken"))?;
         // One peg on the belt: the reply's part nearest the peg's stop.
         let expect = map1.zone_of([stop_x, cam1[1] + loc[1]]);
         let peg = parts1
@@ -386,12 +388,12 @@ impl CellRunner {
                 let d = |p: &PartInfo| (p.x_mm - expect[0]).hypot(p.y_mm - expect[1]);
                 d(a).total_cmp(&d(b))
             })
-            .ok_or_else(|| Failure::new(Stage::Vision(1), "the reply lists no part"))?
+            .ok_or_else(|| Failure::new(CycleStage::Vision(1), "the reply lists no part"))?
             .clone();
         record.network_class = Some(peg.class);
         record.nc = peg.class == spec.piece;
         let truth1 = nearest_truth(&acq1.truth, PartKind::Peg, [peg.x_mm, peg.y_mm])
-            .ok_or_else(|| Failure::new(Stage::Truth, "no peg fully in view"))?;
+            .ok_or_else(|| Failure::new(CycleStage::Truth, "no peg fully in view"))?;
         record.zone1 = Some(zone_pose(&peg, truth1));
 
         // The pick, from the pose the controller was sent.
@@ -410,7 +412,7 @@ impl CellRunner {
         let seen_at_s = world.time_s();
         let picked = pick::pick(&mut world, &one, &pose, seen_at_s);
         times.pick_ms = t.elapsed().as_secs_f64() * 1e3;
-        let picked = picked.at(Stage::Pick)?;
+        let picked = picked.at(CycleStage::Pick)?;
         let grasp = [picked.grasp_offset_mm[0], picked.grasp_offset_mm[1]];
         record.grasp_offset_mm = Some(grasp);
         record.grasp_angle_deg = Some(picked.grasp_angle_deg);
@@ -428,8 +430,8 @@ impl CellRunner {
         }
         record.stage2 = acq2.as_ref().map(|a| a.visit.clone());
         times.vision_ms += t.elapsed().as_secs_f64() * 1e3;
-        let parts2 = parts2.at(Stage::Vision(2))?;
-        let acq2 = acq2.ok_or_else(|| Failure::new(Stage::Vision(2), "no frame was taken"))?;
+        let parts2 = parts2.at(CycleStage::Vision(2))?;
+        let acq2 = acq2.ok_or_else(|| Failure::new(CycleStage::Vision(2), "no frame was taken"))?;
 
         // The block the controller targets: of the class it believes it holds, with the
         // chamfer the protocol asks for; the reported hole of that class nearest its
@@ -441,7 +443,7 @@ impl CellRunner {
             .find(|(_, b)| b.class == peg.class && b.chamfer == spec.chamfer)
             .ok_or_else(|| {
                 Failure::new(
-                    Stage::Scene,
+                    CycleStage::Scene,
                     format!(
                         "the scene has no {} block {} chamfer",
                         peg.class,
@@ -458,15 +460,18 @@ impl CellRunner {
                 d(a).total_cmp(&d(b))
             })
             .ok_or_else(|| {
-                Failure::new(Stage::Vision(2), format!("no {} hole reported", peg.class))
+                Failure::new(
+                    CycleStage::Vision(2),
+                    format!("no {} hole reported", peg.class),
+                )
             })?
             .clone();
         let truth2 = nearest_truth(&acq2.truth, PartKind::Hole, [hole.x_mm, hole.y_mm])
-            .ok_or_else(|| Failure::new(Stage::Truth, "no hole fully in view"))?;
+            .ok_or_else(|| Failure::new(CycleStage::Truth, "no hole fully in view"))?;
         record.zone2 = Some(zone_pose(&hole, truth2));
         if peg.class != spec.piece {
             return Err(Failure::new(
-                Stage::Classification,
+                CycleStage::Classification,
                 format!(
                     "the network named the {} a {}: it was taken to the wrong hole",
                     spec.piece, peg.class
@@ -516,7 +521,7 @@ impl CellRunner {
         // The arm's moves must be reachable before the peg goes down: a pose out of the
         // joints' ranges fails the cycle here, not after an insertion.
         let timing =
-            robot::cycle_timing(scene, peg_w, peg_yaw, block_index, 0.0).at(Stage::Moves)?;
+            robot::cycle_timing(scene, peg_w, peg_yaw, block_index, 0.0).at(CycleStage::Moves)?;
         let t = Instant::now();
         let report = robot::insert(
             scene,
@@ -530,7 +535,7 @@ impl CellRunner {
             },
         );
         times.insert_ms = t.elapsed().as_secs_f64() * 1e3;
-        let report = report.at(Stage::Insertion)?;
+        let report = report.at(CycleStage::Insertion)?;
         record.ta_s = Some(report.ta_s);
         record.peak_force_n = Some(report.peak_force_n);
         record.searched = Some(report.searched);
@@ -543,7 +548,7 @@ impl CellRunner {
         record.tc_s = Some(transport_s + camera_s + timing.robot_s + report.ta_s);
         if !report.success {
             return Err(Failure::new(
-                Stage::Insertion,
+                CycleStage::Insertion,
                 report.reason.as_deref().unwrap_or("did not finish"),
             ));
         }

@@ -160,7 +160,7 @@ pub struct SweepPoint {
 
 /// The network's wall time (not part of the deterministic results).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
-pub struct Timing {
+pub struct NetworkTiming {
     /// Figure 16's training: all epochs, ms.
     pub train_ms: f64,
     /// The same per pattern presentation, µs.
@@ -215,7 +215,7 @@ pub fn learning_curve(
     train_set: &Dataset,
     test: &Dataset,
     config: &Config,
-) -> Result<(LearningCurve, f64, Timing), ArtmapError> {
+) -> Result<(LearningCurve, f64, NetworkTiming), ArtmapError> {
     let mut epochs = Vec::new();
     let mut train_s = 0.0;
     let mut presentations = 0;
@@ -249,7 +249,7 @@ pub fn learning_curve(
         .iter()
         .find(|e| e.training_accuracy >= 1.0)
         .map(|e| e.epoch);
-    let timing = Timing {
+    let timing = NetworkTiming {
         train_ms: 1e3 * train_s,
         train_us_per_pattern: 1e6 * train_s / presentations.max(1) as f64,
         classify_us_per_pattern: 1e6 * classify_s / test.len().max(1) as f64,
@@ -324,7 +324,7 @@ pub fn run(
     base: &Dataset,
     stream: &Dataset,
     config: &Config,
-) -> Result<(Results, Timing), ArtmapError> {
+) -> Result<(Results, NetworkTiming), ArtmapError> {
     let (curve, test_accuracy, timing) = learning_curve(train_set, test, config)?;
     let online = online(base, stream, config)?;
     let sweep = vigilance_sweep(train_set, test, config)?;
@@ -497,7 +497,7 @@ pub fn figure16(curve: &LearningCurve) -> Result<(String, Vec<u8>), Figure16Erro
 }
 
 /// The summary of 7.1, ours beside the chapter's, as lines of text.
-pub fn summary(results: &Results, timing: &Timing) -> Vec<String> {
+pub fn summary(results: &Results, timing: &NetworkTiming) -> Vec<String> {
     let c = &results.curve;
     let last = c.epochs.last();
     let pct = |v: f64| format!("{:.2}%", 100.0 * v);

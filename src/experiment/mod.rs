@@ -32,7 +32,7 @@ pub mod table;
 
 pub use cycle::{CellRunner, CycleOutcome, RecognizedFrame};
 pub use plan::CycleSpec;
-pub use record::{CycleRecord, Failure, Stage, StageTimes, StageVisit, ZonePose};
+pub use record::{CycleRecord, CycleStage, Failure, StageTimes, StageVisit, ZonePose};
 
 use crate::cell::CameraError;
 use crate::scene::Scene;

@@ -28,7 +28,7 @@ pub struct ZonePose {
 
 /// The stage of a cycle that failed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub enum Stage {
+pub enum CycleStage {
     /// The cell as the cycle asks for it (a peg size, a block, a location) cannot be made.
     Scene,
     /// The physics world of the cell could not be built or set up.
@@ -51,34 +51,34 @@ pub enum Stage {
     Other,
 }
 
-impl Stage {
-    /// Every stage that a failure's text names (all but [`Stage::Other`]).
-    pub const NAMED: [Stage; 10] = [
-        Stage::Scene,
-        Stage::World,
-        Stage::Conveyor,
-        Stage::Vision(1),
-        Stage::Vision(2),
-        Stage::Truth,
-        Stage::Classification,
-        Stage::Pick,
-        Stage::Moves,
-        Stage::Insertion,
+impl CycleStage {
+    /// Every stage that a failure's text names (all but [`CycleStage::Other`]).
+    pub const NAMED: [CycleStage; 10] = [
+        CycleStage::Scene,
+        CycleStage::World,
+        CycleStage::Conveyor,
+        CycleStage::Vision(1),
+        CycleStage::Vision(2),
+        CycleStage::Truth,
+        CycleStage::Classification,
+        CycleStage::Pick,
+        CycleStage::Moves,
+        CycleStage::Insertion,
     ];
 
     /// The words a failure's text opens with for this stage.
     fn prefix(self) -> String {
         match self {
-            Stage::Scene => "scene: ".into(),
-            Stage::World => "building the cell's world: ".into(),
-            Stage::Conveyor => "conveyor: ".into(),
-            Stage::Vision(zone) => format!("vision, zone {zone}: "),
-            Stage::Truth => "truth: ".into(),
-            Stage::Classification => "classification: ".into(),
-            Stage::Pick => "pick: ".into(),
-            Stage::Moves => "the robot's moves: ".into(),
-            Stage::Insertion => "insertion: ".into(),
-            Stage::Other => String::new(),
+            CycleStage::Scene => "scene: ".into(),
+            CycleStage::World => "building the cell's world: ".into(),
+            CycleStage::Conveyor => "conveyor: ".into(),
+            CycleStage::Vision(zone) => format!("vision, zone {zone}: "),
+            CycleStage::Truth => "truth: ".into(),
+            CycleStage::Classification => "classification: ".into(),
+            CycleStage::Pick => "pick: ".into(),
+            CycleStage::Moves => "the robot's moves: ".into(),
+            CycleStage::Insertion => "insertion: ".into(),
+            CycleStage::Other => String::new(),
         }
     }
 }
@@ -89,14 +89,14 @@ impl Stage {
 #[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct Failure {
     /// Where the cycle stopped.
-    pub stage: Stage,
+    pub stage: CycleStage,
     /// What that stage said.
     pub detail: String,
 }
 
 impl Failure {
     /// A failure of `stage` with its `detail`.
-    pub fn new(stage: Stage, detail: impl std::fmt::Display) -> Self {
+    pub fn new(stage: CycleStage, detail: impl std::fmt::Display) -> Self {
         Failure {
             stage,
             detail: detail.to_string(),
@@ -115,13 +115,13 @@ impl std::str::FromStr for Failure {
 
     /// The failure that a text of Table 1 describes; a text no stage opens is `Other`.
     fn from_str(text: &str) -> Result<Self, Self::Err> {
-        Ok(Stage::NAMED
+        Ok(CycleStage::NAMED
             .into_iter()
             .find_map(|stage| {
                 let detail = text.strip_prefix(&stage.prefix())?;
                 Some(Failure::new(stage, detail))
             })
-            .unwrap_or_else(|| Failure::new(Stage::Other, text)))
+            .unwrap_or_else(|| Failure::new(CycleStage::Other, text)))
     }
 }
 
@@ -226,14 +226,14 @@ mod failure_tests {
 
     #[test]
     fn a_failure_reads_back_into_its_stage() {
-        for stage in Stage::NAMED {
+        for stage in CycleStage::NAMED {
             let f = Failure::new(stage, "no part found in the zone: a, b");
             let json = serde_json::to_string(&f).unwrap();
             let back: Failure = serde_json::from_str(&json).unwrap();
             assert_eq!(back, f, "{json}");
         }
         let old: Failure = "something a newer twin wrote".parse().unwrap();
-        assert_eq!(old.stage, Stage::Other);
+        assert_eq!(old.stage, CycleStage::Other);
         assert_eq!(old.to_string(), "something a newer twin wrote");
     }
 }

@@ -166,7 +166,7 @@ pub fn wilson(successes: usize, n: usize) -> Option<Rate> {
 
 /// Counts of values in equal-width bins.
 #[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct Histogram {
+pub struct Bins {
     /// The lower edge of the first bin.
     pub lo: f64,
     /// The width of every bin.
@@ -175,7 +175,7 @@ pub struct Histogram {
     pub counts: Vec<usize>,
 }
 
-impl Histogram {
+impl Bins {
     /// The lower and upper edge of bin `i`.
     pub fn edges(&self, i: usize) -> [f64; 2] {
         let lo = self.lo + self.width * i as f64;
@@ -186,7 +186,7 @@ impl Histogram {
 /// A histogram of the finite values of `values` in `bins` equal bins from their min to
 /// their max (one bin of width 1 around them when all are equal); `None` without values
 /// or bins.
-pub fn histogram(values: &[f64], bins: usize) -> Option<Histogram> {
+pub fn histogram(values: &[f64], bins: usize) -> Option<Bins> {
     let v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
     if v.is_empty() || bins == 0 {
         return None;
@@ -203,7 +203,7 @@ pub fn histogram(values: &[f64], bins: usize) -> Option<Histogram> {
         let i = (((x - lo) / width).floor() as usize).min(bins - 1);
         counts[i] += 1;
     }
-    Some(Histogram { lo, width, counts })
+    Some(Bins { lo, width, counts })
 }
 
 /// The statistics of a batch's records: per error and time column its [`ColumnStats`], and the

@@ -21,7 +21,7 @@ pub const ANGLE_TOLERANCE_DEG: f64 = 9.0;
 
 /// Mean, smallest and largest of a set of values.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct Stats {
+pub struct MeanRange {
     /// How many values.
     pub n: usize,
     /// Their mean.
@@ -32,9 +32,9 @@ pub struct Stats {
     pub max: f64,
 }
 
-impl Stats {
+impl MeanRange {
     /// The statistics of the finite values; `None` when there are none.
-    pub fn of(values: impl IntoIterator<Item = f64>) -> Option<Stats> {
+    pub fn of(values: impl IntoIterator<Item = f64>) -> Option<MeanRange> {
         let mut n = 0usize;
         let (mut sum, mut min, mut max) = (0.0, f64::INFINITY, f64::NEG_INFINITY);
         for v in values.into_iter().filter(|v| v.is_finite()) {
@@ -43,7 +43,7 @@ impl Stats {
             min = min.min(v);
             max = max.max(v);
         }
-        (n > 0).then(|| Stats {
+        (n > 0).then(|| MeanRange {
             n,
             mean: sum / n as f64,
             min,
@@ -58,15 +58,15 @@ pub struct Figures {
     /// Rows (cycles) counted.
     pub cycles: usize,
     /// Cycle time TC, s.
-    pub tc_s: Option<Stats>,
+    pub tc_s: Option<MeanRange>,
     /// Insertion time TA, s.
-    pub ta_s: Option<Stats>,
+    pub ta_s: Option<MeanRange>,
     /// Position error over both zones, mm: one value per zone and cycle, the Euclidean
     /// length of the (X, Y) error.
-    pub position_error_mm: Option<Stats>,
+    pub position_error_mm: Option<MeanRange>,
     /// Absolute zone-1 orientation error |RZ error|, degrees (rows without one, circles in
     /// our records, are left out).
-    pub angle_error_deg: Option<Stats>,
+    pub angle_error_deg: Option<MeanRange>,
     /// Cycles whose insertion succeeded (IN = Y).
     pub inserted: usize,
     /// Cycles whose network class was right (NC = Y).
@@ -97,10 +97,12 @@ impl Figures {
         };
         Figures {
             cycles: rows.len(),
-            tc_s: Stats::of(rows.iter().filter_map(|r| r.tc_s)),
-            ta_s: Stats::of(rows.iter().filter_map(|r| r.ta_s)),
-            position_error_mm: Stats::of(position),
-            angle_error_deg: Stats::of(rows.iter().filter_map(|r| r.zone1_err_deg.map(f64::abs))),
+            tc_s: MeanRange::of(rows.iter().filter_map(|r| r.tc_s)),
+            ta_s: MeanRange::of(rows.iter().filter_map(|r| r.ta_s)),
+            position_error_mm: MeanRange::of(position),
+            angle_error_deg: MeanRange::of(
+                rows.iter().filter_map(|r| r.zone1_err_deg.map(f64::abs)),
+            ),
             inserted: rows.iter().filter(|r| r.inserted).count(),
             nc: rows.iter().filter(|r| r.nc).count(),
             within_tolerance: rows.iter().filter(|r| within(r)).count(),
@@ -114,11 +116,11 @@ pub struct StatedFigures {
     /// Cycles run.
     pub cycles: usize,
     /// Mean, minimum and maximum TC ("1:50.6", "1:46", "1:58" minutes), s.
-    pub tc_s: Stats,
+    pub tc_s: MeanRange,
     /// Mean, minimum and maximum error "made in both zones", mm.
-    pub position_error_mm: Stats,
+    pub position_error_mm: MeanRange,
     /// Mean, minimum and maximum angle error, degrees.
-    pub angle_error_deg: Stats,
+    pub angle_error_deg: MeanRange,
     /// Insertions that succeeded ("The 18 assembly cycles were done successfully").
     pub inserted: usize,
     /// Cycles the network classified right (Table 1's NC column, "100%").
@@ -128,7 +130,7 @@ pub struct StatedFigures {
 impl StatedFigures {
     /// The chapter's statements of 7.2.
     pub fn chapter() -> StatedFigures {
-        let stats = |mean, min, max| Stats {
+        let stats = |mean, min, max| MeanRange {
             n: 18,
             mean,
             min,
@@ -241,11 +243,11 @@ impl Summary {
                 chapter_text: text,
             })
         };
-        type Pick = fn(&Stats) -> f64;
+        type Pick = fn(&MeanRange) -> f64;
         let parts: [(&str, Pick); 3] =
             [("mean", |s| s.mean), ("min", |s| s.min), ("max", |s| s.max)];
         for (what, pick) in parts {
-            let with_minutes = |st: Option<Stats>| match st {
+            let with_minutes = |st: Option<MeanRange>| match st {
                 Some(st) => format!("{:.1} ({})", pick(&st), minutes(pick(&st))),
                 None => "-".to_string(),
             };
@@ -384,9 +386,9 @@ mod tests {
 
     #[test]
     fn stats_skip_values_that_are_not_finite() {
-        let s = Stats::of([1.0, f64::NAN, 3.0, f64::INFINITY]).unwrap();
+        let s = MeanRange::of([1.0, f64::NAN, 3.0, f64::INFINITY]).unwrap();
         assert_eq!((s.n, s.mean, s.min, s.max), (2, 2.0, 1.0, 3.0));
-        assert_eq!(Stats::of([]), None);
+        assert_eq!(MeanRange::of([]), None);
     }
 
     #[test]

@@ -3,7 +3,7 @@
 //! prediction), so each must be refused before learning, with an error that names the
 //! pattern (row) and the feature (column) so that the user can find it.
 
-use twin::artmap::{ArtmapError, DataError, Dataset, FuzzyArtmap, InputError, Params};
+use twin::artmap::{ArtmapError, DataError, Dataset, FuzzyArtmap, Params, PatternError};
 
 #[test]
 fn csv_errors_name_line_pattern_and_column() {
@@ -83,10 +83,10 @@ fn network_errors_name_the_feature_and_learn_nothing() {
     let mut net = FuzzyArtmap::new(3, Params::default()).unwrap();
     net.train_one(&[0.1, 0.2, 0.3], "a").unwrap();
     let before = net.clone();
-    let cases: [(&[f32], InputError); 4] = [
+    let cases: [(&[f32], PatternError); 4] = [
         (
             &[0.1, f32::NAN, 0.3],
-            InputError::NotFinite {
+            PatternError::NotFinite {
                 row: None,
                 column: 1,
                 value: f32::NAN,
@@ -94,7 +94,7 @@ fn network_errors_name_the_feature_and_learn_nothing() {
         ),
         (
             &[0.1, 0.2, -0.01],
-            InputError::OutOfRange {
+            PatternError::OutOfRange {
                 row: None,
                 column: 2,
                 value: -0.01,
@@ -102,7 +102,7 @@ fn network_errors_name_the_feature_and_learn_nothing() {
         ),
         (
             &[1.01, 0.2, 0.3],
-            InputError::OutOfRange {
+            PatternError::OutOfRange {
                 row: None,
                 column: 0,
                 value: 1.01,
@@ -110,7 +110,7 @@ fn network_errors_name_the_feature_and_learn_nothing() {
         ),
         (
             &[0.1, 0.2],
-            InputError::WrongLength {
+            PatternError::WrongLength {
                 row: None,
                 expected: 3,
                 found: 2,
@@ -149,7 +149,7 @@ fn a_sequence_of_patterns_names_the_bad_row() {
     let e = net.seed_with(clues).unwrap_err();
     assert_eq!(
         e,
-        ArtmapError::Input(InputError::OutOfRange {
+        ArtmapError::Input(PatternError::OutOfRange {
             row: Some(2),
             column: 1,
             value: 2.0
@@ -167,7 +167,7 @@ fn a_sequence_of_patterns_names_the_bad_row() {
     let e = data.push(&[0.0, 1.5], "a").unwrap_err();
     assert_eq!(
         e,
-        InputError::OutOfRange {
+        PatternError::OutOfRange {
             row: Some(1),
             column: 1,
             value: 1.5

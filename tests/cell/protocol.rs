@@ -14,7 +14,7 @@ use twin::cell::calibration::{calibrations_for, unknown_cell_calibration, zone_c
 use twin::cell::client::{Client, ClientError, InProcess, Transport};
 use twin::cell::frames::FileFrames;
 use twin::cell::protocol::{
-    self, Command, ErrorCode, PartInfo, Reply, Request, checksum, parse_request,
+    self, ErrorCode, PartInfo, Reply, Request, RequestKind, checksum, parse_request,
 };
 use twin::cell::service::VisionService;
 use twin::scene::Scene;
@@ -217,7 +217,7 @@ proptest! {
         prop_assert_eq!(reply.iter().filter(|&&b| b == b'\n').count(), 1);
         let parsed = Reply::parse(&reply).unwrap();
         let is_request = parse_request(&bytes).is_ok();
-        let is_sendinf = matches!(parse_request(&bytes), Ok(r) if r.command == Command::SendInf);
+        let is_sendinf = matches!(parse_request(&bytes), Ok(r) if r.command == RequestKind::SendInf);
         prop_assert_eq!(matches!(parsed, Reply::Inf { .. }), is_sendinf);
         if !is_request {
             prop_assert!(matches!(parsed, Reply::Err { .. }), "{:?}", parsed);

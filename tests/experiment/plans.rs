@@ -458,7 +458,7 @@ fn a_peg_size_changes_the_peg_and_a_size_that_does_not_fit_fails_its_cycle() {
         .record
         .failure
         .expect("a 40 mm peg has no chamfered hole that fits");
-    assert_eq!(why.stage, twin::experiment::Stage::Scene, "{why}");
+    assert_eq!(why.stage, twin::experiment::CycleStage::Scene, "{why}");
     // The text names the size and the cause, for the person who reads Table 1.
     assert!(
         why.detail.contains("peg size 40 mm") && why.detail.contains("leaves no wall"),

@@ -285,7 +285,7 @@ pub fn fixture_records() -> Vec<twin::experiment::CycleRecord> {
                 inserted: !failed,
                 failure: failed.then(|| {
                     twin::experiment::Failure::new(
-                        twin::experiment::Stage::Insertion,
+                        twin::experiment::CycleStage::Insertion,
                         "jammed at 12.5 mm, \"stuck\"\nafter 3 tries",
                     )
                 }),
