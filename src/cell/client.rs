@@ -33,6 +33,10 @@ pub trait Transport {
     /// An error of kind `TimedOut` or `WouldBlock` means the request went out but no
     /// reply came in time; any other error, that the request may not have gone out.
     fn exchange(&mut self, line: &[u8]) -> io::Result<Vec<u8>>;
+
+    /// Drops the connection, so that the next exchange opens a new one (after the server
+    /// said it closes this one); nothing to do for a transport without connections.
+    fn reconnect(&mut self) {}
 }
 
 /// The vision service in the same process: no wire, nothing lost.
@@ -136,6 +140,10 @@ impl Transport for TcpTransport {
             self.conn = None;
         }
         result
+    }
+
+    fn reconnect(&mut self) {
+        self.conn = None;
     }
 }
 
@@ -246,6 +254,12 @@ impl<T: Transport> Client<T> {
                     match code {
                         ErrorCode::Vision => return Err(ClientError::Vision { zone, text }),
                         ErrorCode::NoData => request = Request::send_inf(zone),
+                        // The request was not served and the server closes the
+                        // connection: ask again on a new one.
+                        ErrorCode::Busy => {
+                            self.transport.reconnect();
+                            request = Request::send_inf(zone);
+                        }
                         ErrorCode::Checksum
                         | ErrorCode::Syntax
                         | ErrorCode::Zone

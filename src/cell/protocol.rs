@@ -100,17 +100,21 @@ pub enum ErrorCode {
     NoData,
     /// `VISION`: no frame of the zone, no zone frame (LEDs) in it, or no part found.
     Vision,
+    /// `BUSY`: the server closes this connection to make room for another (it was idle
+    /// longest), or refuses a new one because every connection is in the middle of a line.
+    Busy,
 }
 
 impl ErrorCode {
     /// Every code, in the order of the documentation.
-    pub const ALL: [ErrorCode; 6] = [
+    pub const ALL: [ErrorCode; 7] = [
         ErrorCode::Checksum,
         ErrorCode::Syntax,
         ErrorCode::Zone,
         ErrorCode::TooLong,
         ErrorCode::NoData,
         ErrorCode::Vision,
+        ErrorCode::Busy,
     ];
 
     /// The code's name on the wire.
@@ -122,6 +126,7 @@ impl ErrorCode {
             ErrorCode::TooLong => "TOOLONG",
             ErrorCode::NoData => "NODATA",
             ErrorCode::Vision => "VISION",
+            ErrorCode::Busy => "BUSY",
         }
     }
 

@@ -14,7 +14,11 @@
 //!   is answered `ERR SYNTAX` and the connection closed (a client that stalls mid-line).
 //! - A connection with no line in progress for [`ServerConfig::idle_timeout`] is closed.
 //! - A client that vanishes mid-line loses that line; nothing else happens.
-//! - A connection beyond [`ServerConfig::max_connections`] is closed at once.
+//! - At [`ServerConfig::max_connections`], a new connection takes the place of the one
+//!   idle longest (no line in progress), which is sent `ERR BUSY` and closed; when every
+//!   connection is in the middle of a line, the new one is sent `ERR BUSY` and closed.
+//!   So idle or hostile peers, however many, never lock the controller out: the client
+//!   that talks is the last to lose its place.
 //!
 //! The service sits behind one lock: requests of different clients are served one at a
 //! time (there is one camera), while replies are written outside the lock.
@@ -24,7 +28,7 @@ use super::protocol::{ErrorCode, MAX_LINE_BYTES, Reply};
 use super::service::VisionService;
 use std::io::{self, Read, Write};
 use std::net::{SocketAddr, TcpListener, TcpStream, ToSocketAddrs};
-use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, PoisonError};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
@@ -47,7 +51,8 @@ pub struct ServerConfig {
     /// A line not finished this long after its first byte is refused and the connection
     /// closed; also the limit for writing one reply to a client that does not read.
     pub line_deadline: Duration,
-    /// Connections beyond this many are closed at once.
+    /// At most this many connections are open; one more takes the place of the one idle
+    /// longest.
     pub max_connections: usize,
     /// Where the server reports connections that end abnormally and refusals (one line
     /// each); the CLI prints them on stderr.
@@ -70,8 +75,11 @@ impl Default for ServerConfig {
 pub struct ServerStats {
     /// Connections served.
     pub connections: u64,
-    /// Connections closed at once because [`ServerConfig::max_connections`] were open.
+    /// New connections closed at once because [`ServerConfig::max_connections`] were open
+    /// and every one was in the middle of a line.
     pub refused: u64,
+    /// Idle connections closed to make room for a new one.
+    pub evicted: u64,
     /// Reply lines written.
     pub replies: u64,
 }
@@ -97,6 +105,8 @@ enum End {
     LineDeadline,
     /// The server is shutting down.
     Shutdown,
+    /// Its place was given to a new connection while it was idle.
+    Evicted,
 }
 
 impl<S: FrameSource + 'static> Server<S> {
@@ -129,45 +139,62 @@ impl<S: FrameSource + 'static> Server<S> {
     /// Serves until the shutdown flag is set, then waits for every connection to finish
     /// its current line and close.
     pub fn run(self) -> io::Result<ServerStats> {
-        let active = Arc::new(AtomicUsize::new(0));
         let replies = Arc::new(AtomicU64::new(0));
         let mut stats = ServerStats::default();
-        let mut workers: Vec<JoinHandle<()>> = Vec::new();
+        let mut open: Vec<Open> = Vec::new();
         let log = self.config.log;
+        let epoch = Instant::now();
         while !self.shutdown.load(Ordering::SeqCst) {
             match self.listener.accept() {
                 Ok((stream, peer)) => {
-                    if active.load(Ordering::SeqCst) >= self.config.max_connections {
-                        stats.refused += 1;
-                        log(&format!(
-                            "{peer}: refused, {} connections already open",
-                            self.config.max_connections
-                        ));
-                        drop(stream);
-                        continue;
+                    let in_place = open.iter().filter(|c| !c.presence.is_evicted()).count();
+                    if in_place >= self.config.max_connections {
+                        match make_room(&open) {
+                            Some(victim) => {
+                                stats.evicted += 1;
+                                log(&format!(
+                                    "{}: closed to make room for {peer} (idle longest of {} \
+                                     connections)",
+                                    victim.peer, self.config.max_connections
+                                ));
+                            }
+                            None => {
+                                stats.refused += 1;
+                                log(&format!(
+                                    "{peer}: refused, {} connections open and every one in \
+                                     the middle of a line",
+                                    self.config.max_connections
+                                ));
+                                refuse(stream, self.config.max_connections);
+                                continue;
+                            }
+                        }
                     }
                     stats.connections += 1;
-                    active.fetch_add(1, Ordering::SeqCst);
-                    let slot = Slot(active.clone());
+                    let presence = Arc::new(Presence::new(epoch));
                     let service = self.service.clone();
                     let config = self.config.clone();
                     let shutdown = self.shutdown.clone();
                     let replies = replies.clone();
+                    let theirs = presence.clone();
                     let spawned = std::thread::Builder::new()
                         .name(format!("twin-serve-{peer}"))
                         .spawn(move || {
-                            let _slot = slot;
-                            let end =
-                                serve_connection(stream, &service, &config, &shutdown, &replies);
+                            let end = serve_connection(
+                                stream, &service, &config, &shutdown, &replies, &theirs,
+                            );
                             match end {
-                                Ok(End::Closed | End::Shutdown) => {}
+                                Ok(End::Closed | End::Shutdown | End::Evicted) => {}
                                 Ok(end) => log(&format!("{peer}: closed ({end:?})")),
                                 Err(e) => log(&format!("{peer}: closed ({e})")),
                             }
                         });
                     match spawned {
-                        Ok(handle) => workers.push(handle),
-                        // The slot went back when the closure was dropped.
+                        Ok(handle) => open.push(Open {
+                            peer,
+                            handle,
+                            presence,
+                        }),
                         Err(e) => log(&format!("{peer}: cannot start a thread: {e}")),
                     }
                 }
@@ -181,23 +208,98 @@ impl<S: FrameSource + 'static> Server<S> {
                     std::thread::sleep(POLL);
                 }
             }
-            workers.retain(|w| !w.is_finished());
+            open.retain(|c| !c.handle.is_finished());
         }
-        for w in workers {
-            let _ = w.join();
+        for c in open {
+            let _ = c.handle.join();
         }
         stats.replies = replies.load(Ordering::SeqCst);
         Ok(stats)
     }
 }
 
-/// One open connection's place in the count; given back when dropped.
-struct Slot(Arc<AtomicUsize>);
+/// An open connection as the accepting thread sees it.
+struct Open {
+    peer: SocketAddr,
+    handle: JoinHandle<()>,
+    presence: Arc<Presence>,
+}
 
-impl Drop for Slot {
-    fn drop(&mut self) {
-        self.0.fetch_sub(1, Ordering::SeqCst);
+/// What a connection's thread and the accepting thread share: since when the connection
+/// has been idle (ms after the server's start), [`BUSY`] while a line is in progress, or
+/// [`EVICTED`] once the accepting thread has given its place to another.
+struct Presence {
+    state: AtomicU64,
+    epoch: Instant,
+}
+
+/// [`Presence`]'s state while a line is in progress: the connection cannot be evicted.
+const BUSY: u64 = u64::MAX;
+/// [`Presence`]'s state once the connection has lost its place.
+const EVICTED: u64 = u64::MAX - 1;
+
+impl Presence {
+    fn new(epoch: Instant) -> Presence {
+        let p = Presence {
+            state: AtomicU64::new(0),
+            epoch,
+        };
+        p.idle_now();
+        p
     }
+
+    /// Marks the connection idle from now; false when it has been evicted.
+    fn idle_now(&self) -> bool {
+        let now = (self.epoch.elapsed().as_millis() as u64).min(EVICTED - 1);
+        self.state
+            .fetch_update(Ordering::SeqCst, Ordering::SeqCst, |s| {
+                (s != EVICTED).then_some(now)
+            })
+            .is_ok()
+    }
+
+    /// Marks a line in progress; false when the connection has been evicted.
+    fn busy(&self) -> bool {
+        self.state
+            .fetch_update(Ordering::SeqCst, Ordering::SeqCst, |s| {
+                (s != EVICTED).then_some(BUSY)
+            })
+            .is_ok()
+    }
+
+    fn is_evicted(&self) -> bool {
+        self.state.load(Ordering::SeqCst) == EVICTED
+    }
+}
+
+/// Gives the place of the connection idle longest, if any is idle, to a new one: it is
+/// marked evicted (its thread sends `ERR BUSY` and closes within [`POLL`]). A connection
+/// that starts a line at that moment wins the race and keeps its place; the next idle
+/// one goes instead.
+fn make_room(open: &[Open]) -> Option<&Open> {
+    let mut idle: Vec<(u64, &Open)> = open
+        .iter()
+        .filter_map(|c| {
+            let s = c.presence.state.load(Ordering::SeqCst);
+            (s != BUSY && s != EVICTED).then_some((s, c))
+        })
+        .collect();
+    idle.sort_by_key(|&(since, _)| since);
+    idle.into_iter().find_map(|(since, c)| {
+        c.presence
+            .state
+            .compare_exchange(since, EVICTED, Ordering::SeqCst, Ordering::SeqCst)
+            .is_ok()
+            .then_some(c)
+    })
+}
+
+/// The `ERR BUSY` line and the close for a connection the server has no room for.
+fn refuse(mut stream: TcpStream, max: usize) {
+    let text = format!("{max} connections open, every one in the middle of a line; try again");
+    let _ = stream.set_write_timeout(Some(POLL));
+    let _ = stream.write_all(Reply::error(None, ErrorCode::Busy, &text).to_line().as_bytes());
+    let _ = stream.shutdown(std::net::Shutdown::Both);
 }
 
 /// Reads lines from one client and answers each, until it closes, times out or the
@@ -208,6 +310,7 @@ fn serve_connection<S: FrameSource>(
     config: &ServerConfig,
     shutdown: &AtomicBool,
     replies: &AtomicU64,
+    presence: &Presence,
 ) -> io::Result<End> {
     stream.set_nonblocking(false)?;
     stream.set_read_timeout(Some(POLL))?;
@@ -224,9 +327,19 @@ fn serve_connection<S: FrameSource>(
     let mut line_started: Option<Instant> = None;
     let mut idle_since = Instant::now();
     let mut buf = [0u8; 1024];
+    let evicted = |stream: &mut TcpStream| -> io::Result<End> {
+        let text = "closed to make room for a new connection: this one was idle longest";
+        let line = Reply::error(None, ErrorCode::Busy, text).to_line();
+        let _ = stream.write_all(line.as_bytes());
+        let _ = stream.shutdown(std::net::Shutdown::Both);
+        Ok(End::Evicted)
+    };
     loop {
         if shutdown.load(Ordering::SeqCst) {
             return Ok(End::Shutdown);
+        }
+        if presence.is_evicted() {
+            return evicted(&mut stream);
         }
         let n = match stream.read(&mut buf) {
             Ok(0) => {
@@ -253,7 +366,12 @@ fn serve_connection<S: FrameSource>(
             // The clock of a line starts when its first byte is read, not when the read
             // began: answering the lines before it (waiting for the service) is not the
             // client's time.
-            line_started.get_or_insert_with(Instant::now);
+            if line_started.is_none() {
+                if !presence.busy() {
+                    return evicted(&mut stream);
+                }
+                line_started = Some(Instant::now());
+            }
             match rest.iter().position(|&b| b == b'\n') {
                 Some(k) => {
                     let (head, tail) = rest.split_at(k + 1);
@@ -270,6 +388,9 @@ fn serve_connection<S: FrameSource>(
                     pending.clear();
                     line_started = None;
                     idle_since = Instant::now();
+                    if !presence.idle_now() {
+                        return evicted(&mut stream);
+                    }
                 }
                 None => {
                     if !discarding {

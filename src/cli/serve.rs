@@ -94,8 +94,9 @@ fn serve<S: FrameSource + 'static>(args: &Args, service: VisionService<S>) -> an
     drop(out);
     let stats = server.run()?;
     eprintln!(
-        "twin serve: stopped after {} connections ({} refused), {} replies",
-        stats.connections, stats.refused, stats.replies
+        "twin serve: stopped after {} connections ({} idle ones closed to make room, {} \
+         refused), {} replies",
+        stats.connections, stats.evicted, stats.refused, stats.replies
     );
     Ok(0)
 }

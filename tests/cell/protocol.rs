@@ -150,7 +150,7 @@ proptest! {
             (0usize..3, -5000.0f64..5000.0, -5000.0f64..5000.0, 0.0f64..360.0, 0.0f64..100.0),
             0..8,
         ),
-        err in prop::option::of((0usize..6, "[ -~]{0,60}", any::<bool>())),
+        err in prop::option::of((0usize..7, "[ -~]{0,60}", any::<bool>())),
     ) {
         let reply = match err {
             Some((code, text, with_zone)) => Reply::error(
@@ -582,7 +582,7 @@ fn every_error_code_has_its_wire_name() {
     let names: Vec<&str> = ErrorCode::ALL.iter().map(|c| c.name()).collect();
     assert_eq!(
         names,
-        ["CHECKSUM", "SYNTAX", "ZONE", "TOOLONG", "NODATA", "VISION"]
+        ["CHECKSUM", "SYNTAX", "ZONE", "TOOLONG", "NODATA", "VISION", "BUSY"]
     );
     for c in ErrorCode::ALL {
         assert_eq!(ErrorCode::from_name(c.name()), Some(c));

@@ -516,8 +516,10 @@ fn the_client_resends_through_a_faulty_proxy() {
     assert_eq!(direct.resends(), 0);
 }
 
+/// At the connection limit a new client takes the place of the one idle longest, which
+/// is told `ERR BUSY` before it is closed; the one that talked last keeps its place.
 #[test]
-fn the_connection_limit_closes_the_extra_ones() {
+fn at_the_connection_limit_the_one_idle_longest_makes_room() {
     let dir = example_frames(
         "protocol_tcp_limit",
         &["zone1_nominal.png", "zone2_blocks.png"],
@@ -528,17 +530,59 @@ fn the_connection_limit_closes_the_extra_ones() {
     );
     let mut a = s.connect();
     let mut b = s.connect();
-    // Make sure both are being served before the third knocks.
     let reply = a.ask(b"$SENDINF#2*4C\r\n");
+    std::thread::sleep(Duration::from_millis(20));
     assert_eq!(b.ask(b"$RESEND#2*1A\r\n"), reply);
     let mut extra = s.connect();
-    let (rest, took) = extra.until_closed(Duration::from_secs(5));
-    assert!(rest.is_empty() && took < Duration::from_secs(2));
-    drop(a);
-    // The slot comes back within the server's poll.
-    std::thread::sleep(Duration::from_millis(300));
-    assert_eq!(s.ask(b"$RESEND#2*1A\r\n"), reply);
-    assert!(s.stderr().contains("refused"), "{}", s.stderr());
+    assert_eq!(extra.ask(b"$RESEND#2*1A\r\n"), reply, "the newcomer is served");
+    let (rest, took) = a.until_closed(Duration::from_secs(5));
+    let rest = String::from_utf8_lossy(&rest);
+    assert!(rest.starts_with("$ERR#-,BUSY,"), "{rest}");
+    assert!(took < Duration::from_secs(1), "{took:?}");
+    assert_eq!(b.ask(b"$RESEND#2*1A\r\n"), reply, "the one that talked last stays");
+    assert!(s.stderr().contains("closed to make room"), "{}", s.stderr());
+}
+
+/// The cause: a connection beyond the limit used to be closed at once, so 64 idle
+/// sockets (a port scanner, a leak in another client) locked the controller out for
+/// their 60 s of idle time. A thousand idle sockets opened first must not keep twenty
+/// real clients from every reply.
+#[test]
+fn regression_idle_connections_locked_the_controller_out() {
+    let dir = example_frames(
+        "protocol_tcp_flood",
+        &["zone1_nominal.png", "zone2_blocks.png"],
+    );
+    let s = Served::start("protocol_tcp_flood", &["--frames", dir.to_str().unwrap()]);
+    let expected = s.ask(b"$SENDINF#1*4F\r\n");
+    let idle_count: usize = std::env::var("TWIN_IDLE_SOCKETS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(300);
+    let idle: Vec<std::net::TcpStream> = (0..idle_count)
+        .filter_map(|_| std::net::TcpStream::connect(s.addr).ok())
+        .collect();
+    assert_eq!(idle.len(), idle_count, "the idle sockets connect");
+    let clients: Vec<_> = (0..20)
+        .map(|_| {
+            let addr = s.addr;
+            std::thread::spawn(move || {
+                let mut client =
+                    Client::new(TcpTransport::connect(addr, Duration::from_secs(10)).unwrap());
+                (0..10).map(|_| client.send_inf(1)).collect::<Vec<_>>()
+            })
+        })
+        .collect();
+    let want = match Reply::parse(&expected).unwrap() {
+        Reply::Inf { parts, .. } => parts,
+        other => panic!("{other:?}"),
+    };
+    for c in clients {
+        for got in c.join().unwrap() {
+            assert_eq!(got.as_ref().ok(), Some(&want), "{got:?}");
+        }
+    }
+    drop(idle);
 }
 
 #[test]
