@@ -15,6 +15,7 @@
 // needs some 40 taps a pixel; here it costs about one. The renderer writes the blur's
 // taps as constants in place of the line `// BLOOM TAPS` (one `sum += w_i w_j * tap(d)`
 // per offset d of the kernel's square, the kernel that of lens.wgsl).
+// The vertex stage `vs_main` is shaders/full_screen.wgsl, which the renderer prepends.
 
 struct Bloom {
     // x: exposure * gain; y: vignetting; z: distance from the principal point to the
@@ -28,14 +29,6 @@ struct Bloom {
 @group(0) @binding(1) var<uniform> bloom: Bloom;
 // Nearest, clamped to the edge (for the gathers).
 @group(0) @binding(3) var nearest: sampler;
-
-@vertex
-fn vs_main(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
-    // One triangle that covers the target.
-    let x = f32(i32(i & 1u) * 4 - 1);
-    let y = f32(i32(i >> 1u) * 4 - 1);
-    return vec4<f32>(x, y, 0.0, 1.0);
-}
 
 // The over-range light of the 2 x 2 pixels whose shared corner is `corner` (px). The
 // vignetting at the corner serves all four (it changes by under 0.1% a pixel).

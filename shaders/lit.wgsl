@@ -2,20 +2,8 @@
 // light and the ambient light; emissive surfaces (the LEDs) add their own radiance.
 // The output is linear and unclamped so that the sensor pass can saturate it. When
 // something moves (`fs_moving`), a second target gets how far the surface moves along
-// image x during the exposure, px (the motion pass smears by it).
-
-struct Globals {
-    view_proj: mat4x4<f32>,
-    light_view_proj: mat4x4<f32>,
-    light_dir: vec4<f32>,
-    camera_pos: vec4<f32>,
-    lights: vec4<f32>,
-    materials: array<vec4<f32>, 8>,
-    // Per material: x, the weight of the brushed (anisotropic) specular lobe.
-    anisotropy: array<vec4<f32>, 8>,
-    // x: the exposure (shutter) time, s; y: the focal length, px.
-    motion: vec4<f32>,
-};
+// image x during the exposure, px (the motion pass smears by it). `Globals` is declared
+// in shaders/common.wgsl, which the renderer prepends.
 
 @group(0) @binding(0) var<uniform> globals: Globals;
 @group(0) @binding(1) var shadow_map: texture_depth_2d;

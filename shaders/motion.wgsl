@@ -7,6 +7,7 @@
 // moving layer (belt, pegs, their shadows) is averaged apart from the static one
 // (rails, table, LEDs). What that leaves out is the moving layer passing over a static
 // surface, which in this cell only a peg's top overhanging a rail in perspective does.
+// The vertex stage `vs_main` is shaders/full_screen.wgsl, which the renderer prepends.
 
 @group(0) @binding(0) var radiance: texture_2d<f32>;
 @group(0) @binding(2) var smear: texture_2d<f32>;
@@ -14,14 +15,6 @@
 // The radiance (x) and the smear (y) of pixel p.
 fn at(p: vec2<i32>) -> vec2<f32> {
     return vec2<f32>(textureLoad(radiance, p, 0).x, textureLoad(smear, p, 0).x);
-}
-
-@vertex
-fn vs_main(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
-    // One triangle that covers the screen.
-    let x = f32(i32(i & 1u) * 4 - 1);
-    let y = f32(i32(i >> 1u) * 4 - 1);
-    return vec4<f32>(x, y, 0.0, 1.0);
 }
 
 // Beyond this many pixels the box is integrated by as many evenly spaced samples.

@@ -3,6 +3,7 @@
 // shaders/bloom.wgsl), gamma, Gaussian read noise and signal-dependent shot noise,
 // saturation and 8-bit quantisation. Every random term comes from a hash of (pixel,
 // seed), so a frame is a pure function of the scene and the seed.
+// The vertex stage `vs_main` is shaders/full_screen.wgsl, which the renderer prepends.
 
 struct Sensor {
     // x: exposure * gain, y: gamma, z: vignetting, w: read noise (grey levels).
@@ -23,14 +24,6 @@ struct Sensor {
 @group(0) @binding(2) var halo: texture_2d<f32>;
 // Bilinear, clamped to the edge: for the halo, and the lens's taps where it can.
 @group(0) @binding(3) var linear_sampler: sampler;
-
-@vertex
-fn vs_main(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
-    // One triangle that covers the screen.
-    let x = f32(i32(i & 1u) * 4 - 1);
-    let y = f32(i32(i >> 1u) * 4 - 1);
-    return vec4<f32>(x, y, 0.0, 1.0);
-}
 
 fn pcg(v: u32) -> u32 {
     let state = v * 747796405u + 2891336453u;

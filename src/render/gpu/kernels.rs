@@ -1,0 +1,135 @@
+//! The blur kernels of the lens and the bloom halo, and the WGSL that holds them as
+//! constants (a loop over a weight array costs lavapipe several times more).
+
+/// The bloom passes' block side, px (`shaders/bloom.wgsl`).
+pub(super) const HALO_BLOCK_PX: u32 = 4;
+/// The widest kernel the generated shaders hold, taps each side of the centre.
+const MAX_KERNEL_RADIUS: usize = 16;
+
+/// The variance of the 1D kernel `w` (weights at offsets 0..=R), px^2.
+fn kernel_variance(w: &[f64]) -> f64 {
+    let total = w[0] + 2.0 * w[1..].iter().sum::<f64>();
+    2.0 * w
+        .iter()
+        .enumerate()
+        .map(|(i, v)| (i * i) as f64 * v)
+        .sum::<f64>()
+        / total
+}
+
+/// A normalised 1D kernel (weights at offsets 0..=R) sampling a Gaussian, with the
+/// variance `sigma_px`^2 exactly: for sigma up to 0.75 px the three taps (a, 1 - 2a, a),
+/// a = sigma^2 / 2; wider, a Gaussian sampled out to R = ceil(2 sigma - 0.5) (at most
+/// [`MAX_KERNEL_RADIUS`]) whose width is set so that the cut kernel keeps the variance.
+/// `[1]` for no blur, or one under 0.1 px (a variance under 0.01 px^2).
+pub(crate) fn gaussian_kernel(sigma_px: f64) -> Vec<f64> {
+    if sigma_px.is_nan() || sigma_px < 0.1 {
+        return vec![1.0];
+    }
+    let radius = ((2.0 * sigma_px - 0.5).ceil().max(1.0) as usize).min(MAX_KERNEL_RADIUS);
+    if radius == 1 {
+        let a = (0.5 * sigma_px * sigma_px).min(1.0 / 3.0);
+        return vec![1.0 - 2.0 * a, a];
+    }
+    let sampled = |s: f64| -> Vec<f64> {
+        let w: Vec<f64> = (0..=radius)
+            .map(|i| (-0.5 * (i as f64 / s).powi(2)).exp())
+            .collect();
+        let total = w[0] + 2.0 * w[1..].iter().sum::<f64>();
+        w.iter().map(|v| v / total).collect()
+    };
+    // The cut kernel's variance grows with the width: bisect for sigma^2.
+    let target = sigma_px * sigma_px;
+    let (mut lo, mut hi) = (0.5 * sigma_px, 4.0 * sigma_px);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if kernel_variance(&sampled(mid)) < target {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    sampled(0.5 * (lo + hi))
+}
+
+/// The quarter-resolution sigma whose blur, with the block average and the bilinear read
+/// back, spreads the halo by `radius_px` at full resolution (0 when those two alone do).
+pub(super) fn halo_quarter_sigma(radius_px: f64) -> f64 {
+    let b = f64::from(HALO_BLOCK_PX);
+    let box_var = (b * b - 1.0) / 12.0;
+    let tent_var = b * b / 6.0;
+    ((radius_px * radius_px - box_var - tent_var).max(0.0) / (b * b)).sqrt()
+}
+
+/// WGSL for the lens's 2D taps (`// LENS TAPS` in `shaders/lens.wgsl`): bilinear reads
+/// for a three-tap kernel when the radiance is `filterable`, else one read per offset.
+pub(super) fn lens_taps_wgsl(w: &[f64], filterable: bool) -> String {
+    let r = w.len() as i64 - 1;
+    if r == 1 && filterable {
+        let t = 2.0 * w[1];
+        return [(-t, -t), (t, -t), (-t, t), (t, t)]
+            .iter()
+            .map(|(dx, dy)| {
+                format!(
+                    "    sum += 0.25 * lens_bilinear((vec2<f32>(p) + vec2<f32>({:e}, {:e})) * inv);\n",
+                    0.5 + dx,
+                    0.5 + dy
+                )
+            })
+            .collect();
+    }
+    let mut out = String::new();
+    for j in -r..=r {
+        let mut row = Vec::new();
+        for i in -r..=r {
+            let wi = w[i.unsigned_abs() as usize];
+            row.push(format!("{wi:e} * lens_tap(p, last, {i}, {j})"));
+        }
+        let wj = w[j.unsigned_abs() as usize];
+        out.push_str(&format!("    sum += {wj:e} * ({});\n", row.join(" + ")));
+    }
+    out
+}
+
+/// WGSL for the halo's 2D taps (`// BLOOM TAPS` in `shaders/bloom.wgsl`).
+pub(super) fn bloom_taps_wgsl(w: &[f64]) -> String {
+    let r = w.len() as i64 - 1;
+    let mut out = String::new();
+    for j in -r..=r {
+        for i in -r..=r {
+            let wij = w[i.unsigned_abs() as usize] * w[j.unsigned_abs() as usize];
+            out.push_str(&format!(
+                "    sum += {wij:e} * tap(p, vec2<i32>({i}, {j}));\n"
+            ));
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn kernels_sum_to_one_and_have_the_variance_of_their_sigma() {
+        for sigma in [0.3, 0.7, 0.75, 0.8, 1.5, 3.0, 5.0] {
+            let w = gaussian_kernel(sigma);
+            let total = w[0] + 2.0 * w[1..].iter().sum::<f64>();
+            assert!((total - 1.0).abs() < 1e-12, "{sigma}: {total}");
+            let v = kernel_variance(&w);
+            assert!((v - sigma * sigma).abs() < 1e-9, "{sigma}: {v}");
+            assert!(w.windows(2).all(|p| p[0] >= p[1]), "{sigma}: {w:?}");
+        }
+        assert_eq!(gaussian_kernel(0.0), vec![1.0]);
+    }
+
+    #[test]
+    fn the_halo_chain_spreads_by_the_bloom_radius() {
+        // At 2 px the block average and the bilinear read alone are (almost) the blur.
+        assert!(halo_quarter_sigma(2.0) < 0.1);
+        // Wider: box + tent + (4 sigma_q)^2 = radius^2.
+        let q = halo_quarter_sigma(4.0);
+        let total = 15.0 / 12.0 + 16.0 / 6.0 + 16.0 * q * q;
+        assert!((total - 16.0).abs() < 1e-9, "{total}");
+    }
+}

@@ -1,0 +1,240 @@
+//! The wgpu device and pipelines, created once and reused for every frame.
+//!
+//! `device` opens the adapter; `shaders` assembles the WGSL; `kernels` computes the lens
+//! and halo blurs the shaders hold as constants; `uniforms` fills what the shaders read;
+//! `pipelines` and `targets` make what is kept between frames; `passes` records a frame
+//! and `readback` brings it to the host.
+
+mod device;
+mod kernels;
+mod passes;
+mod pipelines;
+mod readback;
+mod shaders;
+mod targets;
+mod uniforms;
+
+pub use device::NO_ADAPTER_HINT;
+
+use super::Lighting;
+use super::camera::CameraModel;
+use super::error::RenderError;
+use super::mesh::{Vertex, frame_mesh};
+use crate::scene::Scene;
+use crate::scene::snapshot::Snapshot;
+use image::GrayImage;
+use kernels::{gaussian_kernel, halo_quarter_sigma};
+use pipelines::{Kernels, Pipelines};
+use targets::{Targets, TargetsKey};
+use uniforms::{BloomUniform, Globals, SensorUniform, UniformBuffers};
+
+/// The renderer's results.
+type Result<T> = std::result::Result<T, RenderError>;
+
+/// Linear radiance between the lit and the later passes (and, when something moves, each
+/// pixel's smear along x in a second target of the same format): 32-bit floats, which
+/// lavapipe writes and reads faster than 16-bit ones (no conversion).
+const RADIANCE_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
+/// The radiance with MSAA: 16-bit floats, which every adapter can resolve.
+const RADIANCE_MSAA_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R16Float;
+/// The radiance after the motion pass.
+const MOVED_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
+/// The bloom halo at a quarter of the resolution: 16-bit floats, which every adapter
+/// filters (the sensor pass reads it bilinearly).
+const HALO_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R16Float;
+/// The shortest smear the motion pass draws, px: one a hundredth of a pixel long changes no
+/// pixel by more than a hundredth of an edge's step (a peg at rest on the stopped belt
+/// still creeps by a few micrometres per second in the physics).
+const MIN_SMEAR_PX: f64 = 0.01;
+
+/// The radiance format for `samples` per pixel.
+fn radiance_format(samples: u32) -> wgpu::TextureFormat {
+    if samples > 1 {
+        RADIANCE_MSAA_FORMAT
+    } else {
+        RADIANCE_FORMAT
+    }
+}
+const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+const OUTPUT_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R8Unorm;
+
+/// A headless renderer: one wgpu device, its pipelines and targets, reused per frame.
+pub struct Renderer {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    info: wgpu::AdapterInfo,
+    msaa_ok: bool,
+    /// Whether 32-bit float textures filter (the lens's bilinear taps).
+    filterable: bool,
+    uniforms: UniformBuffers,
+    vertices: Option<(wgpu::Buffer, u64)>,
+    pipelines: Pipelines,
+    kernels: Option<Kernels>,
+    targets: Option<Targets>,
+}
+
+impl Renderer {
+    /// Creates the device: Vulkan (lavapipe) first, GL as a fallback.
+    /// `TWIN_WGPU_BACKEND=gl` (or `vulkan`) forces one backend.
+    pub fn new() -> Result<Renderer> {
+        let device::Opened {
+            device,
+            queue,
+            info,
+            msaa_ok,
+        } = device::open()?;
+        let filterable = device
+            .features()
+            .contains(wgpu::Features::FLOAT32_FILTERABLE);
+        let uniforms = UniformBuffers::new(&device);
+        let pipelines = Pipelines::new(&device, &uniforms, filterable);
+        Ok(Renderer {
+            device,
+            queue,
+            info,
+            msaa_ok,
+            filterable,
+            uniforms,
+            vertices: None,
+            pipelines,
+            kernels: None,
+            targets: None,
+        })
+    }
+
+    /// The adapter in use (name and backend), for reports.
+    pub fn adapter_description(&self) -> String {
+        format!("{} ({:?})", self.info.name, self.info.backend)
+    }
+
+    /// Renders one frame of `zone` (1-based) showing `snapshot` under `lighting`, the
+    /// camera where the positioning system places it nominally; `seed` drives the sensor
+    /// noise.
+    pub fn render(
+        &mut self,
+        scene: &Scene,
+        zone: usize,
+        snapshot: &Snapshot,
+        lighting: &Lighting,
+        seed: u64,
+    ) -> Result<GrayImage> {
+        let cam = CameraModel::at_zone(scene, scene.zone(zone)?);
+        self.render_from(scene, zone, &cam, snapshot, lighting, seed)
+    }
+
+    /// Renders one frame of `zone` (1-based) as seen by `cam` (e.g. a camera that the
+    /// positioning system left off its nominal place).
+    pub fn render_from(
+        &mut self,
+        scene: &Scene,
+        zone: usize,
+        cam: &CameraModel,
+        snapshot: &Snapshot,
+        lighting: &Lighting,
+        seed: u64,
+    ) -> Result<GrayImage> {
+        let z = scene.zone(zone)?;
+        let (w, h) = (cam.width_px, cam.height_px);
+        let samples = if self.msaa_ok { scene.camera.msaa } else { 1 };
+        let shadow_px = scene.lights.key.shadow_map_px;
+        self.uniforms.write(
+            &self.queue,
+            &Globals::new(scene, z, cam, lighting),
+            &SensorUniform::new(scene, cam, seed),
+            &BloomUniform::new(scene, cam),
+        );
+        let s = &scene.sensor;
+        let blooms = s.bloom_strength.0 > 0.0;
+        let lens_kernel = gaussian_kernel(s.lens_blur_px.0);
+        let halo_kernel = gaussian_kernel(halo_quarter_sigma(s.bloom_radius_px.0));
+
+        // The view at the table (the widest), plus room for shadows cast into it.
+        let view_mm = |px: u32| px as f64 / 2.0 / cam.px_per_mm_at(0.0) + 100.0;
+        let mesh = frame_mesh(
+            scene,
+            snapshot,
+            [cam.position_mm[0], cam.position_mm[1]],
+            [view_mm(w), view_mm(h)],
+        );
+        let vertices = self.upload_vertices(&mesh.vertices)?;
+        let count = mesh.vertices.len() as u32;
+        let moves = longest_smear_px(&mesh.vertices, cam, s.exposure_time_s.0) >= MIN_SMEAR_PX;
+
+        self.ensure_kernels(lens_kernel, halo_kernel);
+        self.ensure_targets((w, h, samples, shadow_px));
+        let frame = passes::Frame {
+            pipelines: &self.pipelines,
+            kernels: self
+                .kernels
+                .as_ref()
+                .ok_or_else(|| RenderError::device("the kernels", "not made"))?,
+            targets: self
+                .targets
+                .as_ref()
+                .ok_or_else(|| RenderError::device("the render targets", "not made"))?,
+            vertices: &vertices,
+            casters: (mesh.shadow_start as u32).min(count)..count,
+            moves,
+            blooms,
+            size: (w, h),
+        };
+        let mut enc = self.device.create_command_encoder(&Default::default());
+        passes::encode(&mut enc, &frame);
+        self.queue.submit([enc.finish()]);
+        frame.targets.readback.read(&self.device, w, h)
+    }
+
+    /// Writes `vertices` to the vertex buffer, grown (to a power of two) when too small.
+    fn upload_vertices(&mut self, vertices: &[Vertex]) -> Result<wgpu::Buffer> {
+        let bytes: &[u8] = bytemuck::cast_slice(vertices);
+        let need = (bytes.len() as u64).max(16);
+        if self.vertices.as_ref().is_none_or(|(_, cap)| *cap < need) {
+            let buffer = self.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("vertices"),
+                size: need.next_power_of_two(),
+                usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            self.vertices = Some((buffer, need.next_power_of_two()));
+        }
+        let vbuf = self
+            .vertices
+            .as_ref()
+            .map(|(b, _)| b.clone())
+            .ok_or_else(|| RenderError::device("the vertex buffer", "not made"))?;
+        self.queue.write_buffer(&vbuf, 0, bytes);
+        Ok(vbuf)
+    }
+
+    /// Makes the pipelines holding `lens` and `halo` (1D kernels, weights at offsets
+    /// 0..=R) unless those of the last frame hold them already.
+    fn ensure_kernels(&mut self, lens: Vec<f64>, halo: Vec<f64>) {
+        let same = self
+            .kernels
+            .as_ref()
+            .is_some_and(|k| k.lens == lens && k.halo == halo);
+        if !same {
+            let kernels = Kernels::new(&self.device, &self.pipelines, self.filterable, lens, halo);
+            self.kernels = Some(kernels);
+        }
+    }
+
+    /// Makes the targets for `key` unless those of the last frame fit it already.
+    fn ensure_targets(&mut self, key: TargetsKey) {
+        if self.targets.as_ref().is_none_or(|t| t.key != key) {
+            let targets = Targets::new(&self.device, &self.uniforms, &self.pipelines, key);
+            self.targets = Some(targets);
+        }
+    }
+}
+
+/// The longest smear of any surface in the frame during an exposure of `exposure_s`, px.
+fn longest_smear_px(vertices: &[Vertex], cam: &CameraModel, exposure_s: f64) -> f64 {
+    vertices
+        .iter()
+        .map(|v| {
+            let depth_mm = (cam.position_mm[2] - f64::from(v.position[2])).max(1e-3);
+            f64::from(v.velocity_x_mm_s).abs() * exposure_s * cam.focal_px / depth_mm
+        })
+        .fold(0.0, f64::max)
+}

@@ -1,0 +1,177 @@
+//! The passes of one frame, recorded in order: the shadow map, the lit radiance, then
+//! the full-screen passes (the motion smear, the bloom's two quarter-resolution passes,
+//! the sensor), then the copy of the output for the readback.
+
+use super::pipelines::{Kernels, Pipelines};
+use super::targets::Targets;
+use std::ops::Range;
+
+/// What the frame's passes draw with.
+pub(super) struct Frame<'a> {
+    pub pipelines: &'a Pipelines,
+    pub kernels: &'a Kernels,
+    pub targets: &'a Targets,
+    pub vertices: &'a wgpu::Buffer,
+    /// The vertices that cast shadows (the bodies); those before them only receive them.
+    pub casters: Range<u32>,
+    /// Whether anything smears during the exposure (the motion pass and its target).
+    pub moves: bool,
+    /// Whether any light goes over full scale into a halo (the bloom passes).
+    pub blooms: bool,
+    /// The frame's size, px.
+    pub size: (u32, u32),
+}
+
+/// Records every pass of `frame`.
+pub(super) fn encode(enc: &mut wgpu::CommandEncoder, frame: &Frame) {
+    let (t, k) = (frame.targets, frame.kernels);
+    shadow(enc, frame);
+    lit(enc, frame);
+    // The later passes read the lit radiance, or the motion pass's output.
+    let src = usize::from(frame.moves);
+    if frame.moves {
+        motion(enc, frame);
+    }
+    if frame.blooms {
+        bloom_down(enc, frame, src);
+        // At the least radius the block average and the bilinear read are the blur.
+        if k.halo.len() > 1 {
+            bloom_blur(enc, frame);
+        }
+    }
+    // The halo the sensor reads: blurred, or the block means themselves.
+    let halo_read = usize::from(k.halo.len() == 1);
+    sensor(enc, frame, src, halo_read);
+    let (w, h) = frame.size;
+    t.readback.copy(enc, &t.output, w, h);
+}
+
+/// A depth attachment cleared to the far plane; `store` for one a later pass samples.
+fn cleared_depth(
+    view: &wgpu::TextureView,
+    store: wgpu::StoreOp,
+) -> Option<wgpu::RenderPassDepthStencilAttachment<'_>> {
+    Some(wgpu::RenderPassDepthStencilAttachment {
+        view,
+        depth_ops: Some(wgpu::Operations {
+            load: wgpu::LoadOp::Clear(1.0),
+            store,
+        }),
+        stencil_ops: None,
+    })
+}
+
+/// A colour attachment cleared to black: `view`, or `msaa` resolved into it.
+fn cleared_colour<'a>(
+    msaa: Option<&'a wgpu::TextureView>,
+    view: &'a wgpu::TextureView,
+) -> Option<wgpu::RenderPassColorAttachment<'a>> {
+    let (view, resolve_target) = match msaa {
+        Some(m) => (m, Some(view)),
+        None => (view, None),
+    };
+    Some(wgpu::RenderPassColorAttachment {
+        view,
+        depth_slice: None,
+        resolve_target,
+        ops: wgpu::Operations {
+            load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+            store: wgpu::StoreOp::Store,
+        },
+    })
+}
+
+fn begin<'a>(
+    enc: &'a mut wgpu::CommandEncoder,
+    label: &str,
+    color_attachments: &[Option<wgpu::RenderPassColorAttachment>],
+    depth_stencil_attachment: Option<wgpu::RenderPassDepthStencilAttachment>,
+) -> wgpu::RenderPass<'a> {
+    enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some(label),
+        color_attachments,
+        depth_stencil_attachment,
+        timestamp_writes: None,
+        occlusion_query_set: None,
+        multiview_mask: None,
+    })
+}
+
+/// The key light's depth of the shadow casters.
+fn shadow(enc: &mut wgpu::CommandEncoder, frame: &Frame) {
+    let t = frame.targets;
+    let depth = cleared_depth(&t.shadow_view, wgpu::StoreOp::Store);
+    let mut pass = begin(enc, "shadow", &[], depth);
+    pass.set_pipeline(&frame.pipelines.shadow);
+    pass.set_bind_group(0, &frame.pipelines.shadow_bind, &[]);
+    pass.set_vertex_buffer(0, frame.vertices.slice(..));
+    pass.draw(frame.casters.clone(), 0..1);
+}
+
+/// The linear radiance, and when something moves each pixel's smear.
+fn lit(enc: &mut wgpu::CommandEncoder, frame: &Frame) {
+    let t = frame.targets;
+    let targets = [
+        cleared_colour(t.msaa_view.as_ref(), &t.radiance_view),
+        cleared_colour(t.msaa_smear_view.as_ref(), &t.smear_view),
+    ];
+    let depth = cleared_depth(&t.depth_view, wgpu::StoreOp::Discard);
+    let moves = usize::from(frame.moves);
+    let mut pass = begin(enc, "lit", &targets[..1 + moves], depth);
+    pass.set_pipeline(&t.lit_pipelines[moves]);
+    pass.set_bind_group(0, &t.lit_bind, &[]);
+    pass.set_vertex_buffer(0, frame.vertices.slice(..));
+    // Nearest first (bodies, then the scenery), so that early depth tests spare the
+    // shading of hidden surfaces.
+    pass.draw(frame.casters.clone(), 0..1);
+    pass.draw(0..frame.casters.start, 0..1);
+}
+
+/// One full-screen triangle drawn by `pipeline` into `target`.
+fn full_screen(
+    enc: &mut wgpu::CommandEncoder,
+    label: &str,
+    target: &wgpu::TextureView,
+    pipeline: &wgpu::RenderPipeline,
+    bind: &wgpu::BindGroup,
+) {
+    let mut pass = begin(enc, label, &[cleared_colour(None, target)], None);
+    pass.set_pipeline(pipeline);
+    pass.set_bind_group(0, bind, &[]);
+    pass.draw(0..3, 0..1);
+}
+
+/// The radiance smeared along image x by each moving pixel's smear.
+fn motion(enc: &mut wgpu::CommandEncoder, frame: &Frame) {
+    let t = frame.targets;
+    let pipeline = &frame.pipelines.motion;
+    full_screen(enc, "motion", &t.moved_view, pipeline, &t.motion_bind);
+}
+
+/// The block means of the over-range light of the radiance `src` (lit, or moved).
+fn bloom_down(enc: &mut wgpu::CommandEncoder, frame: &Frame, src: usize) {
+    let t = frame.targets;
+    let pipeline = &frame.pipelines.down;
+    full_screen(
+        enc,
+        "bloom down",
+        &t.halo_views[1],
+        pipeline,
+        &t.down_binds[src],
+    );
+}
+
+/// The block means blurred into the halo.
+fn bloom_blur(enc: &mut wgpu::CommandEncoder, frame: &Frame) {
+    let t = frame.targets;
+    let pipeline = &frame.kernels.blur;
+    full_screen(enc, "bloom blur", &t.halo_views[0], pipeline, &t.blur_bind);
+}
+
+/// The lens blur and the sensor's response to the radiance `src` and the halo
+/// `halo_read` (blurred, or the block means), into the 8-bit output.
+fn sensor(enc: &mut wgpu::CommandEncoder, frame: &Frame, src: usize, halo_read: usize) {
+    let t = frame.targets;
+    let bind = &t.sensor_binds[src][halo_read];
+    full_screen(enc, "sensor", &t.output_view, &frame.kernels.sensor, bind);
+}

@@ -1,0 +1,381 @@
+//! The pipelines: the shadow pass, the lit pass and the full-screen post passes (motion,
+//! bloom, sensor), with their bind group layouts and samplers. Those that hold the
+//! scene's kernels ([`Kernels`]) or depend on the frame's MSAA (the lit pass) are made
+//! when a frame first needs them; the rest once, with the device.
+
+use super::super::mesh::Vertex;
+use super::shaders;
+use super::uniforms::UniformBuffers;
+use super::{DEPTH_FORMAT, HALO_FORMAT, MOVED_FORMAT, OUTPUT_FORMAT, radiance_format};
+
+/// The pipelines and layouts made once, and what the per-size bind groups are made from.
+pub(super) struct Pipelines {
+    pub shadow: wgpu::RenderPipeline,
+    pub shadow_bind: wgpu::BindGroup,
+    pub lit_layout: wgpu::BindGroupLayout,
+    lit_pipeline_layout: wgpu::PipelineLayout,
+    lit_module: wgpu::ShaderModule,
+    pub sensor_layout: wgpu::BindGroupLayout,
+    sensor_pipeline_layout: wgpu::PipelineLayout,
+    pub post_layout: wgpu::BindGroupLayout,
+    post_pipeline_layout: wgpu::PipelineLayout,
+    pub motion: wgpu::RenderPipeline,
+    /// The bloom's first pass (the block means), which holds no kernel.
+    pub down: wgpu::RenderPipeline,
+    pub samplers: Samplers,
+}
+
+/// The samplers, all clamped to the edge.
+pub(super) struct Samplers {
+    /// The shadow map's 2x2 percentage-closer comparison.
+    pub compare: wgpu::Sampler,
+    /// Bilinear: the halo, and the lens's taps where the radiance filters.
+    pub linear: wgpu::Sampler,
+    /// The bloom's gathers.
+    pub nearest: wgpu::Sampler,
+}
+
+/// The pipelines whose shaders hold the scene's kernels as constants, and the kernels.
+pub(super) struct Kernels {
+    pub lens: Vec<f64>,
+    pub halo: Vec<f64>,
+    pub sensor: wgpu::RenderPipeline,
+    pub blur: wgpu::RenderPipeline,
+}
+
+/// What differs between the renderer's pipelines; [`render_pipeline`] writes the rest of
+/// the descriptor once.
+struct PipelineSpec<'a> {
+    label: &'a str,
+    layout: &'a wgpu::PipelineLayout,
+    /// Holds both stages, the vertex one as `vs_main`.
+    module: &'a wgpu::ShaderModule,
+    /// What the vertex stage reads of a [`Vertex`]; none for a full-screen pass, which
+    /// reads no vertex buffer.
+    attributes: &'a [wgpu::VertexAttribute],
+    /// For the passes that test depth.
+    depth_bias: Option<wgpu::DepthBiasState>,
+    samples: u32,
+    /// The fragment entry point and its targets, for the passes that write colour.
+    fragment: Option<(&'a str, &'a [Option<wgpu::ColorTargetState>])>,
+}
+
+/// The pipeline `spec` describes.
+fn render_pipeline(device: &wgpu::Device, spec: &PipelineSpec) -> wgpu::RenderPipeline {
+    let vertices = [Some(wgpu::VertexBufferLayout {
+        array_stride: std::mem::size_of::<Vertex>() as u64,
+        step_mode: wgpu::VertexStepMode::Vertex,
+        attributes: spec.attributes,
+    })];
+    let buffers: &[_] = if spec.attributes.is_empty() {
+        &[]
+    } else {
+        &vertices
+    };
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(spec.label),
+        layout: Some(spec.layout),
+        vertex: wgpu::VertexState {
+            module: spec.module,
+            entry_point: Some("vs_main"),
+            compilation_options: Default::default(),
+            buffers,
+        },
+        // Meshes are drawn double-sided (the shaders face normals towards the viewer).
+        primitive: wgpu::PrimitiveState {
+            cull_mode: None,
+            ..Default::default()
+        },
+        depth_stencil: spec.depth_bias.map(|bias| wgpu::DepthStencilState {
+            format: DEPTH_FORMAT,
+            depth_write_enabled: Some(true),
+            depth_compare: Some(wgpu::CompareFunction::LessEqual),
+            stencil: Default::default(),
+            bias,
+        }),
+        multisample: wgpu::MultisampleState {
+            count: spec.samples,
+            ..Default::default()
+        },
+        fragment: spec.fragment.map(|(entry, targets)| wgpu::FragmentState {
+            module: spec.module,
+            entry_point: Some(entry),
+            compilation_options: Default::default(),
+            targets,
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
+}
+
+/// A pipeline drawing one full-screen triangle with `module`'s `vs_main` and `entry`.
+fn full_screen_pipeline(
+    device: &wgpu::Device,
+    label: &str,
+    layout: &wgpu::PipelineLayout,
+    module: &wgpu::ShaderModule,
+    entry: &str,
+    format: wgpu::TextureFormat,
+) -> wgpu::RenderPipeline {
+    render_pipeline(
+        device,
+        &PipelineSpec {
+            label,
+            layout,
+            module,
+            attributes: &[],
+            depth_bias: None,
+            samples: 1,
+            fragment: Some((entry, &[Some(format.into())])),
+        },
+    )
+}
+
+/// The shadow map's depth pass, which reads only the position.
+fn shadow_pipeline(
+    device: &wgpu::Device,
+    layout: &wgpu::PipelineLayout,
+    module: &wgpu::ShaderModule,
+) -> wgpu::RenderPipeline {
+    render_pipeline(
+        device,
+        &PipelineSpec {
+            label: "shadow",
+            layout,
+            module,
+            attributes: &wgpu::vertex_attr_array![0 => Float32x3],
+            // With the lit pass's normal offset, keeps surfaces from shadowing themselves.
+            depth_bias: Some(wgpu::DepthBiasState {
+                constant: 2,
+                slope_scale: 2.0,
+                clamp: 0.0,
+            }),
+            samples: 1,
+            fragment: None,
+        },
+    )
+}
+
+fn uniform_entry(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Uniform,
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+fn fragment_entry(binding: u32, ty: wgpu::BindingType) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::FRAGMENT,
+        ty,
+        count: None,
+    }
+}
+
+fn texture_type(sample_type: wgpu::TextureSampleType) -> wgpu::BindingType {
+    wgpu::BindingType::Texture {
+        sample_type,
+        view_dimension: wgpu::TextureViewDimension::D2,
+        multisampled: false,
+    }
+}
+
+/// The layout of a full-screen pass: the texture it reads (0), its uniform (1), a second
+/// texture (2) and a sampler (3); `filterable` for the two textures.
+fn full_screen_layout(
+    device: &wgpu::Device,
+    label: &str,
+    filterable: [bool; 2],
+    sampler: wgpu::SamplerBindingType,
+) -> wgpu::BindGroupLayout {
+    let float = |filterable| texture_type(wgpu::TextureSampleType::Float { filterable });
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some(label),
+        entries: &[
+            fragment_entry(0, float(filterable[0])),
+            uniform_entry(1, wgpu::ShaderStages::FRAGMENT),
+            fragment_entry(2, float(filterable[1])),
+            fragment_entry(3, wgpu::BindingType::Sampler(sampler)),
+        ],
+    })
+}
+
+fn pipeline_layout(
+    device: &wgpu::Device,
+    label: &str,
+    bind: &wgpu::BindGroupLayout,
+) -> wgpu::PipelineLayout {
+    device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some(label),
+        bind_group_layouts: &[Some(bind)],
+        immediate_size: 0,
+    })
+}
+
+fn sampler(
+    device: &wgpu::Device,
+    label: &str,
+    filter: wgpu::FilterMode,
+    compare: Option<wgpu::CompareFunction>,
+) -> wgpu::Sampler {
+    device.create_sampler(&wgpu::SamplerDescriptor {
+        label: Some(label),
+        address_mode_u: wgpu::AddressMode::ClampToEdge,
+        address_mode_v: wgpu::AddressMode::ClampToEdge,
+        mag_filter: filter,
+        min_filter: filter,
+        compare,
+        ..Default::default()
+    })
+}
+
+impl Samplers {
+    fn new(device: &wgpu::Device) -> Samplers {
+        use wgpu::FilterMode::{Linear, Nearest};
+        let less_equal = Some(wgpu::CompareFunction::LessEqual);
+        Samplers {
+            compare: sampler(device, "shadow", Linear, less_equal),
+            linear: sampler(device, "halo", Linear, None),
+            nearest: sampler(device, "nearest", Nearest, None),
+        }
+    }
+}
+
+impl Pipelines {
+    /// The fixed pipelines; `filterable` says whether the sensor pass may read the
+    /// 32-bit radiance bilinearly.
+    pub(super) fn new(
+        device: &wgpu::Device,
+        uniforms: &UniformBuffers,
+        filterable: bool,
+    ) -> Pipelines {
+        let vf = wgpu::ShaderStages::VERTEX_FRAGMENT;
+        let shadow_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("shadow"),
+            entries: &[uniform_entry(0, vf)],
+        });
+        let lit_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("lit"),
+            entries: &[
+                uniform_entry(0, vf),
+                fragment_entry(1, texture_type(wgpu::TextureSampleType::Depth)),
+                fragment_entry(
+                    2,
+                    wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
+                ),
+            ],
+        });
+        use wgpu::SamplerBindingType::{Filtering, NonFiltering};
+        let sensor_layout = full_screen_layout(device, "sensor", [filterable, true], Filtering);
+        // The motion and bloom passes: the texture they read, the bloom's uniform and a
+        // nearest sampler (which the motion pass does not use) and the smear (which only
+        // it reads).
+        let post_layout = full_screen_layout(device, "post", [false, false], NonFiltering);
+        let shadow_bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("shadow"),
+            layout: &shadow_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: uniforms.globals.as_entire_binding(),
+            }],
+        });
+        let shadow_module = shaders::module(device, "shadow.wgsl", shaders::SHADOW);
+        let motion_module = shaders::module(device, "motion.wgsl", shaders::MOTION);
+        let bloom_module = shaders::module(device, "bloom.wgsl", &shaders::bloom_without_taps());
+        let post_pipeline_layout = pipeline_layout(device, "post", &post_layout);
+        let post = |label, module, entry, format| {
+            full_screen_pipeline(device, label, &post_pipeline_layout, module, entry, format)
+        };
+        Pipelines {
+            shadow: shadow_pipeline(
+                device,
+                &pipeline_layout(device, "shadow", &shadow_layout),
+                &shadow_module,
+            ),
+            shadow_bind,
+            lit_pipeline_layout: pipeline_layout(device, "lit", &lit_layout),
+            lit_layout,
+            lit_module: shaders::module(device, "lit.wgsl", shaders::LIT),
+            sensor_pipeline_layout: pipeline_layout(device, "sensor", &sensor_layout),
+            sensor_layout,
+            motion: post("motion", &motion_module, "fs_main", MOVED_FORMAT),
+            down: post("bloom down", &bloom_module, "fs_down", HALO_FORMAT),
+            post_pipeline_layout,
+            post_layout,
+            samplers: Samplers::new(device),
+        }
+    }
+
+    /// The lit pipeline for `samples` per pixel; `moving` adds the smear target.
+    pub(super) fn lit(
+        &self,
+        device: &wgpu::Device,
+        samples: u32,
+        moving: bool,
+    ) -> wgpu::RenderPipeline {
+        let format = Some(radiance_format(samples).into());
+        let formats = [format.clone(), format];
+        render_pipeline(
+            device,
+            &PipelineSpec {
+                label: "lit",
+                layout: &self.lit_pipeline_layout,
+                module: &self.lit_module,
+                attributes: &wgpu::vertex_attr_array![
+                    0 => Float32x3, 1 => Float32x3, 2 => Float32x3, 3 => Uint32, 4 => Float32
+                ],
+                depth_bias: Some(Default::default()),
+                samples,
+                fragment: Some((
+                    if moving { "fs_moving" } else { "fs_main" },
+                    &formats[..1 + usize::from(moving)],
+                )),
+            },
+        )
+    }
+}
+
+impl Kernels {
+    /// The sensor and the bloom blur holding `lens` and `halo` (1D kernels, weights at
+    /// offsets 0..=R); the lens reads bilinearly where the radiance is `filterable`.
+    pub(super) fn new(
+        device: &wgpu::Device,
+        pipelines: &Pipelines,
+        filterable: bool,
+        lens: Vec<f64>,
+        halo: Vec<f64>,
+    ) -> Kernels {
+        let sensor_module = shaders::module(
+            device,
+            "sensor.wgsl + lens.wgsl",
+            &shaders::sensor_with_lens(&lens, filterable),
+        );
+        let bloom_module = shaders::module(device, "bloom.wgsl", &shaders::bloom_with_taps(&halo));
+        Kernels {
+            sensor: full_screen_pipeline(
+                device,
+                "sensor",
+                &pipelines.sensor_pipeline_layout,
+                &sensor_module,
+                "fs_main",
+                OUTPUT_FORMAT,
+            ),
+            blur: full_screen_pipeline(
+                device,
+                "bloom blur",
+                &pipelines.post_pipeline_layout,
+                &bloom_module,
+                "fs_blur",
+                HALO_FORMAT,
+            ),
+            lens,
+            halo,
+        }
+    }
+}

@@ -1,0 +1,53 @@
+//! The WGSL sources, each with the shared snippets it uses prepended (WGSL has no
+//! include), and the generated kernels written into them.
+
+use super::kernels::{bloom_taps_wgsl, lens_taps_wgsl};
+
+/// `shaders/$snippet` followed by `shaders/$file`, as one source.
+macro_rules! after_snippet {
+    ($snippet:literal, $file:literal) => {
+        concat!(
+            include_str!(concat!("../../../shaders/", $snippet)),
+            include_str!(concat!("../../../shaders/", $file))
+        )
+    };
+}
+
+/// The shadow pass, after the uniforms it shares with the lit pass.
+pub(super) const SHADOW: &str = after_snippet!("common.wgsl", "shadow.wgsl");
+/// The lit pass, after the uniforms it shares with the shadow pass.
+pub(super) const LIT: &str = after_snippet!("common.wgsl", "lit.wgsl");
+/// The motion pass, after the full-screen vertex stage.
+pub(super) const MOTION: &str = after_snippet!("full_screen.wgsl", "motion.wgsl");
+/// The bloom passes, after the full-screen vertex stage; `// BLOOM TAPS` still to fill.
+pub(super) const BLOOM: &str = after_snippet!("full_screen.wgsl", "bloom.wgsl");
+/// The sensor pass, after the full-screen vertex stage; the lens follows it.
+pub(super) const SENSOR: &str = after_snippet!("full_screen.wgsl", "sensor.wgsl");
+/// The lens blur the sensor pass calls; `// LENS TAPS` still to fill.
+pub(super) const LENS: &str = include_str!("../../../shaders/lens.wgsl");
+
+/// The bloom source for the down pass, which reads no taps.
+pub(super) fn bloom_without_taps() -> String {
+    BLOOM.replace("// BLOOM TAPS", "")
+}
+
+/// The bloom source whose blur holds the 1D kernel `halo` as constants.
+pub(super) fn bloom_with_taps(halo: &[f64]) -> String {
+    BLOOM.replace("    // BLOOM TAPS\n", &bloom_taps_wgsl(halo))
+}
+
+/// The sensor source with the lens holding the 1D kernel `lens` as constants.
+pub(super) fn sensor_with_lens(lens: &[f64], filterable: bool) -> String {
+    format!(
+        "{SENSOR}\n{}",
+        LENS.replace("    // LENS TAPS\n", &lens_taps_wgsl(lens, filterable))
+    )
+}
+
+/// A shader module compiled from WGSL `src`.
+pub(super) fn module(device: &wgpu::Device, label: &str, src: &str) -> wgpu::ShaderModule {
+    device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some(label),
+        source: wgpu::ShaderSource::Wgsl(src.into()),
+    })
+}

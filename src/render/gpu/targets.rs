@@ -1,0 +1,222 @@
+//! The textures the passes draw into and read, and the bind groups over them: they
+//! depend on the frame's size, MSAA and shadow-map size, so they are rebuilt only when
+//! one of those changes.
+
+use super::kernels::HALO_BLOCK_PX;
+use super::pipelines::Pipelines;
+use super::radiance_format;
+use super::readback::Readback;
+use super::uniforms::UniformBuffers;
+use super::{DEPTH_FORMAT, HALO_FORMAT, MOVED_FORMAT, OUTPUT_FORMAT, RADIANCE_MSAA_FORMAT};
+use wgpu::TextureUsages as U;
+
+/// A target only drawn into (or resolved from, or copied from): no pass samples it.
+const DRAWN: U = U::RENDER_ATTACHMENT;
+/// A target drawn into by one pass and read by a later one.
+const READ: U = U::RENDER_ATTACHMENT.union(U::TEXTURE_BINDING);
+
+/// What the size-dependent targets are made for: the frame's width and height (px),
+/// its samples per pixel and the shadow map's side (px).
+pub(super) type TargetsKey = (u32, u32, u32, u32);
+
+/// Size-dependent targets, rebuilt only when the frame size or MSAA changes.
+pub(super) struct Targets {
+    pub key: TargetsKey,
+    pub shadow_view: wgpu::TextureView,
+    pub msaa_view: Option<wgpu::TextureView>,
+    pub msaa_smear_view: Option<wgpu::TextureView>,
+    /// Each pixel's smear along image x, px (written only when something moves).
+    pub smear_view: wgpu::TextureView,
+    pub radiance_view: wgpu::TextureView,
+    pub moved_view: wgpu::TextureView,
+    /// The halo at a quarter of the resolution: blurred (read by the sensor), block means.
+    pub halo_views: [wgpu::TextureView; 2],
+    pub depth_view: wgpu::TextureView,
+    pub output: wgpu::Texture,
+    pub output_view: wgpu::TextureView,
+    pub readback: Readback,
+    pub lit_bind: wgpu::BindGroup,
+    pub motion_bind: wgpu::BindGroup,
+    /// The bloom's first pass, reading the lit radiance or the motion pass's output.
+    pub down_binds: [wgpu::BindGroup; 2],
+    pub blur_bind: wgpu::BindGroup,
+    /// The sensor pass, reading the lit radiance or the motion pass's output, and the
+    /// blurred halo or the block means.
+    pub sensor_binds: [[wgpu::BindGroup; 2]; 2],
+    /// The lit pipeline, without and with the smear target.
+    pub lit_pipelines: [wgpu::RenderPipeline; 2],
+}
+
+fn texture(
+    device: &wgpu::Device,
+    label: &str,
+    (width, height): (u32, u32),
+    format: wgpu::TextureFormat,
+    samples: u32,
+    usage: wgpu::TextureUsages,
+) -> wgpu::Texture {
+    device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: samples,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage,
+        view_formats: &[],
+    })
+}
+
+fn view(t: &wgpu::Texture) -> wgpu::TextureView {
+    t.create_view(&Default::default())
+}
+
+/// A single-sampled texture that one pass draws and a later one reads.
+fn intermediate(
+    device: &wgpu::Device,
+    label: &str,
+    size: (u32, u32),
+    format: wgpu::TextureFormat,
+) -> wgpu::TextureView {
+    view(&texture(device, label, size, format, 1, READ))
+}
+
+/// A texture of `samples` per pixel that a pass only draws into (or resolves from).
+fn drawn(
+    device: &wgpu::Device,
+    label: &str,
+    size: (u32, u32),
+    format: wgpu::TextureFormat,
+    samples: u32,
+) -> wgpu::TextureView {
+    view(&texture(device, label, size, format, samples, DRAWN))
+}
+
+/// The bind group of a full-screen pass over `layout`: the texture it reads, its
+/// uniform, a second texture and its sampler (bindings 0 to 3).
+fn full_screen_bind(
+    device: &wgpu::Device,
+    label: &str,
+    layout: &wgpu::BindGroupLayout,
+    uniform: &wgpu::Buffer,
+    textures: [&wgpu::TextureView; 2],
+    sampler: &wgpu::Sampler,
+) -> wgpu::BindGroup {
+    let entry = |binding, resource| wgpu::BindGroupEntry { binding, resource };
+    let tv = wgpu::BindingResource::TextureView;
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some(label),
+        layout,
+        entries: &[
+            entry(0, tv(textures[0])),
+            entry(1, uniform.as_entire_binding()),
+            entry(2, tv(textures[1])),
+            entry(3, wgpu::BindingResource::Sampler(sampler)),
+        ],
+    })
+}
+
+/// The lit pass's bind group: the uniforms and the shadow map it compares against.
+fn lit_bind(
+    device: &wgpu::Device,
+    uniforms: &UniformBuffers,
+    pipelines: &Pipelines,
+    shadow_view: &wgpu::TextureView,
+) -> wgpu::BindGroup {
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("lit"),
+        layout: &pipelines.lit_layout,
+        entries: &[
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: uniforms.globals.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: wgpu::BindingResource::TextureView(shadow_view),
+            },
+            wgpu::BindGroupEntry {
+                binding: 2,
+                resource: wgpu::BindingResource::Sampler(&pipelines.samplers.compare),
+            },
+        ],
+    })
+}
+
+impl Targets {
+    /// The targets and bind groups for `key`.
+    pub(super) fn new(
+        device: &wgpu::Device,
+        uniforms: &UniformBuffers,
+        pipelines: &Pipelines,
+        key: TargetsKey,
+    ) -> Targets {
+        let (w, h, samples, shadow_px) = key;
+        let size = (w, h);
+        let shadow_view = intermediate(device, "shadow map", (shadow_px, shadow_px), DEPTH_FORMAT);
+        let msaa = |label| {
+            (samples > 1).then(|| drawn(device, label, size, RADIANCE_MSAA_FORMAT, samples))
+        };
+        let (msaa_view, msaa_smear_view) = (msaa("msaa"), msaa("msaa smear"));
+        let smear_view = intermediate(device, "smear", size, radiance_format(samples));
+        let radiance_view = intermediate(device, "radiance", size, radiance_format(samples));
+        let moved_view = intermediate(device, "moved", size, MOVED_FORMAT);
+        let halo_px = (w.div_ceil(HALO_BLOCK_PX), h.div_ceil(HALO_BLOCK_PX));
+        let halo_views =
+            ["halo", "halo (x)"].map(|l| intermediate(device, l, halo_px, HALO_FORMAT));
+        let depth_view = drawn(device, "depth", size, DEPTH_FORMAT, samples);
+        let output = texture(
+            device,
+            "output",
+            size,
+            OUTPUT_FORMAT,
+            1,
+            DRAWN | U::COPY_SRC,
+        );
+        let readback = Readback::new(device, w, h);
+        let lit_bind = lit_bind(device, uniforms, pipelines, &shadow_view);
+        let post_bind = |label, source| {
+            let (layout, sampler) = (&pipelines.post_layout, &pipelines.samplers.nearest);
+            let textures = [source, &smear_view];
+            full_screen_bind(device, label, layout, &uniforms.bloom, textures, sampler)
+        };
+        let motion_bind = post_bind("motion", &radiance_view);
+        let down_binds = [
+            post_bind("bloom down", &radiance_view),
+            post_bind("bloom down (moved)", &moved_view),
+        ];
+        let blur_bind = post_bind("bloom blur", &halo_views[1]);
+        let (layout, sampler) = (&pipelines.sensor_layout, &pipelines.samplers.linear);
+        let sensor_binds = [&radiance_view, &moved_view].map(|source| {
+            [&halo_views[0], &halo_views[1]].map(|halo| {
+                let (uniform, textures) = (&uniforms.sensor, [source, halo]);
+                full_screen_bind(device, "sensor", layout, uniform, textures, sampler)
+            })
+        });
+        let lit_pipelines = [false, true].map(|moving| pipelines.lit(device, samples, moving));
+        Targets {
+            key,
+            shadow_view,
+            msaa_view,
+            msaa_smear_view,
+            smear_view,
+            radiance_view,
+            moved_view,
+            halo_views,
+            depth_view,
+            output_view: view(&output),
+            output,
+            readback,
+            lit_bind,
+            motion_bind,
+            down_binds,
+            blur_bind,
+            sensor_binds,
+            lit_pipelines,
+        }
+    }
+}
