@@ -303,3 +303,41 @@ fn each_type_name_means_one_thing() {
         .collect();
     assert!(twice.is_empty(), "type names given twice: {twice:#?}");
 }
+
+/// The modules the table of ARCHITECTURE.md's "The module tree" names, one a row, in
+/// its first cell (`experiment::outputs`).
+fn architecture_modules() -> Vec<String> {
+    let text =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("ARCHITECTURE.md"))
+            .unwrap();
+    let tree = text
+        .split("## The module tree")
+        .nth(1)
+        .expect("ARCHITECTURE.md has a section \"The module tree\"");
+    let tree = tree.split("\n## ").next().unwrap_or("");
+    tree.lines()
+        .filter_map(|l| l.strip_prefix("| `"))
+        .filter_map(|l| l.split('`').next())
+        .map(str::to_string)
+        .collect()
+}
+
+/// A newcomer reads the house from ARCHITECTURE.md: its table is the module tree, every
+/// module once and no module that is not there, so a moved or new file changes it.
+#[test]
+fn the_architecture_table_is_the_module_tree() {
+    let tree: BTreeSet<String> = modules()
+        .into_iter()
+        .map(|(m, _)| m)
+        .filter(|m| m != "lib" && m != "main")
+        .collect();
+    let rows = architecture_modules();
+    let table: BTreeSet<String> = rows.iter().cloned().collect();
+    assert_eq!(rows.len(), table.len(), "a module named twice: {rows:?}");
+    let missing: Vec<&String> = tree.difference(&table).collect();
+    let stale: Vec<&String> = table.difference(&tree).collect();
+    assert!(
+        missing.is_empty() && stale.is_empty(),
+        "ARCHITECTURE.md's module tree lacks {missing:?} and names {stale:?}, which are not modules"
+    );
+}

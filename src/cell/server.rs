@@ -298,7 +298,11 @@ fn make_room(open: &[Open]) -> Option<&Open> {
 fn refuse(mut stream: TcpStream, max: usize) {
     let text = format!("{max} connections open, every one in the middle of a line; try again");
     let _ = stream.set_write_timeout(Some(POLL));
-    let _ = stream.write_all(Reply::error(None, ErrorCode::Busy, &text).to_line().as_bytes());
+    let _ = stream.write_all(
+        Reply::error(None, ErrorCode::Busy, &text)
+            .to_line()
+            .as_bytes(),
+    );
     let _ = stream.shutdown(std::net::Shutdown::Both);
 }
 

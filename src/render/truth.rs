@@ -74,14 +74,16 @@ pub struct GroundTruth {
     pub parts: Vec<PartTruth>,
 }
 
-struct ZoneFrame {
+/// The zone frame built from the LEDs' exact projections: the truth's own, apart from
+/// vision's `ZoneFrame`, so that the truth shares no code with what it judges.
+struct TrueZoneFrame {
     a_px: [f64; 2],
     ex: [f64; 2],
     ey: [f64; 2],
     scale: f64,
 }
 
-impl ZoneFrame {
+impl TrueZoneFrame {
     fn to_zone_mm(&self, p_px: [f64; 2]) -> [f64; 2] {
         let d = [p_px[0] - self.a_px[0], p_px[1] - self.a_px[1]];
         [
@@ -138,7 +140,7 @@ pub fn ground_truth_from(
     let d = [b[0] - a[0], b[1] - a[1]];
     let len = d[0].hypot(d[1]);
     let ex = [d[0] / len, d[1] / len];
-    let frame = ZoneFrame {
+    let frame = TrueZoneFrame {
         a_px: a,
         ex,
         ey: [-ex[1], ex[0]],

@@ -582,7 +582,9 @@ fn every_error_code_has_its_wire_name() {
     let names: Vec<&str> = ErrorCode::ALL.iter().map(|c| c.name()).collect();
     assert_eq!(
         names,
-        ["CHECKSUM", "SYNTAX", "ZONE", "TOOLONG", "NODATA", "VISION", "BUSY"]
+        [
+            "CHECKSUM", "SYNTAX", "ZONE", "TOOLONG", "NODATA", "VISION", "BUSY"
+        ]
     );
     for c in ErrorCode::ALL {
         assert_eq!(ErrorCode::from_name(c.name()), Some(c));

@@ -534,12 +534,20 @@ fn at_the_connection_limit_the_one_idle_longest_makes_room() {
     std::thread::sleep(Duration::from_millis(20));
     assert_eq!(b.ask(b"$RESEND#2*1A\r\n"), reply);
     let mut extra = s.connect();
-    assert_eq!(extra.ask(b"$RESEND#2*1A\r\n"), reply, "the newcomer is served");
+    assert_eq!(
+        extra.ask(b"$RESEND#2*1A\r\n"),
+        reply,
+        "the newcomer is served"
+    );
     let (rest, took) = a.until_closed(Duration::from_secs(5));
     let rest = String::from_utf8_lossy(&rest);
     assert!(rest.starts_with("$ERR#-,BUSY,"), "{rest}");
     assert!(took < Duration::from_secs(1), "{took:?}");
-    assert_eq!(b.ask(b"$RESEND#2*1A\r\n"), reply, "the one that talked last stays");
+    assert_eq!(
+        b.ask(b"$RESEND#2*1A\r\n"),
+        reply,
+        "the one that talked last stays"
+    );
     assert!(s.stderr().contains("closed to make room"), "{}", s.stderr());
 }
 
