@@ -41,7 +41,7 @@
 //! and yaw plus tilt plus 2 mm together on the chamfered radiused square (refused).
 
 use super::arm::{self, Frame, Joints};
-use super::cell::{ASSEMBLY_DT_S, AssemblyCell};
+use super::cell::{ASSEMBLY_DT_S, AssemblyCell, HoleFrame};
 use super::error::{During, Result, RobotError};
 use super::sensor::{ForceSensor, Wrench};
 use super::{InsertReport, InsertRequest, TraceRow};
@@ -156,6 +156,11 @@ fn tool_frame(g: &Pose, peg_length_mm: f64) -> Frame {
     )
 }
 
+/// Simulated cycles of the tare: the first half lets the wrist settle, the second is
+/// averaged.
+const TARE_CYCLES: usize = 8;
+
+/// What the controller tracks over an insertion, for the report.
 struct Stats {
     peak_force_n: [f64; 3],
     peak_torque_nmm: [f64; 3],
@@ -164,8 +169,70 @@ struct Stats {
     peak_joint_speed_ratio: f64,
 }
 
+/// What the sensors give in one control cycle, forces and torques in the hole frame.
+struct Reading {
+    depth: f64,
+    raw: Wrench,
+    t_h: Vec3,
+    fz: f64,
+    f_lat: [f64; 2],
+    tared: bool,
+}
+
+/// The controller's state between control cycles.
+struct Controller {
+    cell: AssemblyCell,
+    hole: HoleFrame,
+    hole_rot: Quat,
+    /// The commanded compliance-centre pose.
+    cmd: Pose,
+    q: Joints,
+    length: f64,
+    step_mm: f64,
+    target_depth: f64,
+    mouth_depth: f64,
+    sensor: ForceSensor,
+    tare: Wrench,
+    tare_sum: Wrench,
+    phase: Phase,
+    stats: Stats,
+    trace: Vec<TraceRow>,
+    steps: usize,
+    depth_log: Vec<f64>,
+    jams: usize,
+    searches: usize,
+    t_s: f64,
+    v_prev: Vec3,
+    accel: Vec3,
+    dt: f64,
+}
+
 /// Runs one insertion (see the module documentation).
 pub fn run(scene: &Scene, req: &InsertRequest) -> Result<InsertReport> {
+    check_request(req)?;
+    let mut c = Controller::new(scene, req)?;
+    let outcome = loop {
+        let r = c.sense();
+        if let Some(end) = c.finished(&r) {
+            break end;
+        }
+        let mut next = c.cmd;
+        let down = match c.decide(&r, &mut next) {
+            Ok(down) => down,
+            Err(reason) => break Err(reason),
+        };
+        if down > 0.0 {
+            c.steps += 1;
+        }
+        next.translation.z -= down as f32;
+        c.follow(&next)?;
+        c.act(next);
+    };
+    Ok(c.report(outcome))
+}
+
+/// Refuses a request the gripper or the cell cannot carry out at all.
+fn check_request(req: &InsertRequest) -> Result<()> {
     for (name, v) in [
         ("offset_mm[0]", req.offset_mm[0]),
         ("offset_mm[1]", req.offset_mm[1]),
@@ -189,76 +256,96 @@ pub fn run(scene: &Scene, req: &InsertRequest) -> Result<InsertReport> {
             "insert request: an offset over 100 mm does not reach the block at all".to_string(),
         ));
     }
-    let block = scene
-        .blocks
-        .iter()
-        .find(|b| b.class == req.shape && b.chamfer == req.chamfer)
-        .ok_or_else(|| {
-            RobotError::Scene(format!(
-                "the scene has no {} block {} a chamfer",
-                req.shape,
-                if req.chamfer { "with" } else { "without" }
-            ))
-        })?;
-    let peg_shape = scene
-        .pegs
-        .items
-        .iter()
-        .find(|p| p.class == req.shape)
-        .map(|p| p.shape())
-        .ok_or_else(|| RobotError::Scene(format!("the scene has no {} peg", req.shape)))?;
+    Ok(())
+}
 
-    // Where the controller believes the hole is: the true hole shifted by the error.
-    let yaw = block.yaw_deg.0.to_radians() as f32;
-    let hole_rot = Quat::from_rotation_z(yaw);
-    let probe = AssemblyCell::new(scene, block, peg_shape, Pose::IDENTITY, Quat::IDENTITY)?;
-    let hole = probe.hole;
-    drop(probe);
-    let offset = Vec3::new(req.offset_mm[0] as f32, req.offset_mm[1] as f32, 0.0);
-    let believed = hole.origin_mm + hole_rot * offset;
-    let start = believed + Vec3::new(0.0, 0.0, HANDOVER_HEIGHT_MM as f32);
-    let grasp_error = Quat::from_rotation_z(req.angle_deg.to_radians() as f32)
-        * Quat::from_rotation_x(req.tilt_deg.to_radians() as f32);
-    let mut cmd = Pose::from_parts(start, hole_rot);
-    let mut cell = AssemblyCell::new(scene, block, peg_shape, cmd, grasp_error)?;
-    let length = cell.peg_length_mm;
-    let step_mm = 0.75 * length / NOMINAL_STEPS as f64;
-    let target_depth = 0.75 * length - scene.block_geometry.clearance_mm.0;
-    let mouth_depth = hole.chamfer_depth_mm + 1.0;
+impl Controller {
+    /// The cell with the peg held above where the controller believes the hole is, and
+    /// the controller ready to tare.
+    fn new(scene: &Scene, req: &InsertRequest) -> Result<Controller> {
+        let block = scene
+            .blocks
+            .iter()
+            .find(|b| b.class == req.shape && b.chamfer == req.chamfer)
+            .ok_or_else(|| {
+                RobotError::Scene(format!(
+                    "the scene has no {} block {} a chamfer",
+                    req.shape,
+                    if req.chamfer { "with" } else { "without" }
+                ))
+            })?;
+        let peg_shape = scene
+            .pegs
+            .items
+            .iter()
+            .find(|p| p.class == req.shape)
+            .map(|p| p.shape())
+            .ok_or_else(|| RobotError::Scene(format!("the scene has no {} peg", req.shape)))?;
 
-    let mut q: Joints = arm::inverse(&tool_frame(&cmd, length), &arm::home())
-        .during("the handover pose above the hole is outside the arm's workspace")?;
+        // Where the controller believes the hole is: the true hole shifted by the error.
+        let yaw = block.yaw_deg.0.to_radians() as f32;
+        let hole_rot = Quat::from_rotation_z(yaw);
+        let probe = AssemblyCell::new(scene, block, peg_shape, Pose::IDENTITY, Quat::IDENTITY)?;
+        let hole = probe.hole;
+        drop(probe);
+        let offset = Vec3::new(req.offset_mm[0] as f32, req.offset_mm[1] as f32, 0.0);
+        let believed = hole.origin_mm + hole_rot * offset;
+        let start = believed + Vec3::new(0.0, 0.0, HANDOVER_HEIGHT_MM as f32);
+        let grasp_error = Quat::from_rotation_z(req.angle_deg.to_radians() as f32)
+            * Quat::from_rotation_x(req.tilt_deg.to_radians() as f32);
+        let cmd = Pose::from_parts(start, hole_rot);
+        let cell = AssemblyCell::new(scene, block, peg_shape, cmd, grasp_error)?;
+        let length = cell.peg_length_mm;
+        let q: Joints = arm::inverse(&tool_frame(&cmd, length), &arm::home())
+            .during("the handover pose above the hole is outside the arm's workspace")?;
+        let v_prev = cell.peg_velocity().0;
+        let dt = f64::from(cell.world.integration_parameters.dt);
+        Ok(Controller {
+            cell,
+            hole,
+            hole_rot,
+            cmd,
+            q,
+            length,
+            step_mm: 0.75 * length / NOMINAL_STEPS as f64,
+            target_depth: 0.75 * length - scene.block_geometry.clearance_mm.0,
+            mouth_depth: hole.chamfer_depth_mm + 1.0,
+            sensor: ForceSensor::new(ChaCha8Rng::seed_from_u64(req.seed), 1.0),
+            tare: Wrench::default(),
+            tare_sum: Wrench::default(),
+            phase: Phase::Tare { cycles: 0 },
+            stats: Stats {
+                peak_force_n: [0.0; 3],
+                peak_torque_nmm: [0.0; 3],
+                peak_penetration_mm: 0.0,
+                max_body_speed_mm_s: 0.0,
+                peak_joint_speed_ratio: 0.0,
+            },
+            trace: Vec::new(),
+            steps: 0,
+            depth_log: Vec::new(),
+            jams: 0,
+            searches: 0,
+            t_s: 0.0,
+            v_prev,
+            accel: Vec3::ZERO,
+            dt,
+        })
+    }
 
-    let mut sensor = ForceSensor::new(ChaCha8Rng::seed_from_u64(req.seed), 1.0);
-    let mut tare = Wrench::default();
-    let mut tare_sum = Wrench::default();
-    let mut phase = Phase::Tare { cycles: 0 };
-    let mut stats = Stats {
-        peak_force_n: [0.0; 3],
-        peak_torque_nmm: [0.0; 3],
-        peak_penetration_mm: 0.0,
-        max_body_speed_mm_s: 0.0,
-        peak_joint_speed_ratio: 0.0,
-    };
-    let mut trace = Vec::new();
-    let mut steps = 0usize;
-    let mut depth_log: Vec<f64> = Vec::new();
-    let mut jams = 0usize;
-    let mut searches = 0usize;
-    let mut t_s = 0.0f64;
-    let mut v_prev = cell.peg_velocity().0;
-    let mut accel = Vec3::ZERO;
-    let dt = f64::from(cell.world.integration_parameters.dt);
-    let tare_cycles = 8;
-
-    let outcome: std::result::Result<(), String> = loop {
-        // --- sense ---
-        let tip = cell.peg_tip_mm();
-        let local_tip = hole.to_local(tip);
+    /// Reads the sensors, turns the wrench into the hole frame, and records the peaks
+    /// (once tared) and the trace row.
+    fn sense(&mut self) -> Reading {
+        let local_tip = self.hole.to_local(self.cell.peg_tip_mm());
         let depth = -f64::from(local_tip.z);
-        let raw = sensor.read(&cell.world, cell.peg, cmd.translation, accel);
-        let env = raw.minus(&tare);
-        let inv = hole_rot.inverse();
+        let raw = self.sensor.read(
+            &self.cell.world,
+            self.cell.peg,
+            self.cmd.translation,
+            self.accel,
+        );
+        let env = raw.minus(&self.tare);
+        let inv = self.hole_rot.inverse();
         let f_w = Vec3::new(
             env.force_n[0] as f32,
             env.force_n[1] as f32,
@@ -270,15 +357,16 @@ pub fn run(scene: &Scene, req: &InsertRequest) -> Result<InsertReport> {
             env.torque_nmm[2] as f32,
         );
         let (f_h, t_h) = (inv * f_w, inv * t_w);
-        let tared = !matches!(phase, Phase::Tare { .. });
+        let tared = !matches!(self.phase, Phase::Tare { .. });
         if tared {
+            let s = &mut self.stats;
             for i in 0..3 {
-                stats.peak_force_n[i] = stats.peak_force_n[i].max(f64::from(f_h[i]).abs());
-                stats.peak_torque_nmm[i] = stats.peak_torque_nmm[i].max(f64::from(t_h[i]).abs());
+                s.peak_force_n[i] = s.peak_force_n[i].max(f64::from(f_h[i]).abs());
+                s.peak_torque_nmm[i] = s.peak_torque_nmm[i].max(f64::from(t_h[i]).abs());
             }
         }
-        trace.push(TraceRow {
-            t_s,
+        self.trace.push(TraceRow {
+            t_s: self.t_s,
             pos_mm: [
                 f64::from(local_tip.x),
                 f64::from(local_tip.y),
@@ -287,257 +375,326 @@ pub fn run(scene: &Scene, req: &InsertRequest) -> Result<InsertReport> {
             force_n: [f64::from(f_h.x), f64::from(f_h.y), f64::from(f_h.z)],
             torque_nmm: [f64::from(t_h.x), f64::from(t_h.y), f64::from(t_h.z)],
         });
-        let fz = f64::from(f_h.z);
-        let f_lat = [f64::from(f_h.x), f64::from(f_h.y)];
+        Reading {
+            depth,
+            raw,
+            t_h,
+            fz: f64::from(f_h.z),
+            f_lat: [f64::from(f_h.x), f64::from(f_h.y)],
+            tared,
+        }
+    }
 
-        // --- decide ---
-        if t_s > TIME_CAP_S {
-            break Err(format!(
+    /// The end of the insertion, whatever the phase: the time cap, success, or a peg
+    /// that went deeper than the hole.
+    fn finished(&self, r: &Reading) -> Option<std::result::Result<(), String>> {
+        let depth = r.depth;
+        if self.t_s > TIME_CAP_S {
+            return Some(Err(format!(
                 "time cap: {TIME_CAP_S} s passed at depth {depth:.2} mm without inserting"
-            ));
+            )));
         }
         // Done when 3/4 of the peg is in and it bottoms out on the floor (a peg that
         // reaches the depth without feeling the floor has missed the block).
-        if tared && depth >= target_depth && fz >= CONTACT_FORCE_N {
-            break Ok(());
+        if r.tared && depth >= self.target_depth && r.fz >= CONTACT_FORCE_N {
+            return Some(Ok(()));
         }
-        if depth > hole.depth_mm + 1.0 {
-            break Err(format!(
+        if depth > self.hole.depth_mm + 1.0 {
+            return Some(Err(format!(
                 "the peg went {depth:.1} mm below the block top, deeper than the hole: it \
                  missed the block"
-            ));
+            )));
         }
-        let mut next = cmd;
-        let mut down = 0.0f64;
-        match phase {
+        None
+    }
+
+    /// The phase's move: adjusts `next` laterally and in orientation and gives the step
+    /// down (negative: up), mm, or why the controller gives up.
+    fn decide(&mut self, r: &Reading, next: &mut Pose) -> std::result::Result<f64, String> {
+        match self.phase {
             Phase::Tare { cycles } => {
-                if cycles >= tare_cycles / 2 {
-                    for i in 0..3 {
-                        tare_sum.force_n[i] += raw.force_n[i];
-                        tare_sum.torque_nmm[i] += raw.torque_nmm[i];
-                    }
-                }
-                phase = if cycles + 1 >= tare_cycles {
-                    let n = (tare_cycles - tare_cycles / 2) as f64;
-                    for i in 0..3 {
-                        tare.force_n[i] = tare_sum.force_n[i] / n;
-                        tare.torque_nmm[i] = tare_sum.torque_nmm[i] / n;
-                    }
-                    Phase::Insert
-                } else {
-                    Phase::Tare { cycles: cycles + 1 }
-                };
+                self.tare_step(cycles, &r.raw);
+                Ok(0.0)
             }
-            Phase::Insert => {
-                // Turning to the sensed torque straightens a peg against the walls, but
-                // near the mouth the torque comes from an edge under the peg's face and
-                // would tilt it further: hold the orientation there.
-                let turn = hole.chamfer_width_mm > 0.0 || depth > mouth_depth + 1.0;
-                comply(
-                    &mut next,
-                    f_lat,
-                    if turn { t_h } else { Vec3::ZERO },
-                    hole_rot,
-                );
-                if fz < PRESS_FORCE_N {
-                    down = step_mm;
-                } else if fz > MAX_FORCE_N {
-                    down = -0.05;
-                }
-                depth_log.push(depth);
-                if stalled(&depth_log, fz) {
-                    depth_log.clear();
-                    if depth < mouth_depth {
-                        // On the top face, or with the face resting on the edge where the
-                        // chamfer meets the wall (no lateral force left to follow): search.
-                        searches += 1;
-                        if searches > MAX_SEARCHES {
-                            break Err(stall_reason(depth, fz, f_lat));
-                        }
-                        let p = next.translation;
-                        phase = Phase::Search {
-                            centre: [f64::from(p.x), f64::from(p.y)],
-                            theta: 0.0,
-                            base_depth_mm: depth.max(0.0),
-                        };
-                    } else {
-                        jams += 1;
-                        if jams > MAX_JAMS {
-                            break Err(format!(
-                                "jammed at depth {depth:.2} mm ({fz:.1} N) after {MAX_JAMS} \
-                                 recoveries"
-                            ));
-                        }
-                        phase = Phase::Retract { left_mm: 1.0 };
-                    }
-                }
-            }
+            Phase::Insert => self.insert_step(r, next),
             Phase::Search {
                 centre,
                 theta,
                 base_depth_mm,
-            } => {
-                if depth > base_depth_mm + 0.3 && base_depth_mm >= 0.3 {
-                    // Slipped past the edge at the bottom of the chamfer: the walls guide it.
-                    phase = Phase::Insert;
-                    depth_log.clear();
-                } else if depth > base_depth_mm + 0.3 {
-                    // The side that dropped is where the peg's top leans (wrist deflection).
-                    let lean = hole_rot.inverse()
-                        * (cell.peg_pose().rotation * Vec3::Z - next.rotation * Vec3::Z);
-                    let l = f64::from(lean.x).hypot(f64::from(lean.y)).max(1e-9);
-                    phase = Phase::Centre {
-                        dir: [f64::from(lean.x) / l, f64::from(lean.y) / l],
-                        moved_mm: 0.0,
-                    };
-                    depth_log.clear();
-                } else {
-                    // At the mouth the chamfer has already brought the peg within a
-                    // fraction of a mm; a light press keeps its edge from digging in.
-                    let at_mouth = base_depth_mm >= 0.3;
-                    let (radius, press) = if at_mouth {
-                        (MOUTH_SEARCH_RADIUS_MM, SEARCH_FORCE_N)
-                    } else {
-                        (CAPTURE_RADIUS_MM, SEARCH_FORCE_N)
-                    };
-                    let r = SPIRAL_PITCH_MM * theta / std::f64::consts::TAU;
-                    if r > radius {
-                        break Err(if !at_mouth {
-                            format!(
-                                "no hole found within the {CAPTURE_RADIUS_MM} mm search \
-                                 radius (spiral, {SPIRAL_PITCH_MM} mm pitch)"
-                            )
-                        } else {
-                            stall_reason(depth, fz, f_lat)
-                        });
-                    }
-                    let ds = SPIRAL_SPEED_MM_S * CONTROL_PERIOD_S;
-                    let theta = theta + ds / r.max(0.3);
-                    let r = SPIRAL_PITCH_MM * theta / std::f64::consts::TAU;
-                    next.translation.x = (centre[0] + r * theta.cos()) as f32;
-                    next.translation.y = (centre[1] + r * theta.sin()) as f32;
-                    if fz < press - 0.3 {
-                        down = 0.05;
-                    } else if fz > press + 0.7 {
-                        down = -0.05;
-                    }
-                    phase = Phase::Search {
-                        centre,
-                        theta,
-                        base_depth_mm,
-                    };
-                }
+            } => self.search_step(r, next, centre, theta, base_depth_mm),
+            Phase::Centre { dir, moved_mm } => self.centre_step(r, next, dir, moved_mm),
+            Phase::Retract { left_mm } => Ok(self.retract_step(next, left_mm)),
+        }
+    }
+
+    /// Sums the second half of the tare cycles' raw readings, and sets the tare to their
+    /// mean at the last.
+    fn tare_step(&mut self, cycles: usize, raw: &Wrench) {
+        if cycles >= TARE_CYCLES / 2 {
+            for i in 0..3 {
+                self.tare_sum.force_n[i] += raw.force_n[i];
+                self.tare_sum.torque_nmm[i] += raw.torque_nmm[i];
             }
-            Phase::Centre { dir, moved_mm } => {
-                let axis = cell.peg_pose().rotation * Vec3::Z;
-                let tilt = f64::from(axis.z).clamp(-1.0, 1.0).acos();
-                if depth > CENTRED_DEPTH_MM && tilt < CENTRED_TILT_RAD {
-                    phase = Phase::Insert;
-                    depth_log.clear();
-                } else if moved_mm > CAPTURE_RADIUS_MM {
-                    break Err(format!(
-                        "lost the hole: the peg dipped into its edge but did not drop in                          after {moved_mm:.1} mm of centring"
-                    ));
-                } else {
-                    let d = CENTRE_STEP_MM;
-                    next.translation +=
-                        hole_rot * Vec3::new((dir[0] * d) as f32, (dir[1] * d) as f32, 0.0);
-                    if fz < CENTRE_FORCE_N - 0.5 {
-                        down = 0.03;
-                    } else if fz > CENTRE_FORCE_N + 1.0 {
-                        down = -0.03;
-                    }
-                    phase = Phase::Centre {
-                        dir,
-                        moved_mm: moved_mm + d,
-                    };
-                }
+        }
+        self.phase = if cycles + 1 >= TARE_CYCLES {
+            let n = (TARE_CYCLES - TARE_CYCLES / 2) as f64;
+            for i in 0..3 {
+                self.tare.force_n[i] = self.tare_sum.force_n[i] / n;
+                self.tare.torque_nmm[i] = self.tare_sum.torque_nmm[i] / n;
             }
-            Phase::Retract { left_mm } => {
-                // A jam is a peg wedged askew: while backing off, turn the gripper so that
-                // the peg's axis (the gripper's plus the wrist's measured deflection)
-                // comes upright, a little per cycle.
-                let axis = cell.peg_pose().rotation * Vec3::Z;
-                let (ax, angle) = Quat::from_rotation_arc(axis, hole_rot * Vec3::Z).to_axis_angle();
-                let turn = angle.min(RETRACT_TURN_RAD);
-                if turn > 1e-5 {
-                    next.rotation = (Quat::from_axis_angle(ax, turn) * next.rotation).normalize();
+            Phase::Insert
+        } else {
+            Phase::Tare { cycles: cycles + 1 }
+        };
+    }
+
+    /// Compliant descent; a stall above the mouth starts a search, deeper it is a jam.
+    fn insert_step(&mut self, r: &Reading, next: &mut Pose) -> std::result::Result<f64, String> {
+        let (depth, fz) = (r.depth, r.fz);
+        // Turning to the sensed torque straightens a peg against the walls, but near the
+        // mouth the torque comes from an edge under the peg's face and would tilt it
+        // further: hold the orientation there.
+        let turn = self.hole.chamfer_width_mm > 0.0 || depth > self.mouth_depth + 1.0;
+        comply(
+            next,
+            r.f_lat,
+            if turn { r.t_h } else { Vec3::ZERO },
+            self.hole_rot,
+        );
+        let mut down = 0.0;
+        if fz < PRESS_FORCE_N {
+            down = self.step_mm;
+        } else if fz > MAX_FORCE_N {
+            down = -0.05;
+        }
+        self.depth_log.push(depth);
+        if stalled(&self.depth_log, fz) {
+            self.depth_log.clear();
+            if depth < self.mouth_depth {
+                // On the top face, or with the face resting on the edge where the chamfer
+                // meets the wall (no lateral force left to follow): search.
+                self.searches += 1;
+                if self.searches > MAX_SEARCHES {
+                    return Err(stall_reason(depth, fz, r.f_lat));
                 }
-                let up = 0.1f64.min(left_mm);
-                down = -up;
-                phase = if left_mm - up <= 1e-9 {
-                    Phase::Insert
-                } else {
-                    Phase::Retract {
-                        left_mm: left_mm - up,
-                    }
+                let p = next.translation;
+                self.phase = Phase::Search {
+                    centre: [f64::from(p.x), f64::from(p.y)],
+                    theta: 0.0,
+                    base_depth_mm: depth.max(0.0),
                 };
+            } else {
+                self.jams += 1;
+                if self.jams > MAX_JAMS {
+                    return Err(format!(
+                        "jammed at depth {depth:.2} mm ({fz:.1} N) after {MAX_JAMS} \
+                         recoveries"
+                    ));
+                }
+                self.phase = Phase::Retract { left_mm: 1.0 };
             }
         }
-        if down > 0.0 {
-            steps += 1;
-        }
-        next.translation.z -= down as f32;
+        Ok(down)
+    }
 
-        // --- the arm must follow ---
-        let tool = tool_frame(&next, length);
+    /// One step along the search spiral about `centre`, until the peg slips past the
+    /// chamfer's edge (insert again) or dips into the hole's edge (centre on it).
+    fn search_step(
+        &mut self,
+        r: &Reading,
+        next: &mut Pose,
+        centre: [f64; 2],
+        theta: f64,
+        base_depth_mm: f64,
+    ) -> std::result::Result<f64, String> {
+        let depth = r.depth;
+        if depth > base_depth_mm + 0.3 && base_depth_mm >= 0.3 {
+            // Slipped past the edge at the bottom of the chamfer: the walls guide it.
+            self.phase = Phase::Insert;
+            self.depth_log.clear();
+            return Ok(0.0);
+        }
+        if depth > base_depth_mm + 0.3 {
+            // The side that dropped is where the peg's top leans (wrist deflection).
+            let lean = self.hole_rot.inverse()
+                * (self.cell.peg_pose().rotation * Vec3::Z - next.rotation * Vec3::Z);
+            let l = f64::from(lean.x).hypot(f64::from(lean.y)).max(1e-9);
+            self.phase = Phase::Centre {
+                dir: [f64::from(lean.x) / l, f64::from(lean.y) / l],
+                moved_mm: 0.0,
+            };
+            self.depth_log.clear();
+            return Ok(0.0);
+        }
+        // At the mouth the chamfer has already brought the peg within a fraction of a
+        // mm; a light press keeps its edge from digging in.
+        let at_mouth = base_depth_mm >= 0.3;
+        let (radius, press) = if at_mouth {
+            (MOUTH_SEARCH_RADIUS_MM, SEARCH_FORCE_N)
+        } else {
+            (CAPTURE_RADIUS_MM, SEARCH_FORCE_N)
+        };
+        let r_mm = SPIRAL_PITCH_MM * theta / std::f64::consts::TAU;
+        if r_mm > radius {
+            return Err(if !at_mouth {
+                format!(
+                    "no hole found within the {CAPTURE_RADIUS_MM} mm search radius (spiral, \
+                     {SPIRAL_PITCH_MM} mm pitch)"
+                )
+            } else {
+                stall_reason(depth, r.fz, r.f_lat)
+            });
+        }
+        let ds = SPIRAL_SPEED_MM_S * CONTROL_PERIOD_S;
+        let theta = theta + ds / r_mm.max(0.3);
+        let r_mm = SPIRAL_PITCH_MM * theta / std::f64::consts::TAU;
+        next.translation.x = (centre[0] + r_mm * theta.cos()) as f32;
+        next.translation.y = (centre[1] + r_mm * theta.sin()) as f32;
+        self.phase = Phase::Search {
+            centre,
+            theta,
+            base_depth_mm,
+        };
+        Ok(press_step(r.fz, press - 0.3, press + 0.7, 0.05))
+    }
+
+    /// One lateral step along `dir` with a light press, until the peg is in and upright.
+    fn centre_step(
+        &mut self,
+        r: &Reading,
+        next: &mut Pose,
+        dir: [f64; 2],
+        moved_mm: f64,
+    ) -> std::result::Result<f64, String> {
+        let axis = self.cell.peg_pose().rotation * Vec3::Z;
+        let tilt = f64::from(axis.z).clamp(-1.0, 1.0).acos();
+        if r.depth > CENTRED_DEPTH_MM && tilt < CENTRED_TILT_RAD {
+            self.phase = Phase::Insert;
+            self.depth_log.clear();
+            return Ok(0.0);
+        }
+        if moved_mm > CAPTURE_RADIUS_MM {
+            return Err(format!(
+                "lost the hole: the peg dipped into its edge but did not drop in                          after {moved_mm:.1} mm of centring"
+            ));
+        }
+        let d = CENTRE_STEP_MM;
+        next.translation +=
+            self.hole_rot * Vec3::new((dir[0] * d) as f32, (dir[1] * d) as f32, 0.0);
+        self.phase = Phase::Centre {
+            dir,
+            moved_mm: moved_mm + d,
+        };
+        Ok(press_step(
+            r.fz,
+            CENTRE_FORCE_N - 0.5,
+            CENTRE_FORCE_N + 1.0,
+            0.03,
+        ))
+    }
+
+    /// One step of backing off from a jam; gives the step down (negative).
+    fn retract_step(&mut self, next: &mut Pose, left_mm: f64) -> f64 {
+        // A jam is a peg wedged askew: while backing off, turn the gripper so that the
+        // peg's axis (the gripper's plus the wrist's measured deflection) comes upright,
+        // a little per cycle.
+        let axis = self.cell.peg_pose().rotation * Vec3::Z;
+        let (ax, angle) = Quat::from_rotation_arc(axis, self.hole_rot * Vec3::Z).to_axis_angle();
+        let turn = angle.min(RETRACT_TURN_RAD);
+        if turn > 1e-5 {
+            next.rotation = (Quat::from_axis_angle(ax, turn) * next.rotation).normalize();
+        }
+        let up = 0.1f64.min(left_mm);
+        self.phase = if left_mm - up <= 1e-9 {
+            Phase::Insert
+        } else {
+            Phase::Retract {
+                left_mm: left_mm - up,
+            }
+        };
+        -up
+    }
+
+    /// The arm must follow the command: its joints for `next`, and the peak joint speed.
+    fn follow(&mut self, next: &Pose) -> Result<()> {
+        let tool = tool_frame(next, self.length);
         let q_next =
-            arm::inverse(&tool, &q).during("the arm cannot follow the insertion motion")?;
-        for j in 0..arm::JOINTS {
-            let rate = (q_next[j] - q[j]).abs() / CONTROL_PERIOD_S;
-            stats.peak_joint_speed_ratio = stats
+            arm::inverse(&tool, &self.q).during("the arm cannot follow the insertion motion")?;
+        for ((a, b), speed_deg_s) in q_next.iter().zip(&self.q).zip(arm::SPEED_DEG_S) {
+            let rate = (a - b).abs() / CONTROL_PERIOD_S;
+            self.stats.peak_joint_speed_ratio = self
+                .stats
                 .peak_joint_speed_ratio
-                .max(rate / arm::SPEED_DEG_S[j].to_radians());
+                .max(rate / speed_deg_s.to_radians());
         }
-        q = q_next;
+        self.q = q_next;
+        Ok(())
+    }
 
-        // --- act: interpolate the command over the physics steps ---
+    /// Interpolates the command to `next` over the physics steps of one control cycle.
+    fn act(&mut self, next: Pose) {
         for k in 1..=SUBSTEPS {
             let s = k as f32 / SUBSTEPS as f32;
             let pose = Pose::from_parts(
-                cmd.translation.lerp(next.translation, s),
-                cmd.rotation.slerp(next.rotation, s),
+                self.cmd.translation.lerp(next.translation, s),
+                self.cmd.rotation.slerp(next.rotation, s),
             );
-            cell.step(pose);
-            let v = cell.peg_velocity().0;
-            accel = (v - v_prev) / dt as f32;
-            v_prev = v;
-            stats.max_body_speed_mm_s = stats.max_body_speed_mm_s.max(f64::from(v.length()));
-            stats.peak_penetration_mm = stats.peak_penetration_mm.max(cell.max_penetration_mm());
+            self.cell.step(pose);
+            let v = self.cell.peg_velocity().0;
+            self.accel = (v - self.v_prev) / self.dt as f32;
+            self.v_prev = v;
+            let s = &mut self.stats;
+            s.max_body_speed_mm_s = s.max_body_speed_mm_s.max(f64::from(v.length()));
+            s.peak_penetration_mm = s.peak_penetration_mm.max(self.cell.max_penetration_mm());
         }
-        cmd = next;
-        t_s += CONTROL_PERIOD_S;
-    };
+        self.cmd = next;
+        self.t_s += CONTROL_PERIOD_S;
+    }
 
-    let tip = hole.to_local(cell.peg_tip_mm());
-    let depth = -f64::from(tip.z);
-    let lateral = f64::from(tip.x).hypot(f64::from(tip.y));
-    let (success, reason) = match outcome {
-        Ok(()) if lateral < 0.5 => (true, None),
-        Ok(()) => (
-            false,
-            Some(format!(
-                "reached depth {depth:.2} mm but {lateral:.2} mm off the hole axis"
-            )),
-        ),
-        Err(r) => (false, Some(r)),
-    };
-    Ok(InsertReport {
-        success,
-        reason,
-        ta_s: t_s,
-        steps,
-        peak_force_n: stats.peak_force_n,
-        peak_torque_nmm: stats.peak_torque_nmm,
-        peak_penetration_mm: stats.peak_penetration_mm,
-        max_body_speed_mm_s: stats.max_body_speed_mm_s,
-        final_depth_mm: depth,
-        final_lateral_error_mm: lateral,
-        jams,
-        searched: searches > 0,
-        peak_joint_speed_ratio: stats.peak_joint_speed_ratio,
-        trace,
-    })
+    /// The report, success checked against the ground truth: the tip on the hole axis.
+    fn report(self, outcome: std::result::Result<(), String>) -> InsertReport {
+        let tip = self.hole.to_local(self.cell.peg_tip_mm());
+        let depth = -f64::from(tip.z);
+        let lateral = f64::from(tip.x).hypot(f64::from(tip.y));
+        let (success, reason) = match outcome {
+            Ok(()) if lateral < 0.5 => (true, None),
+            Ok(()) => (
+                false,
+                Some(format!(
+                    "reached depth {depth:.2} mm but {lateral:.2} mm off the hole axis"
+                )),
+            ),
+            Err(r) => (false, Some(r)),
+        };
+        InsertReport {
+            success,
+            reason,
+            ta_s: self.t_s,
+            steps: self.steps,
+            peak_force_n: self.stats.peak_force_n,
+            peak_torque_nmm: self.stats.peak_torque_nmm,
+            peak_penetration_mm: self.stats.peak_penetration_mm,
+            max_body_speed_mm_s: self.stats.max_body_speed_mm_s,
+            final_depth_mm: depth,
+            final_lateral_error_mm: lateral,
+            jams: self.jams,
+            searched: self.searches > 0,
+            peak_joint_speed_ratio: self.stats.peak_joint_speed_ratio,
+            trace: self.trace,
+        }
+    }
+}
+
+/// Holds an axial force between `low` and `high`: a step of `step` mm down below it, up
+/// above it, none inside.
+fn press_step(fz: f64, low: f64, high: f64, step: f64) -> f64 {
+    if fz < low {
+        step
+    } else if fz > high {
+        -step
+    } else {
+        0.0
+    }
 }
 
 /// Admittance: yield to the sensed lateral force and torque (hole frame).
