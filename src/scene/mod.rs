@@ -9,11 +9,13 @@
 
 #![warn(missing_docs)]
 
+pub mod locate;
 pub mod parts;
 pub mod ranges;
 pub mod snapshot;
 
 use crate::shape::{Class, Shape};
+use locate::{dotted_key, header_at, locate_key, toml_error};
 use serde::Deserialize;
 use std::fmt;
 use std::path::Path;
@@ -419,7 +421,8 @@ impl Default for Scene {
 impl Scene {
     /// Parses and validates a scene; errors name `file_name`, the key and the line.
     pub fn from_toml_str(text: &str, file_name: &str) -> Result<Scene, SceneError> {
-        let scene: Scene = toml::from_str(text).map_err(|e| toml_error(text, file_name, &e))?;
+        let scene: Scene =
+            toml::from_str(text).map_err(|e| toml_error(text, file_name, &e, header_at))?;
         scene.validate(text, file_name)?;
         Ok(scene)
     }
@@ -478,28 +481,16 @@ impl Scene {
     fn validate(&self, text: &str, file: &str) -> Result<(), SceneError> {
         let err = |table: &str, index: Option<usize>, key: &str, message: String| SceneError {
             file: file.to_string(),
-            key: Some(match index {
-                Some(i) => format!("{table}[{i}].{key}"),
-                None if table.is_empty() => key.to_string(),
-                None => format!("{table}.{key}"),
-            }),
+            key: Some(dotted_key(table, index, key)),
             line: locate_key(text, table, index, key),
             message,
         };
         // Every quantity within its plausible range first: the relations below assume
         // sane magnitudes.
-        let doc: toml::Table = toml::from_str(text).map_err(|e| toml_error(text, file, &e))?;
+        let doc: toml::Table =
+            toml::from_str(text).map_err(|e| toml_error(text, file, &e, header_at))?;
         if let Some(bad) = ranges::check(&doc) {
-            return Err(SceneError {
-                file: file.to_string(),
-                key: Some(match bad.index {
-                    Some(i) => format!("{}[{i}].{}", bad.table, bad.key),
-                    None if bad.table.is_empty() => bad.key.clone(),
-                    None => format!("{}.{}", bad.table, bad.key),
-                }),
-                line: locate_key(text, &bad.table, bad.index, &bad.key),
-                message: bad.message(),
-            });
+            return Err(err(&bad.table, bad.index, &bad.key, bad.message()));
         }
         if self.zones.len() < 2 {
             return Err(err(
@@ -701,107 +692,6 @@ impl Scene {
         }
         Ok(())
     }
-}
-
-/// Turns a toml error into a [`SceneError`] with the key and the line.
-fn toml_error(text: &str, file: &str, e: &toml::de::Error) -> SceneError {
-    let message = e.message().trim().to_string();
-    let span = e.span();
-    let line = span.as_ref().map(|s| line_of(text, s.start));
-    let named = ["unknown field `", "missing field `"]
-        .iter()
-        .find_map(|p| message.split(p).nth(1).and_then(|r| r.split('`').next()));
-    let header = span
-        .as_ref()
-        .and_then(|s| header_before(text, s.start))
-        .unwrap_or_default();
-    let key = named
-        .map(str::to_string)
-        .or_else(|| span.as_ref().and_then(|s| key_on_line(text, s.start)))
-        .map(|k| {
-            if header.is_empty() {
-                k
-            } else {
-                format!("{header}.{k}")
-            }
-        });
-    SceneError {
-        file: file.to_string(),
-        key,
-        line,
-        message,
-    }
-}
-
-fn line_of(text: &str, byte: usize) -> usize {
-    text[..byte.min(text.len())]
-        .bytes()
-        .filter(|&b| b == b'\n')
-        .count()
-        + 1
-}
-
-fn line_text(text: &str, byte: usize) -> &str {
-    let byte = byte.min(text.len());
-    let start = text[..byte].rfind('\n').map_or(0, |i| i + 1);
-    let end = text[byte..].find('\n').map_or(text.len(), |i| byte + i);
-    &text[start..end]
-}
-
-/// The key of a `key = value` line (for errors about a value).
-fn key_on_line(text: &str, byte: usize) -> Option<String> {
-    let line = line_text(text, byte);
-    let (k, _) = line.split_once('=')?;
-    let k = k.trim();
-    (!k.is_empty() && !k.starts_with('[')).then(|| k.to_string())
-}
-
-/// The `[table]` header in force at `byte` (empty at the top level).
-fn header_before(text: &str, byte: usize) -> Option<String> {
-    let byte = byte.min(text.len());
-    let here = line_text(text, byte).trim();
-    if here.starts_with('[') {
-        // The span is the header itself (a missing key of that table).
-        return Some(
-            here.trim_matches(|c| c == '[' || c == ']')
-                .trim()
-                .to_string(),
-        );
-    }
-    text[..byte]
-        .lines()
-        .rev()
-        .map(str::trim)
-        .find(|l| l.starts_with('['))
-        .map(|l| l.trim_matches(|c| c == '[' || c == ']').trim().to_string())
-}
-
-/// Finds the line of `key` inside `[table]` (or the `index`-th `[[table]]`).
-fn locate_key(text: &str, table: &str, index: Option<usize>, key: &str) -> Option<usize> {
-    let mut current = String::new();
-    let mut seen: Option<usize> = None;
-    let mut header_line = None;
-    for (n, raw) in text.lines().enumerate() {
-        let l = raw.trim();
-        if l.starts_with('[') {
-            let array = l.starts_with("[[");
-            current = l.trim_matches(|c| c == '[' || c == ']').trim().to_string();
-            if current == table {
-                if array {
-                    seen = Some(seen.map_or(0, |s| s + 1));
-                }
-                if index.is_none() || seen == index {
-                    header_line = Some(n + 1);
-                }
-            }
-            continue;
-        }
-        let in_table = current == table && (index.is_none() || seen == index);
-        if in_table && l.split_once('=').is_some_and(|(k, _)| k.trim() == key) {
-            return Some(n + 1);
-        }
-    }
-    header_line
 }
 
 #[cfg(test)]
