@@ -14,6 +14,7 @@ pub mod cli;
 pub mod dataset;
 pub mod experiment;
 pub mod frame_json;
+pub mod geometry;
 pub mod io;
 pub mod network;
 pub mod physics;

@@ -175,7 +175,7 @@ impl<'a> FrameMaker<'a> {
 
 #[cfg(test)]
 mod tests {
-    use super::super::objects::polygon_centroid;
+    use super::super::objects::outline_centroid;
     use super::*;
 
     #[test]
@@ -221,7 +221,7 @@ mod tests {
         let f = FrameMaker::new(&spec, &scene).unwrap().make(0).unwrap();
         for o in &f.objects {
             // The arcs' chords move a radiused square's centroid by about 0.05 px.
-            let c = polygon_centroid(&o.polygon_px);
+            let c = outline_centroid(&o.polygon_px);
             assert!(
                 distance(c, o.centroid_px) < 0.2,
                 "{c:?} {:?}",

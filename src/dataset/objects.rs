@@ -2,6 +2,7 @@
 //! COCO annotations.
 
 use super::distance;
+use crate::geometry::polygon_centroid;
 use crate::render::CameraModel;
 use crate::render::truth::GroundTruth;
 use crate::scene::Scene;
@@ -77,7 +78,7 @@ pub(super) fn rendered_objects(
             .collect();
         let Some(part) = truth.parts.iter().find(|p| {
             p.class == shape.class && {
-                let c = polygon_centroid(&polygon_px);
+                let c = outline_centroid(&polygon_px);
                 distance(c, p.centroid_px) < 1.0
             }
         }) else {
@@ -96,22 +97,17 @@ pub(super) fn rendered_objects(
     objects
 }
 
-/// The area centroid of a simple polygon (its vertex mean if degenerate).
-pub(super) fn polygon_centroid(pts: &[[f64; 2]]) -> [f64; 2] {
-    let (mut a, mut cx, mut cy) = (0.0, 0.0, 0.0);
-    for i in 0..pts.len() {
-        let (p, q) = (pts[i], pts[(i + 1) % pts.len()]);
-        let cross = p[0] * q[1] - q[0] * p[1];
-        a += cross;
-        cx += (p[0] + q[0]) * cross;
-        cy += (p[1] + q[1]) * cross;
-    }
-    if a.abs() < 1e-12 {
-        let n = pts.len().max(1) as f64;
-        return [
-            pts.iter().map(|p| p[0]).sum::<f64>() / n,
-            pts.iter().map(|p| p[1]).sum::<f64>() / n,
-        ];
-    }
-    [cx / (3.0 * a), cy / (3.0 * a)]
+/// The area centroid of a projected outline, or its vertex mean where it encloses no area
+/// (a part seen edge-on still has a place to match).
+pub(super) fn outline_centroid(pts: &[[f64; 2]]) -> [f64; 2] {
+    polygon_centroid(pts, 0.5e-12).map_or_else(
+        || {
+            let n = pts.len().max(1) as f64;
+            [
+                pts.iter().map(|p| p[0]).sum::<f64>() / n,
+                pts.iter().map(|p| p[1]).sum::<f64>() / n,
+            ]
+        },
+        |(c, _)| c,
+    )
 }

@@ -81,10 +81,6 @@ fn dedup(mut pts: Vec<P2>) -> Vec<P2> {
     pts
 }
 
-fn cross(a: P2, b: P2) -> f64 {
-    a[0] * b[1] - a[1] * b[0]
-}
-
 fn sub(a: P2, b: P2) -> P2 {
     [a[0] - b[0], a[1] - b[1]]
 }
@@ -232,25 +228,14 @@ pub fn block_parts_of(g: &BlockGeometry, hole_shape: &Shape, chamfer: bool) -> B
     }
 }
 
-/// The area centroid of a simple polygon, mm (the shoelace formula).
-pub fn polygon_centroid(poly: &[P2]) -> P2 {
-    let (mut a, mut cx, mut cy) = (0.0, 0.0, 0.0);
-    for i in 0..poly.len() {
-        let (p, q) = (poly[i], poly[(i + 1) % poly.len()]);
-        let w = cross(p, q);
-        a += w;
-        cx += (p[0] + q[0]) * w;
-        cy += (p[1] + q[1]) * w;
-    }
-    if a.abs() < 1e-12 {
-        return [0.0, 0.0];
-    }
-    [cx / (3.0 * a), cy / (3.0 * a)]
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::polygon_centroid;
+
+    fn cross(a: P2, b: P2) -> f64 {
+        a[0] * b[1] - a[1] * b[0]
+    }
 
     fn area(poly: &[P2]) -> f64 {
         (0..poly.len())
@@ -289,7 +274,7 @@ mod tests {
     #[test]
     fn polygon_centroid_matches_the_shape_centroid() {
         let s = Shape::new(Class::RadiusedSquare, 25.0);
-        let c = polygon_centroid(&outline_polygon(&s, 256, Fit::Inscribed));
+        let (c, _) = polygon_centroid(&outline_polygon(&s, 256, Fit::Inscribed), 1.0).unwrap();
         let g = s.centroid_mm();
         assert!(
             (c[0] - g[0]).abs() < 0.01 && (c[1] - g[1]).abs() < 0.01,

@@ -12,6 +12,7 @@
 //! symmetric blur. The area centroid of the polygon of the moved points replaces eq.
 //! (1)'s pixel count.
 
+use crate::geometry::polygon_centroid;
 use image::GrayImage;
 
 /// How far across the edge the profile reaches either side, px.
@@ -22,6 +23,8 @@ const LEVEL_SAMPLES: i32 = 3;
 const LEVEL_SMOOTHING: usize = 5;
 /// Boundary points either side that the tangent is taken between.
 const TANGENT_SPAN: usize = 3;
+/// The area below which the moved points enclose nothing, px² (no edge to speak of).
+const MIN_AREA_PX2: f64 = 0.5e-9;
 
 /// The area centroid (px) and area (px²) of the sub-pixel boundary of a piece whose
 /// clockwise boundary pixels are `boundary`; `None` when the boundary is too short or
@@ -121,29 +124,7 @@ pub fn subpixel_centroid(frame: &GrayImage, boundary: &[[u32; 2]]) -> Option<([f
             _ => pts.push(c),
         }
     }
-    polygon_centroid(&pts)
-}
-
-/// The area centroid and area of a closed polygon (shoelace).
-fn polygon_centroid(pts: &[[f64; 2]]) -> Option<([f64; 2], f64)> {
-    let (mut a, mut cx, mut cy) = (0.0, 0.0, 0.0);
-    let o = pts[0];
-    for k in 0..pts.len() {
-        let p = [pts[k][0] - o[0], pts[k][1] - o[1]];
-        let q = pts[(k + 1) % pts.len()];
-        let q = [q[0] - o[0], q[1] - o[1]];
-        let cross = p[0] * q[1] - q[0] * p[1];
-        a += cross;
-        cx += (p[0] + q[0]) * cross;
-        cy += (p[1] + q[1]) * cross;
-    }
-    if a.abs() < 1e-9 {
-        return None;
-    }
-    Some((
-        [o[0] + cx / (3.0 * a), o[1] + cy / (3.0 * a)],
-        (a / 2.0).abs(),
-    ))
+    polygon_centroid(&pts, MIN_AREA_PX2)
 }
 
 #[cfg(test)]
