@@ -18,6 +18,7 @@ pub mod geometry;
 pub mod io;
 pub mod network;
 pub mod physics;
+pub mod pool;
 pub mod render;
 pub mod robot;
 pub mod scene;

@@ -21,13 +21,12 @@ use super::{DatasetError, DatasetSpec, FrameMaker};
 use crate::artmap::Dataset;
 use crate::io::output::write_atomic;
 use crate::network::FeatureScale;
+use crate::pool::{Flow, run_ordered};
 use crate::scene::Scene;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 /// The tag of `manifest.json`.
 pub const MANIFEST_FORMAT: &str = "twin-dataset";
@@ -288,66 +287,41 @@ pub fn build(
     // agree, or makes it. The run stops once the frames from the first hold the patterns.
     let per_frame = spec.shapes.len();
     let limit = 2 * spec.patterns.div_ceil(per_frame) + 16;
-    let next = AtomicUsize::new(0);
-    let stop = AtomicBool::new(false);
-    let counts: Mutex<BTreeMap<usize, usize>> = Mutex::new(BTreeMap::new());
-    let failure: Mutex<Option<StoreError>> = Mutex::new(None);
-    let (made, kept) = (AtomicUsize::new(0), AtomicUsize::new(0));
-    let jobs = jobs.clamp(1, 64);
-    std::thread::scope(|scope| {
-        for _ in 0..jobs {
-            scope.spawn(|| {
-                let mut maker: Option<FrameMaker> = None;
-                while !stop.load(Ordering::SeqCst) {
-                    let i = next.fetch_add(1, Ordering::SeqCst);
-                    if i >= limit {
-                        break;
-                    }
-                    let result = match load_record(dir, i) {
-                        Some(r) => {
-                            kept.fetch_add(1, Ordering::Relaxed);
-                            Ok(r.labels.len())
-                        }
-                        None => (|| {
-                            if maker.is_none() {
-                                maker = Some(FrameMaker::new(spec, scene)?);
-                            }
-                            let m = maker.as_mut().unwrap_or_else(|| unreachable!("made above"));
-                            let n = make_frame(dir, m, i, formats)?;
-                            made.fetch_add(1, Ordering::Relaxed);
-                            Ok(n)
-                        })(),
-                    };
-                    match result {
-                        Ok(n) => {
-                            let mut c = counts.lock().unwrap_or_else(|p| p.into_inner());
-                            c.insert(i, n);
-                            let total: usize = c.values().sum();
-                            if prefix_frames(&c, spec.patterns).is_some() {
-                                stop.store(true, Ordering::SeqCst);
-                            }
-                            progress(Progress {
-                                frames: c.len(),
-                                patterns: total,
-                                target: spec.patterns,
-                            });
-                        }
-                        Err(e) => {
-                            stop.store(true, Ordering::SeqCst);
-                            failure
-                                .lock()
-                                .unwrap_or_else(|p| p.into_inner())
-                                .get_or_insert(e);
-                        }
-                    }
+    let mut counts: BTreeMap<usize, usize> = BTreeMap::new();
+    let (mut made, mut kept) = (0, 0);
+    run_ordered(
+        limit,
+        jobs.clamp(1, 64),
+        // The maker (and its renderer) only for a worker that has a frame to make.
+        || Ok::<_, StoreError>(None),
+        |maker: &mut Option<FrameMaker>, i| match load_record(dir, i) {
+            Some(r) => Ok((r.labels.len(), false)),
+            None => {
+                if maker.is_none() {
+                    *maker = Some(FrameMaker::new(spec, scene)?);
                 }
+                let m = maker.as_mut().unwrap_or_else(|| unreachable!("made above"));
+                Ok((make_frame(dir, m, i, formats)?, true))
+            }
+        },
+        |i, (n, was_made)| {
+            if was_made {
+                made += 1;
+            } else {
+                kept += 1;
+            }
+            counts.insert(i, n);
+            progress(Progress {
+                frames: counts.len(),
+                patterns: counts.values().sum(),
+                target: spec.patterns,
             });
-        }
-    });
-    if let Some(e) = failure.into_inner().unwrap_or_else(|p| p.into_inner()) {
-        return Err(e);
-    }
-    let counts = counts.into_inner().unwrap_or_else(|p| p.into_inner());
+            Ok(match prefix_frames(&counts, spec.patterns) {
+                Some(_) => Flow::Stop,
+                None => Flow::Continue,
+            })
+        },
+    )?;
     let Some(frames) = prefix_frames(&counts, spec.patterns) else {
         return Err(DatasetError::Spec(format!(
             "only {} patterns from {} frames: the pipeline recognises too few parts under \
@@ -379,8 +353,8 @@ pub fn build(
     Ok(Outcome {
         manifest,
         already_finished: false,
-        frames_made: made.into_inner().min(frames),
-        frames_kept: kept.into_inner(),
+        frames_made: made.min(frames),
+        frames_kept: kept,
     })
 }
 

@@ -33,8 +33,10 @@ pub use plan::CycleSpec;
 pub use record::{CycleRecord, Failure, Stage, StageTimes, StageVisit, ZonePose};
 
 use crate::cell::CameraError;
+use crate::pool::{Flow, run_ordered};
 use crate::scene::Scene;
 use crate::vision::Classifier;
+use std::sync::Arc;
 
 /// What the caller of [`run_batch`] may fail with while it takes an outcome (writing a
 /// frame, say): any error, kept whole for the caller to report.
@@ -50,10 +52,6 @@ pub enum BatchError {
     #[error(transparent)]
     Outcome(OutcomeError),
 }
-use std::collections::BTreeMap;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::sync::mpsc;
 
 /// Runs `specs` on `jobs` threads (each with its own cell and renderer) and calls
 /// `on_outcome` with every outcome in the order of `specs`, as soon as all before it are
@@ -67,46 +65,17 @@ pub fn run_batch(
     jobs: usize,
     mut on_outcome: impl FnMut(CycleOutcome) -> Result<(), OutcomeError>,
 ) -> Result<Vec<CycleRecord>, BatchError> {
-    let jobs = jobs.clamp(1, specs.len().max(1));
-    let next = AtomicUsize::new(0);
-    let stop = AtomicBool::new(false);
     let mut records = Vec::with_capacity(specs.len());
-    std::thread::scope(|s| -> Result<(), BatchError> {
-        let (tx, rx) = mpsc::sync_channel::<(usize, Result<CycleOutcome, CameraError>)>(jobs);
-        for _ in 0..jobs {
-            let tx = tx.clone();
-            let (next, stop, classifier) = (&next, &stop, classifier.clone());
-            s.spawn(move || {
-                let mut cell = Cell::new(scene.clone(), classifier);
-                loop {
-                    let i = next.fetch_add(1, Ordering::SeqCst);
-                    if i >= specs.len() || stop.load(Ordering::SeqCst) {
-                        break;
-                    }
-                    if tx.send((i, cell.run(&specs[i]))).is_err() {
-                        break;
-                    }
-                }
-            });
-        }
-        drop(tx);
-        let mut waiting = BTreeMap::new();
-        let mut due = 0;
-        for (i, outcome) in rx {
-            waiting.insert(i, outcome);
-            while let Some(outcome) = waiting.remove(&due) {
-                due += 1;
-                let handled = outcome.map_err(BatchError::from).and_then(|o| {
-                    records.push(o.record.clone());
-                    on_outcome(o).map_err(BatchError::Outcome)
-                });
-                if let Err(e) = handled {
-                    stop.store(true, Ordering::SeqCst);
-                    return Err(e);
-                }
-            }
-        }
-        Ok(())
-    })?;
+    run_ordered(
+        specs.len(),
+        jobs,
+        || Ok(Cell::new(scene.clone(), classifier.clone())),
+        |cell, i| cell.run(&specs[i]).map_err(BatchError::from),
+        |_, outcome| {
+            records.push(outcome.record.clone());
+            on_outcome(outcome).map_err(BatchError::Outcome)?;
+            Ok(Flow::Continue)
+        },
+    )?;
     Ok(records)
 }
