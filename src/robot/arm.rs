@@ -66,22 +66,22 @@ pub type Joints = [f64; JOINTS];
 
 /// A rigid transform in f64: rotation matrix (rows) and translation, mm.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Frame {
+pub struct Transform {
     /// Rotation matrix, row-major.
     pub r: [[f64; 3]; 3],
     /// Translation, mm.
     pub p: [f64; 3],
 }
 
-impl Frame {
+impl Transform {
     /// The identity transform.
-    pub const IDENTITY: Frame = Frame {
+    pub const IDENTITY: Transform = Transform {
         r: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
         p: [0.0, 0.0, 0.0],
     };
 
     /// The composition `self * other`.
-    pub fn mul(&self, o: &Frame) -> Frame {
+    pub fn mul(&self, o: &Transform) -> Transform {
         let mut r = [[0.0; 3]; 3];
         for (i, row) in r.iter_mut().enumerate() {
             for (j, v) in row.iter_mut().enumerate() {
@@ -92,23 +92,23 @@ impl Frame {
         for (i, pi) in p.iter_mut().enumerate() {
             *pi += (0..3).map(|k| self.r[i][k] * o.p[k]).sum::<f64>();
         }
-        Frame { r, p }
+        Transform { r, p }
     }
 
     /// A pure translation, mm.
-    pub fn translation(p: [f64; 3]) -> Frame {
-        Frame {
+    pub fn translation(p: [f64; 3]) -> Transform {
+        Transform {
             p,
-            ..Frame::IDENTITY
+            ..Transform::IDENTITY
         }
     }
 
     /// A frame with its z axis pointing down (a tool looking at the table), turned by
     /// `yaw_rad` about the vertical, at `p` (mm).
-    pub fn tool_down(p: [f64; 3], yaw_rad: f64) -> Frame {
+    pub fn tool_down(p: [f64; 3], yaw_rad: f64) -> Transform {
         let (s, c) = yaw_rad.sin_cos();
         // Columns: x = (c, s, 0), y = (s, -c, 0), z = (0, 0, -1): right-handed.
-        Frame {
+        Transform {
             r: [[c, s, 0.0], [s, -c, 0.0], [0.0, 0.0, -1.0]],
             p,
         }
@@ -116,7 +116,7 @@ impl Frame {
 
     /// The rotation between two frames as a rotation vector (axis times angle), rad,
     /// expressed in the world frame: `other = rot(v) * self`.
-    fn rotation_error(&self, other: &Frame) -> [f64; 3] {
+    fn rotation_error(&self, other: &Transform) -> [f64; 3] {
         // R_err = R_other * R_self^T
         let mut m = [[0.0; 3]; 3];
         for (i, row) in m.iter_mut().enumerate() {
@@ -146,10 +146,10 @@ impl Frame {
     }
 }
 
-fn dh(a: f64, alpha: f64, d: f64, theta: f64) -> Frame {
+fn dh(a: f64, alpha: f64, d: f64, theta: f64) -> Transform {
     let (st, ct) = theta.sin_cos();
     let (sa, ca) = alpha.sin_cos();
-    Frame {
+    Transform {
         r: [
             [ct, -st * ca, st * sa],
             [st, ct * ca, -ct * sa],
@@ -160,12 +160,12 @@ fn dh(a: f64, alpha: f64, d: f64, theta: f64) -> Frame {
 }
 
 /// The tool centre point in the cell frame for joint angles `q` (rad).
-pub fn forward(q: &Joints) -> Frame {
-    let mut f = Frame::translation(BASE_MM);
+pub fn forward(q: &Joints) -> Transform {
+    let mut f = Transform::translation(BASE_MM);
     for (j, p) in DH.iter().enumerate() {
         f = f.mul(&dh(p[0], p[1], p[2], q[j] + p[3]));
     }
-    f.mul(&Frame::translation([0.0, 0.0, TOOL_LENGTH_MM]))
+    f.mul(&Transform::translation([0.0, 0.0, TOOL_LENGTH_MM]))
 }
 
 /// Whether `q` lies inside the joint ranges.
@@ -184,7 +184,7 @@ pub fn home() -> Joints {
 /// Solves the inverse kinematics for the tool pose `target`, starting from `seed`
 /// (damped least squares on the forward kinematics; the solution stays on the seed's
 /// branch). Fails when the pose is out of reach or needs a joint outside its range.
-pub fn inverse(target: &Frame, seed: &Joints) -> Result<Joints> {
+pub fn inverse(target: &Transform, seed: &Joints) -> Result<Joints> {
     // Weight of orientation against position: 1 rad counts as 200 mm.
     const W: f64 = 200.0;
     let mut q = *seed;
@@ -476,9 +476,9 @@ pub const NEAR_PARTS: LinLimits = LinLimits {
 #[derive(Clone, Debug, PartialEq)]
 pub struct LinMove {
     /// Start pose.
-    pub from: Frame,
+    pub from: Transform,
     /// End pose (same orientation as `from`).
-    pub to: Frame,
+    pub to: Transform,
     /// The joints at the end, rad.
     pub end_joints: Joints,
     /// The path profile over the length, mm.
@@ -492,7 +492,12 @@ pub struct LinMove {
 impl LinMove {
     /// Plans a straight move from `from` (reached with joints `seed`) to `to`, sampling
     /// the path for joint speeds and reachability.
-    pub fn new(from: &Frame, to: &Frame, seed: &Joints, limits: LinLimits) -> Result<LinMove> {
+    pub fn new(
+        from: &Transform,
+        to: &Transform,
+        seed: &Joints,
+        limits: LinLimits,
+    ) -> Result<LinMove> {
         let length = (0..3)
             .map(|i| (to.p[i] - from.p[i]).powi(2))
             .sum::<f64>()

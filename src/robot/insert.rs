@@ -40,7 +40,7 @@
 //! than the 25.1 mm hole, and the controller does not turn it before it has entered),
 //! and yaw plus tilt plus 2 mm together on the chamfered radiused square (refused).
 
-use super::arm::{self, Frame, Joints};
+use super::arm::{self, Joints, Transform};
 use super::cell::{ASSEMBLY_DT_S, AssemblyCell, HoleFrame};
 use super::error::{During, Result, RobotError};
 use super::sensor::{ForceSensor, Wrench};
@@ -128,7 +128,7 @@ enum Phase {
     Retract { left_mm: f64 },
 }
 
-fn quat_to_frame(q: Quat, p: Vec3) -> Frame {
+fn quat_to_transform(q: Quat, p: Vec3) -> Transform {
     let m = glam::Mat3::from_quat(q);
     let c = [m.x_axis, m.y_axis, m.z_axis];
     let mut r = [[0.0; 3]; 3];
@@ -137,20 +137,20 @@ fn quat_to_frame(q: Quat, p: Vec3) -> Frame {
             *v = f64::from(c[j][i]);
         }
     }
-    Frame {
+    Transform {
         r,
         p: [f64::from(p.x), f64::from(p.y), f64::from(p.z)],
     }
 }
 
 /// The tool frame (z down into the peg) of the gripper at compliance-centre pose `g`.
-fn tool_frame(g: &Pose, peg_length_mm: f64) -> Frame {
+fn tool_frame(g: &Pose, peg_length_mm: f64) -> Transform {
     let tcp = g.transform_point(Vec3::new(
         0.0,
         0.0,
         (peg_length_mm - GRASP_BELOW_TOP_MM) as f32,
     ));
-    quat_to_frame(
+    quat_to_transform(
         g.rotation * Quat::from_rotation_x(std::f32::consts::PI),
         tcp,
     )

@@ -159,18 +159,18 @@ pub fn cycle_timing(
     let grasp_z = scene.conveyor.height_mm.0 + length - 10.0;
     let hole_top = scene.block_geometry.height_mm.0;
     let handover_z = hole_top + insert::HANDOVER_HEIGHT_MM + length - 10.0;
-    let pick = arm::Frame::tool_down(
+    let pick = arm::Transform::tool_down(
         [pick_xy_mm[0], pick_xy_mm[1], grasp_z],
         pick_deg.to_radians(),
     );
-    let lift = arm::Frame::tool_down(
+    let lift = arm::Transform::tool_down(
         [pick_xy_mm[0], pick_xy_mm[1], grasp_z + APPROACH_MM],
         pick_deg.to_radians(),
     );
     let b = [block.centre_xy_mm[0].0, block.centre_xy_mm[1].0];
     let yaw = block.yaw_deg.0.to_radians();
-    let place = arm::Frame::tool_down([b[0], b[1], handover_z], yaw);
-    let above = arm::Frame::tool_down([b[0], b[1], handover_z + APPROACH_MM], yaw);
+    let place = arm::Transform::tool_down([b[0], b[1], handover_z], yaw);
+    let above = arm::Transform::tool_down([b[0], b[1], handover_z + APPROACH_MM], yaw);
     let home = arm::home();
     let q_lift = arm::inverse(&lift, &home).during("the pick approach pose")?;
     let q_above = arm::inverse(&above, &q_lift).during("the place approach pose")?;

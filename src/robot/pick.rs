@@ -12,7 +12,7 @@
 //! would centre the peg along its closing axis; here the peg keeps its full offset, the
 //! worst case for the insertion that follows.
 
-use super::arm::{self, Frame, LinMove, PtpMove};
+use super::arm::{self, LinMove, PtpMove, Transform};
 use super::error::{During, Result, RobotError};
 use super::{APPROACH_MM, GRIPPER_S};
 use crate::physics::World;
@@ -104,7 +104,7 @@ pub fn pick(
     let mut ptp = None;
     for _ in 0..4 {
         let p = predict(arrive);
-        let above = Frame::tool_down([p[0], p[1], tcp_z + APPROACH_MM], yaw);
+        let above = Transform::tool_down([p[0], p[1], tcp_z + APPROACH_MM], yaw);
         let q = arm::inverse(&above, &home).during("the approach pose")?;
         let m = PtpMove::new(&home, &q)?;
         arrive = world.time_s() + m.duration_s;
@@ -112,7 +112,7 @@ pub fn pick(
     }
     let (ptp, above) = ptp.ok_or_else(|| RobotError::Pick("no approach".into()))?;
     let p = predict(arrive);
-    let grasp = Frame::tool_down([p[0], p[1], tcp_z], yaw);
+    let grasp = Transform::tool_down([p[0], p[1], tcp_z], yaw);
     let descent = LinMove::new(&above, &grasp, &ptp.to, arm::NEAR_PARTS)?;
 
     let dt = 1e-3;

@@ -5,7 +5,7 @@
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use twin::robot::arm::{self, Frame, LinMove, PtpMove, Trapezoid};
+use twin::robot::arm::{self, LinMove, PtpMove, Transform, Trapezoid};
 use twin::robot::{self, cycle_timing};
 use twin::scene::Scene;
 
@@ -47,13 +47,13 @@ fn the_cell_is_reachable_and_far_poses_are_not() {
         [100.0, -200.0],
         [-100.0, -200.0],
     ] {
-        let f = Frame::tool_down([xy[0], xy[1], 100.0], 0.3);
+        let f = Transform::tool_down([xy[0], xy[1], 100.0], 0.3);
         let q = arm::inverse(&f, &home).unwrap();
         assert!(arm::within_limits(&q));
         // A5 away from its singularity: the wrist can turn the tool freely.
         assert!(q[4].abs() > 0.1, "{xy:?}: A5 {}", q[4]);
     }
-    let far = Frame::tool_down([1500.0, 0.0, 100.0], 0.0);
+    let far = Transform::tool_down([1500.0, 0.0, 100.0], 0.0);
     let e = arm::inverse(&far, &home).unwrap_err().to_string();
     assert!(e.contains("out of reach"), "{e}");
 }
@@ -94,8 +94,8 @@ fn joint_moves_arrive_together_within_the_speed_limits() {
         assert!((end[j] - to[j]).abs() < 1e-9);
         assert!(m.profiles[j].peak_speed <= arm::SPEED_DEG_S[j].to_radians() + 1e-12);
     }
-    let a = Frame::tool_down([0.0, 150.0, 150.0], 0.0);
-    let b = Frame::tool_down([0.0, 150.0, 90.0], 0.0);
+    let a = Transform::tool_down([0.0, 150.0, 150.0], 0.0);
+    let b = Transform::tool_down([0.0, 150.0, 90.0], 0.0);
     let seed = arm::inverse(&a, &from).unwrap();
     let lin = LinMove::new(&a, &b, &seed, arm::NEAR_PARTS).unwrap();
     assert!(lin.peak_joint_speed_ratio <= 1.0);
