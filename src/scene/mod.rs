@@ -9,16 +9,16 @@
 
 #![warn(missing_docs)]
 
-pub mod locate;
 pub mod parts;
 pub mod ranges;
 pub mod snapshot;
+pub mod toml_file;
 
 use crate::shape::{Class, Shape};
-use locate::{dotted_key, header_at, locate_key, toml_error};
 use serde::Deserialize;
 use std::fmt;
 use std::path::Path;
+use toml_file::{dotted_key, header_at, locate_key, read_text, toml_error};
 
 /// The default cell, exactly the text of `scenes/cell.toml`.
 pub const DEFAULT_SCENE_TOML: &str = include_str!("../../scenes/cell.toml");
@@ -430,12 +430,7 @@ impl Scene {
     /// Reads, parses and validates a scene file.
     pub fn from_file(path: &Path) -> Result<Scene, SceneError> {
         let name = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| SceneError {
-            file: name.clone(),
-            key: None,
-            line: None,
-            message: format!("cannot read: {e}"),
-        })?;
+        let text = read_text(path, &name, "cannot read")?;
         Scene::from_toml_str(&text, &name)
     }
 

@@ -5,7 +5,7 @@ use super::{
     CycleSpec, LIGHT_GAIN_RANGE, LOCATIONS_MM, MAX_CYCLES, MAX_VISION_ANGLE_DEG,
     MAX_VISION_OFFSET_MM, PlanError, SIZE_MM_RANGE, check_range,
 };
-use crate::scene::locate::{floor_char, line_of, toml_error};
+use crate::scene::toml_file::{floor_char, line_of, toml_error};
 use crate::shape::Class;
 use serde::Deserialize;
 use std::ops::{Range, RangeInclusive};

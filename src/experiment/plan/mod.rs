@@ -14,10 +14,12 @@ mod generate;
 pub use file::from_toml;
 pub use generate::{generate, offset_towards};
 
+use crate::scene::toml_file::read_text;
 use crate::shape::Class;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::ops::{Range, RangeInclusive};
+use std::path::Path;
 
 /// One cycle to run: which peg, where it is brought, the hole it goes into, and what the
 /// study changes about the cell for it.
@@ -191,12 +193,7 @@ pub fn load(arg: &str, batch_seed: u64) -> Result<Vec<CycleSpec>, PlanError> {
     if is_generator(arg) {
         return generate(arg, batch_seed);
     }
-    let text = std::fs::read_to_string(arg).map_err(|e| PlanError {
-        file: arg.to_string(),
-        key: None,
-        line: None,
-        message: format!("cannot read the protocol file: {e}"),
-    })?;
+    let text = read_text(Path::new(arg), arg, "cannot read the protocol file")?;
     from_toml(&text, arg, batch_seed)
 }
 

@@ -1,8 +1,20 @@
-//! Where in a TOML text an error lies, for messages that name the file, the key and the
-//! line: the scene's, and the protocols' of `crate::experiment::plan`, which name their
-//! tables their own way (`cycle[2]`) and so pass their own table naming.
+//! A TOML file's text, and where in it an error lies, for messages that name the file,
+//! the key and the line: the scene's, and the protocols' of `crate::experiment::plan`,
+//! which name their tables their own way (`cycle[2]`) and so pass their own table naming.
 
 use super::SceneError;
+use std::path::Path;
+
+/// The text of the file at `path`, or an error naming it `file` and saying what could not
+/// be done (`cannot`) and why.
+pub fn read_text(path: &Path, file: &str, cannot: &str) -> Result<String, SceneError> {
+    std::fs::read_to_string(path).map_err(|e| SceneError {
+        file: file.to_string(),
+        key: None,
+        line: None,
+        message: format!("{cannot}: {e}"),
+    })
+}
 
 /// A toml error as a [`SceneError`]: its message, the line of its span, and the key it is
 /// about (the field the message names, else the key of the span's `key = value` line),
