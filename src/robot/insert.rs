@@ -575,7 +575,8 @@ impl Controller {
         }
         if moved_mm > CAPTURE_RADIUS_MM {
             return Err(format!(
-                "lost the hole: the peg dipped into its edge but did not drop in                          after {moved_mm:.1} mm of centring"
+                "lost the hole: the peg dipped into its edge but did not drop in \
+                 after {moved_mm:.1} mm of centring"
             ));
         }
         let d = CENTRE_STEP_MM;

@@ -162,7 +162,7 @@ impl Renderer {
 
         self.ensure_kernels(lens_kernel, halo_kernel);
         self.ensure_targets((w, h, samples, shadow_px));
-        let frame = passes::Frame {
+        let frame = passes::PassInputs {
             pipelines: &self.pipelines,
             kernels: self
                 .kernels

@@ -6,8 +6,8 @@ use super::pipelines::{Kernels, Pipelines};
 use super::targets::Targets;
 use std::ops::Range;
 
-/// What the frame's passes draw with.
-pub(super) struct Frame<'a> {
+/// What the passes of one frame draw with.
+pub(super) struct PassInputs<'a> {
     pub pipelines: &'a Pipelines,
     pub kernels: &'a Kernels,
     pub targets: &'a Targets,
@@ -23,7 +23,7 @@ pub(super) struct Frame<'a> {
 }
 
 /// Records every pass of `frame`.
-pub(super) fn encode(enc: &mut wgpu::CommandEncoder, frame: &Frame) {
+pub(super) fn encode(enc: &mut wgpu::CommandEncoder, frame: &PassInputs) {
     let (t, k) = (frame.targets, frame.kernels);
     shadow(enc, frame);
     lit(enc, frame);
@@ -98,7 +98,7 @@ fn begin<'a>(
 }
 
 /// The key light's depth of the shadow casters.
-fn shadow(enc: &mut wgpu::CommandEncoder, frame: &Frame) {
+fn shadow(enc: &mut wgpu::CommandEncoder, frame: &PassInputs) {
     let t = frame.targets;
     let depth = cleared_depth(&t.shadow_view, wgpu::StoreOp::Store);
     let mut pass = begin(enc, "shadow", &[], depth);
@@ -109,7 +109,7 @@ fn shadow(enc: &mut wgpu::CommandEncoder, frame: &Frame) {
 }
 
 /// The linear radiance, and when something moves each pixel's smear.
-fn lit(enc: &mut wgpu::CommandEncoder, frame: &Frame) {
+fn lit(enc: &mut wgpu::CommandEncoder, frame: &PassInputs) {
     let t = frame.targets;
     let targets = [
         cleared_colour(t.msaa_view.as_ref(), &t.radiance_view),
@@ -142,14 +142,14 @@ fn full_screen(
 }
 
 /// The radiance smeared along image x by each moving pixel's smear.
-fn motion(enc: &mut wgpu::CommandEncoder, frame: &Frame) {
+fn motion(enc: &mut wgpu::CommandEncoder, frame: &PassInputs) {
     let t = frame.targets;
     let pipeline = &frame.pipelines.motion;
     full_screen(enc, "motion", &t.moved_view, pipeline, &t.motion_bind);
 }
 
 /// The block means of the over-range light of the radiance `src` (lit, or moved).
-fn bloom_down(enc: &mut wgpu::CommandEncoder, frame: &Frame, src: usize) {
+fn bloom_down(enc: &mut wgpu::CommandEncoder, frame: &PassInputs, src: usize) {
     let t = frame.targets;
     let pipeline = &frame.pipelines.down;
     full_screen(
@@ -162,7 +162,7 @@ fn bloom_down(enc: &mut wgpu::CommandEncoder, frame: &Frame, src: usize) {
 }
 
 /// The block means blurred into the halo.
-fn bloom_blur(enc: &mut wgpu::CommandEncoder, frame: &Frame) {
+fn bloom_blur(enc: &mut wgpu::CommandEncoder, frame: &PassInputs) {
     let t = frame.targets;
     let pipeline = &frame.kernels.blur;
     full_screen(enc, "bloom blur", &t.halo_views[0], pipeline, &t.blur_bind);
@@ -170,7 +170,7 @@ fn bloom_blur(enc: &mut wgpu::CommandEncoder, frame: &Frame) {
 
 /// The lens blur and the sensor's response to the radiance `src` and the halo
 /// `halo_read` (blurred, or the block means), into the 8-bit output.
-fn sensor(enc: &mut wgpu::CommandEncoder, frame: &Frame, src: usize, halo_read: usize) {
+fn sensor(enc: &mut wgpu::CommandEncoder, frame: &PassInputs, src: usize, halo_read: usize) {
     let t = frame.targets;
     let bind = &t.sensor_binds[src][halo_read];
     full_screen(enc, "sensor", &t.output_view, &frame.kernels.sensor, bind);
