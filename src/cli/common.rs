@@ -96,3 +96,21 @@ pub(super) fn progress_bar(len: u64, what: &str) -> ProgressBar {
     bar.set_style(style.progress_chars("=> "));
     bar
 }
+
+/// What tells this build of `twin` from another of the same version: the size and the
+/// modification time of the running binary (a rebuild changes them), or the version alone
+/// when the binary cannot be found.
+pub(super) fn build_id() -> String {
+    let meta = std::env::current_exe().and_then(std::fs::metadata);
+    match meta {
+        Ok(m) => {
+            let modified = m
+                .modified()
+                .ok()
+                .and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok())
+                .map_or(0, |d| d.as_nanos());
+            format!("{} {}:{modified}", env!("CARGO_PKG_VERSION"), m.len())
+        }
+        Err(_) => env!("CARGO_PKG_VERSION").to_string(),
+    }
+}

@@ -1,8 +1,10 @@
 //! `twin run`: a batch of assembly cycles in the simulated cell, and its Table 1.
 
 use super::InputError;
-use super::common::{cell_classifier, load_scene, progress_bar, write};
+use super::common::{build_id, cell_classifier, load_scene, progress_bar, write};
+use crate::experiment::journal::{JOURNAL_FILE, Journal, JournalEntry, JournalError, Opened};
 use crate::experiment::outputs::{self, TIMINGS_FILE};
+use crate::experiment::report::CycleFrames;
 use crate::experiment::shard::{self, Shard, ShardManifest};
 use crate::experiment::{self, StageTimes, plan};
 use std::fmt::Write as _;
@@ -105,27 +107,70 @@ pub fn run(args: &Args) -> anyhow::Result<i32> {
         .into());
     }
     outputs::create_folders(&args.out)?;
+    let Opened {
+        mut journal,
+        done,
+        cut_torn_line,
+        other_build,
+    } = Journal::open(&args.out, &manifest, &build_id()).map_err(|e| match e {
+        JournalError::OtherBatch { .. } | JournalError::Damaged { .. } => {
+            anyhow::Error::from(InputError(e.into()))
+        }
+        e => e.into(),
+    })?;
+    let resumed = done.len();
+    let todo: Vec<plan::CycleSpec> = specs
+        .iter()
+        .filter(|s| !done.iter().any(|e| e.record.cycle == s.cycle))
+        .cloned()
+        .collect();
 
     let bar = progress_bar(specs.len() as u64, "cycles");
-    let mut frames = Vec::new();
+    bar.inc(resumed as u64);
+    let (mut records, mut frames): (Vec<_>, Vec<_>) =
+        done.into_iter().map(|e| (e.record, e.frames)).unzip();
     let mut times: Vec<(usize, StageTimes)> = Vec::new();
-    let records =
-        experiment::run_batch(&scene, classifier, &specs, args.jobs as usize, |outcome| {
-            if let Some(shown) =
-                outputs::write_cycle_frames(&args.out, &outcome, args.report_frames)?
-            {
-                frames.push(shown);
-            }
-            times.push((outcome.record.cycle, outcome.times.clone()));
-            bar.inc(1);
-            Ok(())
+    let ran = experiment::run_batch(&scene, classifier, &todo, args.jobs as usize, |outcome| {
+        let shown = outputs::write_cycle_frames(&args.out, &outcome, args.report_frames)?;
+        journal.append(&JournalEntry {
+            record: outcome.record.clone(),
+            frames: shown.clone(),
         })?;
+        frames.push(shown);
+        times.push((outcome.record.cycle, outcome.times.clone()));
+        bar.inc(1);
+        Ok(())
+    })?;
     bar.finish_and_clear();
+    records.extend(ran);
+    records.sort_by_key(|r| r.cycle);
+    let mut frames: Vec<CycleFrames> = frames.into_iter().flatten().collect();
+    frames.sort_by_key(|f| f.cycle);
 
     let mut text = outputs::write_outputs(&args.out, &records, &frames, &manifest)?;
     let wall = outputs::wall_times(&times, started.elapsed().as_secs_f64());
     write(&args.out.join(TIMINGS_FILE), wall.json.as_bytes())?;
     text.push_str(&wall.text);
+    if other_build {
+        let _ = writeln!(
+            text,
+            "{JOURNAL_FILE} was written by another build of twin: the batch ran again from \
+             its first cycle"
+        );
+    }
+    if resumed > 0 || cut_torn_line {
+        let _ = writeln!(
+            text,
+            "resumed: {resumed} cycles were done already ({}), {} run now{}",
+            JOURNAL_FILE,
+            todo.len(),
+            if cut_torn_line {
+                "; the journal's torn last line was cut off and its cycle run again"
+            } else {
+                ""
+            }
+        );
+    }
     if shard != Shard::WHOLE {
         text.push_str(&outputs::shard_line(&manifest, records.len()));
     }

@@ -12,6 +12,7 @@
 //! | the HTML report and the frames' overlays | [`report`] |
 //! | a batch cut into shards, and the check that parts belong together | [`shard`] |
 //! | the batch's folder: the files written, a part read back | [`outputs`] |
+//! | each finished cycle kept as it finishes, for a batch run again to go on | [`journal`] |
 //! | the statistics of a large batch | [`stats`] |
 //!
 //! [`run_batch`] runs a list of cycles on any number of job threads, each cycle in its
@@ -19,6 +20,7 @@
 //! the outputs do not depend on the number of jobs.
 
 pub mod cycle;
+pub mod journal;
 pub mod learning;
 pub mod outputs;
 pub mod plan;

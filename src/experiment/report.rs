@@ -123,7 +123,7 @@ pub fn frame_file(cycle: usize, zone: u8) -> String {
 
 /// A cycle's overlay images, as relative paths from the report (`None` where the cycle has
 /// no frame of that zone).
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct CycleFrames {
     /// The cycle number.
     pub cycle: usize,

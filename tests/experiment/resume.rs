@@ -1,0 +1,150 @@
+//! Guards the journal of `twin run`: a batch killed on the way (SIGKILL, as a scheduler's
+//! time limit does it) and run again with the same command goes on from its journal and
+//! ends with the bytes of a batch never interrupted; a torn last line, as a power loss
+//! leaves it, costs that one cycle; another batch's journal is refused.
+
+use crate::util::{self, scratch};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+const ARGS: [&str; 6] = ["--cycles", "30", "--jobs", "2", "--seed", "5"];
+
+fn run_to_end(out: &Path) -> String {
+    let mut args = vec!["run"];
+    args.extend(ARGS);
+    args.extend(["--out", out.to_str().unwrap()]);
+    util::ok(&args)
+}
+
+fn journal_lines(out: &Path) -> usize {
+    std::fs::read(out.join("journal.jsonl"))
+        .map(|b| b.iter().filter(|&&c| c == b'\n').count())
+        .unwrap_or(0)
+}
+
+/// Starts the batch and kills it (SIGKILL) once its journal holds `cycles` cycles; false
+/// when it finished before that.
+fn kill_after(out: &Path, cycles: usize) -> bool {
+    let mut child = util::twin()
+        .arg("run")
+        .args(ARGS)
+        .args(["--out", out.to_str().unwrap()])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    loop {
+        if child.try_wait().unwrap().is_some() {
+            return false;
+        }
+        // The head line, then one line a cycle.
+        if journal_lines(out) > cycles {
+            child.kill().unwrap();
+            child.wait().unwrap();
+            return true;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(300),
+            "the batch hangs"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
+/// Every output of a batch but the wall times, by name.
+fn outputs(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
+    let mut files = BTreeMap::new();
+    for sub in [PathBuf::new(), PathBuf::from("frames")] {
+        for e in std::fs::read_dir(dir.join(&sub)).unwrap() {
+            let p = e.unwrap().path();
+            let name = sub.join(p.file_name().unwrap());
+            let keep = p.is_file()
+                && !["timings.json", "journal.jsonl"]
+                    .contains(&p.file_name().unwrap().to_str().unwrap());
+            if keep {
+                files.insert(name, std::fs::read(&p).unwrap());
+            }
+        }
+    }
+    files
+}
+
+fn assert_same_outputs(whole: &Path, resumed: &Path) {
+    let (a, b) = (outputs(whole), outputs(resumed));
+    assert_eq!(
+        a.keys().collect::<Vec<_>>(),
+        b.keys().collect::<Vec<_>>(),
+        "the same files"
+    );
+    for (name, bytes) in &a {
+        assert!(
+            bytes == &b[name],
+            "{} differs from the uninterrupted run's",
+            name.display()
+        );
+    }
+}
+
+#[test]
+fn a_batch_killed_three_times_and_resumed_ends_with_the_uninterrupted_bytes() {
+    let dir = scratch("resume_killed");
+    let whole = dir.join("whole");
+    run_to_end(&whole);
+    let resumed = dir.join("resumed");
+    // Kill points spread over the batch, each further than the last (a fixed list: the
+    // test's randomness would be a flake's).
+    let mut killed = 0;
+    for at in [4, 13, 22] {
+        if kill_after(&resumed, at) {
+            killed += 1;
+        }
+    }
+    assert!(
+        killed >= 2,
+        "the batch was killed on the way ({killed} of 3)"
+    );
+    let text = run_to_end(&resumed);
+    assert!(text.contains("resumed: "), "{text}");
+    assert_same_outputs(&whole, &resumed);
+
+    // A power loss tears the last line: that cycle is run again, and nothing else.
+    let torn = dir.join("torn");
+    assert!(kill_after(&torn, 10), "the batch was killed on the way");
+    let journal = torn.join("journal.jsonl");
+    let mut bytes = std::fs::read(&journal).unwrap();
+    let last_start = bytes[..bytes.len() - 1]
+        .iter()
+        .rposition(|&b| b == b'\n')
+        .unwrap()
+        + 1;
+    let cut = last_start + (bytes.len() - last_start) / 2;
+    bytes.truncate(cut);
+    std::fs::write(&journal, &bytes).unwrap();
+    let text = run_to_end(&torn);
+    assert!(text.contains("torn last line was cut off"), "{text}");
+    assert_same_outputs(&whole, &torn);
+}
+
+#[test]
+fn a_journal_of_another_batch_is_refused_naming_what_differs() {
+    let dir = scratch("resume_other");
+    let out = dir.join("out");
+    assert!(kill_after(&out, 2) || journal_lines(&out) > 0);
+    let o = util::run(&[
+        "run",
+        "--cycles",
+        "30",
+        "--seed",
+        "6",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("journal of another batch") && stderr.contains("seed is 5, this run's 6"),
+        "{stderr}"
+    );
+}
