@@ -22,6 +22,11 @@
 #SBATCH --cpus-per-task=2
 #SBATCH --time=04:00:00
 #SBATCH --output=twin-%A_%a.out
+# A task that is pre-empted, or requeued by hand (`scontrol requeue`), runs this script
+# again: `twin run` goes on from its part's journal (journal.jsonl), so the cycles it had
+# finished are not run twice, and the part's outputs are those of a task never stopped.
+#SBATCH --requeue
+#SBATCH --open-mode=append
 set -euo pipefail
 
 : "${TWIN_OUT:?set TWIN_OUT to the batch directory (shared by all nodes)}"
