@@ -153,7 +153,8 @@ pub enum Command {
 #[error("{0:#}")]
 pub struct InputError(pub anyhow::Error);
 
-/// Exit code of a run where an input could not be read.
+/// Exit code of a run where an input could not be read or an output could not be written
+/// (a full disk, a read-only folder, a parent that is a file).
 pub const EXIT_BAD_INPUT: i32 = 2;
 
 /// Runs the command line and returns the process exit code.
@@ -177,13 +178,18 @@ pub fn main() -> i32 {
         Err(e) if is_broken_pipe(&e) => 0,
         Err(e) => {
             eprintln!("twin: {e:#}");
-            if e.is::<InputError>() {
+            if e.is::<InputError>() || is_file_error(&e) {
                 EXIT_BAD_INPUT
             } else {
                 1
             }
         }
     }
+}
+
+/// Whether an error comes from the file system: a file that cannot be read or written.
+fn is_file_error(e: &anyhow::Error) -> bool {
+    e.chain().any(|cause| cause.is::<std::io::Error>())
 }
 
 /// Whether an error comes from writing to a pipe whose reader has closed it.

@@ -64,7 +64,7 @@ pub enum JournalError {
         what: String,
     },
     /// The journal cannot be read or written (a full disk, a read-only folder).
-    #[error("{}: {source}", path.display())]
+    #[error("the journal {}", path.display())]
     Io {
         /// The journal.
         path: PathBuf,

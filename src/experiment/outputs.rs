@@ -26,7 +26,7 @@ pub const TERMINAL_ROWS: usize = 50;
 #[derive(Debug, thiserror::Error)]
 pub enum OutputError {
     /// A file that could not be written (or a folder not created).
-    #[error("cannot write {}: {source}", path.display())]
+    #[error("cannot write {}", path.display())]
     Write {
         /// The file.
         path: PathBuf,
@@ -38,7 +38,7 @@ pub enum OutputError {
     #[error(transparent)]
     Plot(#[from] plots::PlotError),
     /// A file of a part that could not be read (or a folder not listed).
-    #[error("cannot read {}: {source}", path.display())]
+    #[error("cannot read {}", path.display())]
     Read {
         /// The file or folder.
         path: PathBuf,
@@ -50,7 +50,7 @@ pub enum OutputError {
     #[error("the manifest: {0}")]
     Manifest(#[from] serde_json::Error),
     /// A frame's overlay that could not be encoded as PNG.
-    #[error("{}: PNG encoding: {source}", path.display())]
+    #[error("{}: PNG encoding", path.display())]
     Png {
         /// The frame's file.
         path: PathBuf,

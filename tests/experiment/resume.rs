@@ -148,3 +148,88 @@ fn a_journal_of_another_batch_is_refused_naming_what_differs() {
         "{stderr}"
     );
 }
+
+/// Mounts a tmpfs of `size` at `dir`; false when this process may not (not root, or a
+/// container without the right).
+fn mount_tmpfs(dir: &Path, size: &str) -> bool {
+    std::process::Command::new("mount")
+        .args(["-t", "tmpfs", "-o", &format!("size={size}"), "tmpfs"])
+        .arg(dir)
+        .stderr(std::process::Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success())
+}
+
+struct Unmount(PathBuf);
+
+impl Drop for Unmount {
+    fn drop(&mut self) {
+        let _ = std::process::Command::new("umount").arg(&self.0).status();
+    }
+}
+
+/// A disk that fills mid-batch: a clear error naming the file and the cause, exit code 2,
+/// no half-written file; the folder moved to a larger disk finishes the batch with the
+/// bytes of one never stopped.
+#[test]
+fn a_full_disk_stops_the_batch_cleanly_and_it_goes_on_elsewhere() {
+    let dir = scratch("resume_full_disk");
+    let tiny = dir.join("tiny");
+    std::fs::create_dir_all(&tiny).unwrap();
+    if !mount_tmpfs(&tiny, "2m") {
+        eprintln!("SKIPPED: cannot mount a 2 MiB tmpfs here (not root)");
+        return;
+    }
+    let _unmount = Unmount(tiny.clone());
+    let out = tiny.join("run");
+    let mut args = vec!["run"];
+    args.extend(ARGS);
+    args.extend(["--out", out.to_str().unwrap()]);
+    let o = util::run(&args);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains(out.to_str().unwrap()) && stderr.contains("No space left on device"),
+        "{stderr}"
+    );
+    let mut leftovers = Vec::new();
+    for sub in [out.clone(), out.join("frames")] {
+        for e in std::fs::read_dir(&sub).unwrap() {
+            let name = e.unwrap().file_name().to_string_lossy().into_owned();
+            if name.ends_with(".tmp") {
+                leftovers.push(name);
+            }
+        }
+    }
+    assert!(leftovers.is_empty(), "half-written files: {leftovers:?}");
+    assert!(journal_lines(&out) >= 1, "the journal is kept");
+
+    let larger = dir.join("larger");
+    let copied = std::process::Command::new("cp")
+        .args(["-a", out.to_str().unwrap(), larger.to_str().unwrap()])
+        .status()
+        .unwrap();
+    assert!(copied.success());
+    let text = run_to_end(&larger);
+    assert!(text.contains("resumed: "), "{text}");
+    let whole = dir.join("whole");
+    run_to_end(&whole);
+    assert_same_outputs(&whole, &larger);
+}
+
+/// An --out whose parent is a file: the folder cannot be made, which is said naming it,
+/// with exit code 2, before any cycle runs.
+#[test]
+fn an_out_folder_under_a_file_is_a_clear_error() {
+    let dir = scratch("resume_parent_file");
+    let file = dir.join("a-file");
+    std::fs::write(&file, b"not a folder").unwrap();
+    let out = file.join("run");
+    let o = util::run(&["run", "--cycles", "1", "--out", out.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("cannot write") && stderr.contains("a-file/run"),
+        "{stderr}"
+    );
+}
