@@ -187,9 +187,28 @@ pub fn main() -> i32 {
     }
 }
 
-/// Whether an error comes from the file system: a file that cannot be read or written.
+/// Whether an error comes from the file system: a file that cannot be read or written
+/// (a full disk, a read-only folder, a missing or wrong parent), not a network or device
+/// fault.
 fn is_file_error(e: &anyhow::Error) -> bool {
-    e.chain().any(|cause| cause.is::<std::io::Error>())
+    use std::io::ErrorKind as K;
+    e.chain().any(|cause| {
+        cause.downcast_ref::<std::io::Error>().is_some_and(|io| {
+            matches!(
+                io.kind(),
+                K::StorageFull
+                    | K::QuotaExceeded
+                    | K::ReadOnlyFilesystem
+                    | K::PermissionDenied
+                    | K::NotFound
+                    | K::NotADirectory
+                    | K::IsADirectory
+                    | K::AlreadyExists
+                    | K::FileTooLarge
+                    | K::InvalidFilename
+            )
+        })
+    })
 }
 
 /// Whether an error comes from writing to a pipe whose reader has closed it.

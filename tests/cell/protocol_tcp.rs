@@ -554,7 +554,8 @@ fn at_the_connection_limit_the_one_idle_longest_makes_room() {
 /// The cause: a connection beyond the limit used to be closed at once, so 64 idle
 /// sockets (a port scanner, a leak in another client) locked the controller out for
 /// their 60 s of idle time. A thousand idle sockets opened first must not keep twenty
-/// real clients from every reply.
+/// real clients from a single reply, and the service's memory stays bounded.
+/// `TWIN_IDLE_SOCKETS=N` sets the idle crowd.
 #[test]
 fn regression_idle_connections_locked_the_controller_out() {
     let dir = example_frames(
@@ -562,35 +563,128 @@ fn regression_idle_connections_locked_the_controller_out() {
         &["zone1_nominal.png", "zone2_blocks.png"],
     );
     let s = Served::start("protocol_tcp_flood", &["--frames", dir.to_str().unwrap()]);
-    let expected = s.ask(b"$SENDINF#1*4F\r\n");
+    let expected = parts(&s.ask(b"$SENDINF#1*4F\r\n"));
     let idle_count: usize = std::env::var("TWIN_IDLE_SOCKETS")
         .ok()
         .and_then(|v| v.parse().ok())
-        .unwrap_or(300);
-    let idle: Vec<std::net::TcpStream> = (0..idle_count)
-        .filter_map(|_| std::net::TcpStream::connect(s.addr).ok())
+        .unwrap_or(1000);
+    let idle: Vec<TcpStream> = (0..idle_count)
+        .filter_map(|_| TcpStream::connect(s.addr).ok())
         .collect();
     assert_eq!(idle.len(), idle_count, "the idle sockets connect");
+    let started = Instant::now();
     let clients: Vec<_> = (0..20)
         .map(|_| {
             let addr = s.addr;
             std::thread::spawn(move || {
                 let mut client =
                     Client::new(TcpTransport::connect(addr, Duration::from_secs(10)).unwrap());
-                (0..10).map(|_| client.send_inf(1)).collect::<Vec<_>>()
+                (0..50).map(|_| client.send_inf(1)).collect::<Vec<_>>()
             })
         })
         .collect();
-    let want = match Reply::parse(&expected).unwrap() {
-        Reply::Inf { parts, .. } => parts,
-        other => panic!("{other:?}"),
-    };
     for c in clients {
         for got in c.join().unwrap() {
-            assert_eq!(got.as_ref().ok(), Some(&want), "{got:?}");
+            assert_eq!(got.as_ref().ok(), Some(&expected), "{got:?}");
         }
     }
+    let (rss, peak) = s.rss_kb();
+    eprintln!(
+        "{idle_count} idle sockets, then 20 clients x 50 requests: all right in {:.2} s; \
+         service RSS {rss} kB, peak {peak} kB",
+        started.elapsed().as_secs_f64()
+    );
+    assert!(peak < 50 * 1024, "peak RSS {peak} kB");
     drop(idle);
+}
+
+/// Twenty clients that mix good requests with random bytes, torn lines, lines too long
+/// and lines never finished: every good line is answered right, the service never stops,
+/// and its memory does not grow. `TWIN_SOAK_S=N` runs it N seconds (3 by default).
+#[test]
+fn hostile_clients_get_no_wrong_reply_and_no_memory() {
+    let dir = example_frames(
+        "protocol_tcp_soak",
+        &["zone1_nominal.png", "zone2_blocks.png"],
+    );
+    let mut s = Served::start(
+        "protocol_tcp_soak",
+        &[
+            "--frames",
+            dir.to_str().unwrap(),
+            "--line-deadline-ms",
+            "300",
+        ],
+    );
+    let good = good_requests(&s);
+    let seconds: f64 = std::env::var("TWIN_SOAK_S")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(3.0);
+    let until = Instant::now() + Duration::from_secs_f64(seconds);
+    let warm = s.rss_kb().0;
+    let good = Arc::new(good);
+    let answered = Arc::new(AtomicUsize::new(0));
+    let workers: Vec<_> = (0..20u64)
+        .map(|i| {
+            let (addr, good, answered) = (s.addr, good.clone(), answered.clone());
+            std::thread::spawn(move || {
+                use rand::{RngExt, SeedableRng};
+                let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(i);
+                let mut c = Conn::open(addr);
+                while Instant::now() < until {
+                    match rng.random_range(0..10u8) {
+                        // A good request: its reply must be the right one.
+                        0..=3 => {
+                            let (line, want) = if rng.random_bool(0.5) {
+                                (&b"$RESEND#1*19\r\n"[..], &good.zone1)
+                            } else {
+                                (&b"$RESEND#2*1A\r\n"[..], &good.zone2)
+                            };
+                            assert_eq!(&c.ask(line), want, "client {i}");
+                            answered.fetch_add(1, Ordering::Relaxed);
+                        }
+                        // Random bytes ending in a newline: some ERR line comes back.
+                        4..=6 => {
+                            let n = rng.random_range(0..600usize);
+                            let mut junk: Vec<u8> = (0..n).map(|_| rng.random()).collect();
+                            junk.retain(|&b| b != b'\n');
+                            junk.push(b'\n');
+                            c.send(&junk);
+                            let reply = c.line();
+                            assert!(reply.starts_with(b"$ERR#"), "client {i}: {reply:?}");
+                        }
+                        // A line left unfinished: refused at the deadline and closed.
+                        7 => {
+                            c.send(b"$SENDINF#1");
+                            let (rest, _) = c.until_closed(Duration::from_secs(5));
+                            assert!(rest.starts_with(b"$ERR#-,SYNTAX,"), "client {i}: {rest:?}");
+                            c = Conn::open(addr);
+                        }
+                        // A client that vanishes mid-line.
+                        _ => {
+                            c.send(b"$RESEND#");
+                            c = Conn::open(addr);
+                        }
+                    }
+                }
+            })
+        })
+        .collect();
+    for w in workers {
+        w.join().expect("a client thread");
+    }
+    assert!(s.running(), "the service still runs");
+    let (end, peak) = s.rss_kb();
+    eprintln!(
+        "{seconds} s of hostile clients: {} good replies right; service RSS {warm} kB \
+         warm, {end} kB at the end, peak {peak} kB",
+        answered.load(Ordering::Relaxed)
+    );
+    assert!(
+        end < warm + 16 * 1024,
+        "RSS grew from {warm} kB to {end} kB"
+    );
 }
 
 #[test]
