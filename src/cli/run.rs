@@ -51,6 +51,79 @@ pub struct Args {
     /// The report shows the frames of the first N cycles (and of every failed cycle).
     #[arg(long, value_name = "N", default_value_t = 50)]
     pub report_frames: usize,
+    /// Go on with the batch in DIR (killed, pre-empted or out of disk) with the arguments
+    /// its journal holds; the same as running its command again with --out DIR.
+    #[arg(long, value_name = "DIR", conflicts_with_all = [
+        "cycles", "protocol", "shard", "shards", "seed", "scene", "out", "model", "report_frames"
+    ])]
+    pub resume: Option<PathBuf>,
+}
+
+/// What of `twin run`'s arguments decides a batch, as its journal keeps them for
+/// `--resume`: files by their absolute paths, and the shard as resolved (`auto` read the
+/// scheduler's variables, which a resumed run may not have).
+#[derive(serde::Serialize, serde::Deserialize)]
+struct BatchArgs {
+    cycles: Option<u64>,
+    protocol: Option<String>,
+    shard: Option<String>,
+    seed: u64,
+    scene: Option<PathBuf>,
+    model: Option<PathBuf>,
+    report_frames: usize,
+}
+
+impl BatchArgs {
+    fn of(args: &Args, shard: Shard) -> BatchArgs {
+        let absolute = |p: &std::path::Path| std::fs::canonicalize(p).unwrap_or(p.to_path_buf());
+        let protocol = args.protocol.as_ref().map(|p| {
+            if std::path::Path::new(p).is_file() {
+                absolute(std::path::Path::new(p)).display().to_string()
+            } else {
+                p.clone()
+            }
+        });
+        BatchArgs {
+            cycles: args.cycles,
+            protocol,
+            shard: (shard != Shard::WHOLE).then(|| shard.to_string()),
+            seed: args.seed,
+            scene: args.scene.as_deref().map(absolute),
+            model: args.model.as_deref().map(absolute),
+            report_frames: args.report_frames,
+        }
+    }
+
+    /// The arguments of a resumed run: these, with the folder and the jobs given now.
+    fn into_args(self, out: PathBuf, jobs: u64) -> Args {
+        Args {
+            cycles: self.cycles,
+            protocol: self.protocol,
+            shard: self.shard,
+            shards: None,
+            seed: self.seed,
+            scene: self.scene,
+            out,
+            jobs,
+            model: self.model,
+            report_frames: self.report_frames,
+            resume: None,
+        }
+    }
+}
+
+/// The arguments `--resume DIR` names: those of DIR's journal.
+fn resumed_args(dir: &std::path::Path, jobs: u64) -> anyhow::Result<Args> {
+    let command = Journal::command_of(dir).map_err(|e| InputError(e.into()))?;
+    let batch: BatchArgs = serde_json::from_str(&command).map_err(|e| {
+        InputError(anyhow::anyhow!(
+            "{}: the journal holds no command to resume ({e}); run the batch's own command \
+             again with --out {}",
+            dir.join(JOURNAL_FILE).display(),
+            dir.display()
+        ))
+    })?;
+    Ok(batch.into_args(dir.to_path_buf(), jobs))
 }
 
 /// The shard `--shard` (with `--shards`) names: the whole batch without it.
@@ -86,6 +159,14 @@ fn specs_of(args: &Args) -> Result<Vec<plan::CycleSpec>, InputError> {
 
 /// Runs the batch (or its shard), writes its outputs and prints Table 1 with the summary.
 pub fn run(args: &Args) -> anyhow::Result<i32> {
+    let from_journal: Args;
+    let args = match &args.resume {
+        Some(dir) => {
+            from_journal = resumed_args(dir, args.jobs)?;
+            &from_journal
+        }
+        None => args,
+    };
     let started = Instant::now();
     let all = specs_of(args)?;
     let shard = shard_of(args)?;
@@ -107,12 +188,13 @@ pub fn run(args: &Args) -> anyhow::Result<i32> {
         .into());
     }
     outputs::create_folders(&args.out)?;
+    let command = serde_json::to_string(&BatchArgs::of(args, shard))?;
     let Opened {
         mut journal,
         done,
         cut_torn_line,
         other_build,
-    } = Journal::open(&args.out, &manifest, &build_id()).map_err(|e| match e {
+    } = Journal::open(&args.out, &manifest, &build_id(), &command).map_err(|e| match e {
         JournalError::OtherBatch { .. } | JournalError::Damaged { .. } => {
             anyhow::Error::from(InputError(e.into()))
         }

@@ -74,11 +74,14 @@ pub enum JournalError {
     },
 }
 
-/// The journal's first line: which batch, run by which build.
+/// The journal's first line: which batch, run by which build, and the caller's words for
+/// the command that runs it again (for `twin run --resume DIR`).
 #[derive(Debug, Serialize, Deserialize)]
 struct Head {
     batch: ShardManifest,
     build: String,
+    #[serde(default)]
+    command: String,
 }
 
 /// An open journal, appended to as cycles finish.
@@ -140,7 +143,12 @@ impl Journal {
     /// Opens the journal of the batch `manifest`, run by the build `build` (anything that
     /// tells two builds of `twin` apart), in `out` (made when there is none) and reads
     /// back the cycles it holds.
-    pub fn open(out: &Path, manifest: &ShardManifest, build: &str) -> Result<Opened, JournalError> {
+    pub fn open(
+        out: &Path,
+        manifest: &ShardManifest,
+        build: &str,
+        command: &str,
+    ) -> Result<Opened, JournalError> {
         let path = out.join(JOURNAL_FILE);
         let io = |source| JournalError::Io {
             path: path.clone(),
@@ -232,6 +240,7 @@ impl Journal {
             let head = Head {
                 batch: manifest.clone(),
                 build: build.to_string(),
+                command: command.to_string(),
             };
             let json = serde_json::to_string(&head).map_err(|e| io(e.into()))?;
             journal.append_line(&json)?;
@@ -245,6 +254,28 @@ impl Journal {
             cut_torn_line,
             other_build,
         })
+    }
+
+    /// The command a journal in `out` was opened with (what [`Journal::open`] was given).
+    pub fn command_of(out: &Path) -> Result<String, JournalError> {
+        let path = out.join(JOURNAL_FILE);
+        let text = std::fs::read_to_string(&path).map_err(|source| JournalError::Io {
+            path: path.clone(),
+            source,
+        })?;
+        let damaged = |what: &str| JournalError::Damaged {
+            path: path.clone(),
+            line: 1,
+            what: what.to_string(),
+        };
+        let first = text
+            .lines()
+            .next()
+            .ok_or_else(|| damaged("no first line"))?;
+        let json = document(first).ok_or_else(|| damaged("its checksum does not match"))?;
+        let head: Head = serde_json::from_str(json)
+            .map_err(|e| damaged(&format!("not a journal's head: {e}")))?;
+        Ok(head.command)
     }
 
     /// Appends a finished cycle and syncs it to the disk before returning.
@@ -322,7 +353,7 @@ mod tests {
     #[test]
     fn entries_come_back_and_a_torn_last_line_is_cut_off() {
         let dir = scratch("torn");
-        let mut opened = Journal::open(&dir, &manifest(1), "b1").unwrap();
+        let mut opened = Journal::open(&dir, &manifest(1), "b1", "").unwrap();
         assert!(opened.done.is_empty());
         opened.journal.append(&entry(1)).unwrap();
         opened.journal.append(&entry(2)).unwrap();
@@ -334,7 +365,7 @@ mod tests {
         let mut torn = whole.clone();
         torn.extend_from_slice(&third.as_bytes()[..third.len() / 2]);
         std::fs::write(&path, &torn).unwrap();
-        let opened = Journal::open(&dir, &manifest(1), "b1").unwrap();
+        let opened = Journal::open(&dir, &manifest(1), "b1", "").unwrap();
         assert!(opened.cut_torn_line);
         let cycles: Vec<usize> = opened.done.iter().map(|e| e.record.cycle).collect();
         assert_eq!(cycles, [1, 2]);
@@ -350,7 +381,7 @@ mod tests {
         flipped.extend_from_slice(third.replace("\"cycle\":3", "\"cycle\":4").as_bytes());
         std::fs::write(&path, &flipped).unwrap();
         assert!(
-            Journal::open(&dir, &manifest(1), "b1")
+            Journal::open(&dir, &manifest(1), "b1", "")
                 .unwrap()
                 .cut_torn_line
         );
@@ -359,22 +390,22 @@ mod tests {
     #[test]
     fn a_damaged_line_before_the_last_is_an_error() {
         let dir = scratch("damaged");
-        let mut opened = Journal::open(&dir, &manifest(1), "b1").unwrap();
+        let mut opened = Journal::open(&dir, &manifest(1), "b1", "").unwrap();
         opened.journal.append(&entry(1)).unwrap();
         opened.journal.append(&entry(2)).unwrap();
         drop(opened);
         let path = dir.join(JOURNAL_FILE);
         let text = std::fs::read_to_string(&path).unwrap();
         std::fs::write(&path, text.replacen("\"cycle\":1", "\"cycle\":7", 1)).unwrap();
-        let e = Journal::open(&dir, &manifest(1), "b1").unwrap_err();
+        let e = Journal::open(&dir, &manifest(1), "b1", "").unwrap_err();
         assert!(matches!(e, JournalError::Damaged { line: 2, .. }), "{e}");
     }
 
     #[test]
     fn a_journal_of_another_batch_is_refused_naming_what_differs() {
         let dir = scratch("other");
-        drop(Journal::open(&dir, &manifest(1), "b1").unwrap());
-        match Journal::open(&dir, &manifest(2), "b1").unwrap_err() {
+        drop(Journal::open(&dir, &manifest(1), "b1", "").unwrap());
+        match Journal::open(&dir, &manifest(2), "b1", "").unwrap_err() {
             JournalError::OtherBatch {
                 what, theirs, ours, ..
             } => assert_eq!((what, theirs.as_str(), ours.as_str()), ("seed", "1", "2")),
@@ -385,13 +416,13 @@ mod tests {
     #[test]
     fn a_journal_of_another_build_is_set_aside() {
         let dir = scratch("build");
-        let mut opened = Journal::open(&dir, &manifest(1), "b1").unwrap();
+        let mut opened = Journal::open(&dir, &manifest(1), "b1", "").unwrap();
         opened.journal.append(&entry(1)).unwrap();
         drop(opened);
-        let opened = Journal::open(&dir, &manifest(1), "b2").unwrap();
+        let opened = Journal::open(&dir, &manifest(1), "b2", "").unwrap();
         assert!(opened.other_build && opened.done.is_empty());
         drop(opened);
-        let again = Journal::open(&dir, &manifest(1), "b2").unwrap();
+        let again = Journal::open(&dir, &manifest(1), "b2", "").unwrap();
         assert!(
             !again.other_build && again.done.is_empty(),
             "the new build's head"

@@ -233,3 +233,58 @@ fn an_out_folder_under_a_file_is_a_clear_error() {
         "{stderr}"
     );
 }
+
+/// `twin run --resume DIR` takes the batch's arguments from its journal, files by their
+/// absolute paths, so it goes on from anywhere: here from another working folder, with a
+/// scene given by a relative path at the start.
+#[test]
+fn resume_dir_goes_on_with_the_journal_s_arguments_from_anywhere() {
+    let dir = scratch("resume_dir");
+    let batch = [
+        "run",
+        "--cycles",
+        "12",
+        "--seed",
+        "8",
+        "--scene",
+        "scenes/cell.toml",
+    ];
+    let whole = dir.join("whole");
+    let mut args = batch.to_vec();
+    args.extend(["--out", whole.to_str().unwrap()]);
+    util::ok(&args);
+    let out = dir.join("cut");
+    let mut child = util::twin()
+        .args(batch)
+        .args(["--jobs", "2", "--out", out.to_str().unwrap()])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while journal_lines(&out) < 4 && child.try_wait().unwrap().is_none() {
+        assert!(
+            start.elapsed() < Duration::from_secs(300),
+            "the batch hangs"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let _ = child.kill();
+    child.wait().unwrap();
+    let o = util::twin()
+        .current_dir(&dir)
+        .args(["run", "--resume", "cut", "--jobs", "2"])
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert_same_outputs(&whole, &out);
+    let o = util::run(&["run", "--resume", dir.join("nowhere").to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("nowhere/journal.jsonl"), "{stderr}");
+}
