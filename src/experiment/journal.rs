@@ -428,4 +428,13 @@ mod tests {
             "the new build's head"
         );
     }
+
+    #[test]
+    fn the_command_comes_back() {
+        let dir = scratch("command");
+        drop(Journal::open(&dir, &manifest(1), "b1", "run --cycles 3").unwrap());
+        assert_eq!(Journal::command_of(&dir).unwrap(), "run --cycles 3");
+        let e = Journal::command_of(&dir.join("nowhere")).unwrap_err();
+        assert!(matches!(e, JournalError::Io { .. }), "{e}");
+    }
 }
