@@ -9,6 +9,8 @@
 #   scripts/slurm-test.sh --cluster-only                 (bring-up and a trivial array only)
 #
 # Needs root (it installs slurm-wlm and munge where missing, and runs the daemons).
+# Then a task requeued mid-run (scontrol requeue) must go on from its part's journal
+# (TWIN_SLURM_REQUEUE=0 leaves that out).
 # Environment: TWIN_SLURM_SHARDS ("3 1"), TWIN_SLURM_TIMEOUT_S (600, per batch),
 # TWIN_SLURM_PORTS ("6817 6818": slurmctld, slurmd), TWIN_SLURM_KEEP=1 keeps the work
 # directory (logs, parts) for a look afterwards.
@@ -221,4 +223,39 @@ for n in $shard_counts; do
     done
     say "$n shard(s) + merge: table1.csv, table1.json, report.html and manifest.json equal the unsharded run byte for byte"
 done
+# 8. A task requeued mid-run (as a pre-emption does it) goes on from its part's journal,
+# and the merge still equals the unsharded run.
+if [ -n "${TWIN_SLURM_REQUEUE:-1}" ] && [ "${TWIN_SLURM_REQUEUE:-1}" != 0 ]; then
+    long=(--protocol chapter:24 --seed 2)
+    "$twin" run "${long[@]}" --jobs 2 --out "$work/whole-long" > "$work/logs/whole-long.out" 2>&1 \
+        || { tail -20 "$work/logs/whole-long.out" >&2; fail "the unsharded run of the requeue test failed"; }
+    out=$work/requeue
+    array=$(TWIN=$twin TWIN_OUT=$out TWIN_ARGS="${long[*]}" TWIN_JOBS=1 \
+        sbatch --parsable --array=0-0 --cpus-per-task=1 \
+        --output="$work/logs/requeue-%a.out" "$repo/deploy/slurm/twin-array.sbatch")
+    jobs_submitted+=("$array")
+    deadline=$((SECONDS + timeout_s))
+    # The head line and three cycles, then the requeue.
+    journal_lines() { if [ -f "$out/part-0/journal.jsonl" ]; then wc -l < "$out/part-0/journal.jsonl"; else echo 0; fi; }
+    until [ "$(journal_lines)" -ge 4 ]; do
+        [ "$SECONDS" -lt "$deadline" ] || fail "the requeue test's task made no progress"
+        sleep 0.2
+    done
+    scontrol requeue "${array}_0" || fail "scontrol requeue ${array}_0 failed"
+    say "requeued task ${array}_0 after $(($(journal_lines) - 1)) cycles"
+    until [ -s "$out/merge.jobid" ]; do
+        [ "$SECONDS" -lt "$deadline" ] || fail "the requeue test's task did not submit the merge"
+        sleep 1
+    done
+    merge=$(cat "$out/merge.jobid")
+    jobs_submitted+=("$merge")
+    wait_jobs "$array" "$merge"
+    grep -q "resumed: " "$work/logs/requeue-0.out" \
+        || { cat "$work/logs/requeue-0.out" >&2; fail "the requeued task did not go on from its journal"; }
+    for f in table1.csv table1.json report.html manifest.json; do
+        cmp "$work/whole-long/$f" "$out/merged/$f" \
+            || fail "requeue: merged $f differs from the unsharded run"
+    done
+    say "a task requeued mid-run went on from its journal; the merge equals the unsharded run byte for byte"
+fi
 say "PASS"
