@@ -217,6 +217,28 @@ fn a_full_disk_stops_the_batch_cleanly_and_it_goes_on_elsewhere() {
     assert_same_outputs(&whole, &larger);
 }
 
+/// A read-only disk: the folder cannot be made, which is said naming it and the cause,
+/// with exit code 2.
+#[test]
+fn a_read_only_disk_is_a_clear_error() {
+    let dir = scratch("resume_read_only");
+    let ro = dir.join("ro");
+    std::fs::create_dir_all(&ro).unwrap();
+    if !mount_tmpfs(&ro, "1m,ro") {
+        eprintln!("SKIPPED: cannot mount a read-only tmpfs here (not root)");
+        return;
+    }
+    let _unmount = Unmount(ro.clone());
+    let out = ro.join("run");
+    let o = util::run(&["run", "--cycles", "1", "--out", out.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains(out.to_str().unwrap()) && stderr.contains("Read-only file system"),
+        "{stderr}"
+    );
+}
+
 /// An --out whose parent is a file: the folder cannot be made, which is said naming it,
 /// with exit code 2, before any cycle runs.
 #[test]
