@@ -2,7 +2,7 @@
 
 use super::InputError;
 use super::common::{build_id, cell_classifier, load_scene, progress_bar, write};
-use crate::experiment::journal::{JOURNAL_FILE, Journal, JournalEntry, JournalError, Opened};
+use crate::experiment::journal::{JOURNAL_FILE, Journal, JournalEntry, JournalError, Resume};
 use crate::experiment::outputs::{self, TIMINGS_FILE};
 use crate::experiment::report::CycleFrames;
 use crate::experiment::shard::{self, Shard, ShardManifest};
@@ -189,7 +189,7 @@ pub fn run(args: &Args) -> anyhow::Result<i32> {
     }
     outputs::create_folders(&args.out)?;
     let command = serde_json::to_string(&BatchArgs::of(args, shard))?;
-    let Opened {
+    let Resume {
         mut journal,
         done,
         cut_torn_line,

@@ -93,7 +93,7 @@ pub struct Journal {
 
 /// A journal opened for a batch: where to append, and the cycles it already holds.
 #[derive(Debug)]
-pub struct Opened {
+pub struct Resume {
     /// The journal, positioned at its end.
     pub journal: Journal,
     /// The finished cycles, in the order they were written (cycle order within each run).
@@ -148,7 +148,7 @@ impl Journal {
         manifest: &ShardManifest,
         build: &str,
         command: &str,
-    ) -> Result<Opened, JournalError> {
+    ) -> Result<Resume, JournalError> {
         let path = out.join(JOURNAL_FILE);
         let io = |source| JournalError::Io {
             path: path.clone(),
@@ -248,7 +248,7 @@ impl Journal {
         // Keep a cycle once: a second entry of it (which no run writes) is ignored.
         let mut seen = std::collections::BTreeSet::new();
         done.retain(|e| manifest.cycles.contains(&e.record.cycle) && seen.insert(e.record.cycle));
-        Ok(Opened {
+        Ok(Resume {
             journal,
             done,
             cut_torn_line,
