@@ -182,6 +182,25 @@ wait_jobs() {
     done
 }
 
+# Waits for the merge that array job $1's first task submits into $2, and for both, then
+# checks that the merged outputs equal the unsharded run in $3 byte for byte ($4 names the
+# case in messages).
+merged_equals() {
+    local array=$1 out=$2 whole=$3 what=$4 deadline=$((SECONDS + timeout_s)) merge f
+    until [ -s "$out/merge.jobid" ]; do
+        [ "$SECONDS" -lt "$deadline" ] || fail "$what: the array's first task did not submit the merge"
+        sleep 1
+    done
+    merge=$(cat "$out/merge.jobid")
+    jobs_submitted+=("$merge")
+    wait_jobs "$array" "$merge"
+    for f in table1.csv table1.json report.html manifest.json; do
+        [ -f "$out/merged/$f" ] || { cat "$work"/logs/*.out "$out"/merge-*.out >&2; fail "$what: no merged $f"; }
+        cmp "$whole/$f" "$out/merged/$f" \
+            || { diff "$whole/$f" "$out/merged/$f" | head -20 >&2; fail "$what: merged $f differs from the unsharded run"; }
+    done
+}
+
 # 5. A trivial array: the scheduler runs 3 tasks with their array variables.
 id=$(sbatch --parsable --array=0-2 --output="$work/logs/smoke-%a.out" \
     --wrap 'echo "$SLURM_ARRAY_TASK_ID $SLURM_ARRAY_TASK_MIN $SLURM_ARRAY_TASK_COUNT"')
@@ -208,19 +227,7 @@ for n in $shard_counts; do
         --output="$work/logs/batch-$n-%a.out" "$repo/deploy/slurm/twin-array.sbatch")
     jobs_submitted+=("$array")
     say "$n shard(s): array job $array submitted"
-    deadline=$((SECONDS + timeout_s))
-    until [ -s "$out/merge.jobid" ]; do
-        [ "$SECONDS" -lt "$deadline" ] || fail "the array's first task did not submit the merge"
-        sleep 1
-    done
-    merge=$(cat "$out/merge.jobid")
-    jobs_submitted+=("$merge")
-    wait_jobs "$array" "$merge"
-    for f in table1.csv table1.json report.html manifest.json; do
-        [ -f "$out/merged/$f" ] || { cat "$work"/logs/batch-"$n"-*.out "$out"/merge-*.out >&2; fail "$n shard(s): no merged $f"; }
-        cmp "$work/whole/$f" "$out/merged/$f" \
-            || { diff "$work/whole/$f" "$out/merged/$f" | head -20 >&2; fail "$n shard(s): merged $f differs from the unsharded run"; }
-    done
+    merged_equals "$array" "$out" "$work/whole" "$n shard(s)"
     say "$n shard(s) + merge: table1.csv, table1.json, report.html and manifest.json equal the unsharded run byte for byte"
 done
 # 8. A task requeued mid-run (as a pre-emption does it) goes on from its part's journal,
@@ -243,19 +250,9 @@ if [ -n "${TWIN_SLURM_REQUEUE:-1}" ] && [ "${TWIN_SLURM_REQUEUE:-1}" != 0 ]; the
     done
     scontrol requeue "${array}_0" || fail "scontrol requeue ${array}_0 failed"
     say "requeued task ${array}_0 after $(($(journal_lines) - 1)) cycles"
-    until [ -s "$out/merge.jobid" ]; do
-        [ "$SECONDS" -lt "$deadline" ] || fail "the requeue test's task did not submit the merge"
-        sleep 1
-    done
-    merge=$(cat "$out/merge.jobid")
-    jobs_submitted+=("$merge")
-    wait_jobs "$array" "$merge"
+    merged_equals "$array" "$out" "$work/whole-long" "requeue"
     grep -q "resumed: " "$work/logs/requeue-0.out" \
         || { cat "$work/logs/requeue-0.out" >&2; fail "the requeued task did not go on from its journal"; }
-    for f in table1.csv table1.json report.html manifest.json; do
-        cmp "$work/whole-long/$f" "$out/merged/$f" \
-            || fail "requeue: merged $f differs from the unsharded run"
-    done
     say "a task requeued mid-run went on from its journal; the merge equals the unsharded run byte for byte"
 fi
 say "PASS"

@@ -46,7 +46,8 @@ pub enum JournalError {
     OtherBatch {
         /// The journal.
         path: PathBuf,
-        /// What differs (`version`, `seed`, `arguments`, `shard`, `total cycles`).
+        /// What differs (`version`, `seed`, `arguments`, `shard count`, `shard`, `total
+        /// cycles`).
         what: &'static str,
         /// The journal's value.
         theirs: String,
@@ -116,27 +117,16 @@ fn document(line: &str) -> Option<&str> {
     (content_hash(json.as_bytes()) == sum).then_some(json)
 }
 
-/// What of `theirs` (a journal's head) differs from `ours`, the first thing found.
+/// What of `theirs` (a journal's head) differs from `ours`, the first thing found: the
+/// batch, or which shard of it.
 fn difference(
     theirs: &ShardManifest,
     ours: &ShardManifest,
 ) -> Option<(&'static str, String, String)> {
-    let fields: [(&'static str, String, String); 5] = [
-        ("version", theirs.version.clone(), ours.version.clone()),
-        ("seed", theirs.seed.to_string(), ours.seed.to_string()),
-        (
-            "arguments",
-            format!("`{}`", theirs.arguments),
-            format!("`{}`", ours.arguments),
-        ),
-        ("shard", theirs.shard.to_string(), ours.shard.to_string()),
-        (
-            "total cycles",
-            theirs.total_cycles.to_string(),
-            ours.total_cycles.to_string(),
-        ),
-    ];
-    fields.into_iter().find(|(_, a, b)| a != b)
+    theirs.batch_difference(ours).or_else(|| {
+        (theirs.shard != ours.shard)
+            .then(|| ("shard", theirs.shard.to_string(), ours.shard.to_string()))
+    })
 }
 
 impl Journal {

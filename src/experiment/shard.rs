@@ -203,6 +203,35 @@ pub struct ShardManifest {
 }
 
 impl ShardManifest {
+    /// What of this manifest's batch differs from `other`'s, the first thing found, as
+    /// (what, this value, the other's): version, seed, arguments, shard count or total
+    /// cycles. `None` when both are parts of one batch.
+    pub fn batch_difference(
+        &self,
+        other: &ShardManifest,
+    ) -> Option<(&'static str, String, String)> {
+        let fields: [(&'static str, String, String); 5] = [
+            ("version", self.version.clone(), other.version.clone()),
+            ("seed", self.seed.to_string(), other.seed.to_string()),
+            (
+                "arguments",
+                format!("`{}`", self.arguments),
+                format!("`{}`", other.arguments),
+            ),
+            (
+                "shard count",
+                self.shard.n.to_string(),
+                other.shard.n.to_string(),
+            ),
+            (
+                "total cycles",
+                self.total_cycles.to_string(),
+                other.total_cycles.to_string(),
+            ),
+        ];
+        fields.into_iter().find(|(_, a, b)| a != b)
+    }
+
     /// The manifest of `shard` of a batch of `total_cycles` cycles run by this build.
     pub fn new(arguments: String, seed: u64, shard: Shard, total_cycles: usize) -> ShardManifest {
         ShardManifest {
@@ -369,26 +398,7 @@ pub fn check_named_parts(parts: &[(String, &ShardManifest)]) -> Result<Vec<usize
         .map(|&(_, i)| parts[i].1)
         .expect("at least one part");
     for (name, m) in parts {
-        let differs: [(&'static str, String, String); 5] = [
-            ("version", m.version.clone(), reference.version.clone()),
-            ("seed", m.seed.to_string(), reference.seed.to_string()),
-            (
-                "arguments",
-                format!("`{}`", m.arguments),
-                format!("`{}`", reference.arguments),
-            ),
-            (
-                "shard count",
-                m.shard.n.to_string(),
-                reference.shard.n.to_string(),
-            ),
-            (
-                "total cycles",
-                m.total_cycles.to_string(),
-                reference.total_cycles.to_string(),
-            ),
-        ];
-        if let Some((what, theirs, ours)) = differs.into_iter().find(|(_, a, b)| a != b) {
+        if let Some((what, theirs, ours)) = m.batch_difference(reference) {
             return Err(MergeError::OtherBatch {
                 part: name.clone(),
                 what,

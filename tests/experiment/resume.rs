@@ -132,20 +132,17 @@ fn a_journal_of_another_batch_is_refused_naming_what_differs() {
     let dir = scratch("resume_other");
     let out = dir.join("out");
     assert!(kill_after(&out, 2) || journal_lines(&out) > 0);
-    let o = util::run(&[
-        "run",
-        "--cycles",
-        "30",
-        "--seed",
-        "6",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    let stderr = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{stderr}");
-    assert!(
-        stderr.contains("journal of another batch") && stderr.contains("seed is 5, this run's 6"),
-        "{stderr}"
+    refused(
+        &[
+            "run",
+            "--cycles",
+            "30",
+            "--seed",
+            "6",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        &["journal of another batch", "seed is 5, this run's 6"],
     );
 }
 
@@ -160,11 +157,34 @@ fn mount_tmpfs(dir: &Path, size: &str) -> bool {
         .is_ok_and(|s| s.success())
 }
 
+/// Unmounts its folder when dropped, the test's end or its panic alike.
 struct Unmount(PathBuf);
 
 impl Drop for Unmount {
     fn drop(&mut self) {
         let _ = std::process::Command::new("umount").arg(&self.0).status();
+    }
+}
+
+/// A tmpfs with `options` (`2m`, `1m,ro`) at `dir/disk`, or `None` (said on stderr) where
+/// this process may not mount one.
+fn small_disk(dir: &Path, options: &str) -> Option<(PathBuf, Unmount)> {
+    let disk = dir.join("disk");
+    std::fs::create_dir_all(&disk).unwrap();
+    if !mount_tmpfs(&disk, options) {
+        eprintln!("SKIPPED: cannot mount a tmpfs ({options}) here (not root)");
+        return None;
+    }
+    Some((disk.clone(), Unmount(disk)))
+}
+
+/// Runs `twin` with `args`, asserts exit code 2 and that stderr says each of `says`.
+fn refused(args: &[&str], says: &[&str]) {
+    let o = util::run(args);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    for s in says {
+        assert!(stderr.contains(s), "stderr lacks {s:?}: {stderr}");
     }
 }
 
@@ -174,24 +194,14 @@ impl Drop for Unmount {
 #[test]
 fn a_full_disk_stops_the_batch_cleanly_and_it_goes_on_elsewhere() {
     let dir = scratch("resume_full_disk");
-    let tiny = dir.join("tiny");
-    std::fs::create_dir_all(&tiny).unwrap();
-    if !mount_tmpfs(&tiny, "2m") {
-        eprintln!("SKIPPED: cannot mount a 2 MiB tmpfs here (not root)");
+    let Some((tiny, _unmount)) = small_disk(&dir, "2m") else {
         return;
-    }
-    let _unmount = Unmount(tiny.clone());
+    };
     let out = tiny.join("run");
     let mut args = vec!["run"];
     args.extend(ARGS);
     args.extend(["--out", out.to_str().unwrap()]);
-    let o = util::run(&args);
-    let stderr = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{stderr}");
-    assert!(
-        stderr.contains(out.to_str().unwrap()) && stderr.contains("No space left on device"),
-        "{stderr}"
-    );
+    refused(&args, &[out.to_str().unwrap(), "No space left on device"]);
     let mut leftovers = Vec::new();
     for sub in [out.clone(), out.join("frames")] {
         for e in std::fs::read_dir(&sub).unwrap() {
@@ -222,20 +232,13 @@ fn a_full_disk_stops_the_batch_cleanly_and_it_goes_on_elsewhere() {
 #[test]
 fn a_read_only_disk_is_a_clear_error() {
     let dir = scratch("resume_read_only");
-    let ro = dir.join("ro");
-    std::fs::create_dir_all(&ro).unwrap();
-    if !mount_tmpfs(&ro, "1m,ro") {
-        eprintln!("SKIPPED: cannot mount a read-only tmpfs here (not root)");
+    let Some((ro, _unmount)) = small_disk(&dir, "1m,ro") else {
         return;
-    }
-    let _unmount = Unmount(ro.clone());
+    };
     let out = ro.join("run");
-    let o = util::run(&["run", "--cycles", "1", "--out", out.to_str().unwrap()]);
-    let stderr = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{stderr}");
-    assert!(
-        stderr.contains(out.to_str().unwrap()) && stderr.contains("Read-only file system"),
-        "{stderr}"
+    refused(
+        &["run", "--cycles", "1", "--out", out.to_str().unwrap()],
+        &[out.to_str().unwrap(), "Read-only file system"],
     );
 }
 
@@ -247,12 +250,9 @@ fn an_out_folder_under_a_file_is_a_clear_error() {
     let file = dir.join("a-file");
     std::fs::write(&file, b"not a folder").unwrap();
     let out = file.join("run");
-    let o = util::run(&["run", "--cycles", "1", "--out", out.to_str().unwrap()]);
-    let stderr = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{stderr}");
-    assert!(
-        stderr.contains("cannot write") && stderr.contains("a-file/run"),
-        "{stderr}"
+    refused(
+        &["run", "--cycles", "1", "--out", out.to_str().unwrap()],
+        &["cannot write", "a-file/run"],
     );
 }
 
@@ -305,8 +305,8 @@ fn resume_dir_goes_on_with_the_journal_s_arguments_from_anywhere() {
         String::from_utf8_lossy(&o.stderr)
     );
     assert_same_outputs(&whole, &out);
-    let o = util::run(&["run", "--resume", dir.join("nowhere").to_str().unwrap()]);
-    let stderr = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{stderr}");
-    assert!(stderr.contains("nowhere/journal.jsonl"), "{stderr}");
+    refused(
+        &["run", "--resume", dir.join("nowhere").to_str().unwrap()],
+        &["nowhere/journal.jsonl"],
+    );
 }
