@@ -201,9 +201,10 @@ pub fn run(args: &Args) -> anyhow::Result<i32> {
         e => e.into(),
     })?;
     let resumed = done.len();
+    let finished: std::collections::BTreeSet<usize> = done.iter().map(|e| e.record.cycle).collect();
     let todo: Vec<plan::CycleSpec> = specs
         .iter()
-        .filter(|s| !done.iter().any(|e| e.record.cycle == s.cycle))
+        .filter(|s| !finished.contains(&s.cycle))
         .cloned()
         .collect();
 
