@@ -1,0 +1,92 @@
+#!/usr/bin/env bash
+# Coverage-guided fuzzing of the parsers that read outside input, on stable Rust, with
+# AFL++ through afl.rs (cargo-afl). The targets live in fuzz/ (a crate of its own, outside
+# the main build); their seed corpora in fuzz/corpus/<target>/.
+#
+#   scripts/fuzz.sh TARGET SECONDS   fuzz one target for SECONDS
+#   scripts/fuzz.sh all SECONDS      fuzz each target for SECONDS, one after another
+#   scripts/fuzz.sh list             name the targets
+#
+# Prints executions, coverage (edges found, corpus entries) and crashes/hangs per target;
+# exits 1 when a crash or hang was found (their inputs stay in fuzz/out/<target>/), 2 on a
+# usage or setup error. Environment: FUZZ_TARGET_DIR (default fuzz/target; the
+# instrumented build must not share a directory with the normal one, or each rebuilds the
+# other), FUZZ_TIMEOUT_MS (per input, default 1000: longer is a hang), FUZZ_MEM_MB
+# (default 1024).
+set -uo pipefail
+cd "$(dirname "$0")/../fuzz"
+
+TARGETS=(protocol scene_toml plan_toml frame model_json dataset_csv)
+
+usage() {
+    echo "usage: scripts/fuzz.sh TARGET|all SECONDS   (targets: ${TARGETS[*]})" >&2
+    exit 2
+}
+
+[ "${1:-}" = list ] && { printf '%s\n' "${TARGETS[@]}"; exit 0; }
+[ $# = 2 ] || usage
+target=$1
+seconds=$2
+[[ "$seconds" =~ ^[1-9][0-9]*$ ]] || usage
+if [ "$target" = all ]; then
+    selected=("${TARGETS[@]}")
+else
+    printf '%s\n' "${TARGETS[@]}" | grep -qx -- "$target" || usage
+    selected=("$target")
+fi
+
+# cargo-afl builds AFL++ from the source it ships when it is installed.
+if ! cargo afl --version >/dev/null 2>&1; then
+    echo "fuzz: installing cargo-afl (AFL++ is built from source: a few minutes)" >&2
+    cargo install --locked cargo-afl || { echo "fuzz: cannot install cargo-afl" >&2; exit 2; }
+fi
+
+export CARGO_TARGET_DIR=${FUZZ_TARGET_DIR:-$PWD/target}
+bins=()
+for t in "${selected[@]}"; do bins+=(--bin "$t"); done
+if ! cargo afl build --release --locked "${bins[@]}"; then
+    echo "fuzz: the build failed" >&2
+    exit 2
+fi
+
+# A container can neither change core_pattern nor the CPU governor; neither matters to
+# whether a crash is seen.
+export AFL_NO_UI=1 AFL_SKIP_CPUFREQ=1 AFL_I_DONT_CARE_ABOUT_MISSING_CRASHES=1 AFL_NO_AFFINITY=1
+
+stat() { sed -n "s/^$1 *: *//p" "$2"; }
+
+failed=0
+summary=()
+for t in "${selected[@]}"; do
+    out=out/$t
+    rm -rf "$out"
+    mkdir -p out
+    echo "fuzz: $t for ${seconds}s" >&2
+    cargo afl fuzz -i "corpus/$t" -o "$out" -V "$seconds" \
+        -t "${FUZZ_TIMEOUT_MS:-1000}" -m "${FUZZ_MEM_MB:-1024}" \
+        -- "$CARGO_TARGET_DIR/release/$t" >"out/$t.log" 2>&1
+    status=$?
+    stats=$out/default/fuzzer_stats
+    if [ ! -f "$stats" ]; then
+        tail -n 30 "out/$t.log" >&2
+        echo "fuzz: $t: afl-fuzz did not start (exit $status); its log: fuzz/out/$t.log" >&2
+        summary+=("$t: did not run")
+        failed=1
+        continue
+    fi
+    crashes=$(stat saved_crashes "$stats")
+    hangs=$(stat saved_hangs "$stats")
+    line="$t: $(stat execs_done "$stats") execs ($(stat execs_per_sec "$stats")/s),"
+    line+=" $(stat edges_found "$stats")/$(stat total_edges "$stats") edges,"
+    line+=" $(stat corpus_count "$stats") paths, $crashes crashes, $hangs hangs"
+    summary+=("$line")
+    if [ "$crashes" != 0 ] || [ "$hangs" != 0 ]; then
+        failed=1
+        for f in "$out"/default/crashes/id:* "$out"/default/hangs/id:*; do
+            [ -e "$f" ] && echo "fuzz: $t: fuzz/$f (replay: $CARGO_TARGET_DIR/release/$t < fuzz/$f)" >&2
+        done
+    fi
+done
+
+printf 'fuzz: %s\n' "${summary[@]}"
+exit "$failed"
