@@ -258,6 +258,16 @@ impl Dataset {
                     column: width,
                 });
             }
+            // Quotes keep the spaces the reader trims elsewhere; a padded class would not
+            // survive `to_csv_string`, and a model refuses it (`validate_label`).
+            if label.trim().len() != label.len() {
+                return Err(DataError::PaddedLabel {
+                    line,
+                    row,
+                    column: width,
+                    label: label.to_string(),
+                });
+            }
             data.push_valid(parsed.iter().copied(), label);
             row += 1;
         }

@@ -245,6 +245,21 @@ pub enum DataError {
         /// 1-based column number of `label`.
         column: usize,
     },
+    /// A `label` field with whitespace around the name (kept by quotes), which no model
+    /// can carry.
+    #[error(
+        "line {line} (pattern {row}), column {column} `label`: the class label `{label}` is padded with whitespace"
+    )]
+    PaddedLabel {
+        /// 1-based line number.
+        line: u64,
+        /// 0-based pattern index.
+        row: usize,
+        /// 1-based column number of `label`.
+        column: usize,
+        /// The label as found.
+        label: String,
+    },
     /// Malformed CSV (bad quoting, invalid UTF-8).
     #[error("{}malformed CSV: {message}", .line.map(|l| format!("line {l}: ")).unwrap_or_default())]
     Malformed {

@@ -78,6 +78,39 @@ fn csv_errors_name_line_pattern_and_column() {
     assert_eq!(ok.columns(), ["d1"]);
 }
 
+/// The cause: quotes keep the spaces around a label that the CSV reader trims elsewhere,
+/// and only an empty label was refused, so `" a"` was read as the class ` a`, which
+/// `to_csv_string` wrote back unquoted, read back as `a`, and no saved model accepts.
+/// Found by fuzzing (fuzz/, target `dataset_csv`, its round-trip check).
+#[test]
+fn a_quoted_label_padded_with_whitespace_is_refused() {
+    for label in ["\" a\"", "\"a \"", "\"\ta\"", "\"a\u{3000}\""] {
+        let text = format!("d1,label\n0.5,b\n0.5,{label}\n");
+        let e = Dataset::from_csv_str(&text).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                DataError::PaddedLabel {
+                    line: 3,
+                    row: 1,
+                    column: 2,
+                    ..
+                }
+            ),
+            "{label}: {e}"
+        );
+    }
+    let e = Dataset::from_csv_str("d1,label\n0.5,\" a\"\n").unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "line 2 (pattern 0), column 2 `label`: the class label ` a` is padded with whitespace"
+    );
+    // Quoted without padding, a label still reads, and round-trips.
+    let ok = Dataset::from_csv_str("d1,label\n0.5,\"a, b\"\n").unwrap();
+    assert_eq!(ok.class_of(0), "a, b");
+    assert_eq!(Dataset::from_csv_str(&ok.to_csv_string()), Ok(ok));
+}
+
 #[test]
 fn network_errors_name_the_feature_and_learn_nothing() {
     let mut net = FuzzyArtmap::new(3, Params::default()).unwrap();
