@@ -299,7 +299,9 @@ impl Dataset {
 
 /// Appends a text field, quoted when CSV needs it.
 fn push_field(out: &mut String, field: &str) {
-    if field.contains([',', '"', '\n', '\r']) {
+    // A leading U+FEFF unquoted would, as the text's first field, read back as the
+    // byte-order mark that `from_csv_str` strips.
+    if field.contains([',', '"', '\n', '\r']) || field.starts_with('\u{feff}') {
         out.push('"');
         out.push_str(&field.replace('"', "\"\""));
         out.push('"');

@@ -111,6 +111,26 @@ fn a_quoted_label_padded_with_whitespace_is_refused() {
     assert_eq!(Dataset::from_csv_str(&ok.to_csv_string()), Ok(ok));
 }
 
+/// The cause: `to_csv_string` wrote a first column name that begins with U+FEFF (read
+/// from a quoted field, or after the one byte-order mark stripped) unquoted at the very
+/// start of the text, where reading it back strips it as a byte-order mark: the name
+/// lost its first character, or became empty and was refused. Found by fuzzing (fuzz/,
+/// target `dataset_csv`, its round-trip check).
+#[test]
+fn a_column_name_that_begins_with_a_byte_order_mark_round_trips() {
+    for text in [
+        "\u{feff}\"\u{feff})c.a\", c,label\r\n 0 ,\"1\",x\r\n",
+        "\u{feff}\u{feff}d1,d2,label\n0.5,0.25,a\n",
+        " \u{feff},  UU  c ,label",
+    ] {
+        let set = Dataset::from_csv_str(text).unwrap();
+        assert!(set.columns()[0].starts_with('\u{feff}'), "{text:?}");
+        let csv = set.to_csv_string();
+        assert!(csv.starts_with("\"\u{feff}"), "{csv:?}");
+        assert_eq!(Dataset::from_csv_str(&csv), Ok(set), "{text:?}");
+    }
+}
+
 #[test]
 fn network_errors_name_the_feature_and_learn_nothing() {
     let mut net = FuzzyArtmap::new(3, Params::default()).unwrap();
