@@ -5,6 +5,9 @@
 #
 #   scripts/fuzz.sh TARGET SECONDS   fuzz one target for SECONDS
 #   scripts/fuzz.sh all SECONDS      fuzz each target for SECONDS, one after another
+#   scripts/fuzz.sh minimise TARGET  replace corpus/TARGET with the smallest set of its
+#                                    seeds and the last run's queue that keeps their
+#                                    coverage (afl-cmin), each file named by its hash
 #   scripts/fuzz.sh list             name the targets
 #
 # Prints executions, coverage (edges found, corpus entries) and crashes/hangs per target;
@@ -27,8 +30,14 @@ usage() {
 [ $# = 2 ] || usage
 target=$1
 seconds=$2
+minimise=0
+if [ "$target" = minimise ]; then
+    minimise=1
+    target=$2
+    seconds=1
+fi
 [[ "$seconds" =~ ^[1-9][0-9]*$ ]] || usage
-if [ "$target" = all ]; then
+if [ "$target" = all ] && [ "$minimise" = 0 ]; then
     selected=("${TARGETS[@]}")
 else
     printf '%s\n' "${TARGETS[@]}" | grep -qx -- "$target" || usage
@@ -52,6 +61,31 @@ fi
 # A container can neither change core_pattern nor the CPU governor; neither matters to
 # whether a crash is seen.
 export AFL_NO_UI=1 AFL_SKIP_CPUFREQ=1 AFL_I_DONT_CARE_ABOUT_MISSING_CRASHES=1 AFL_NO_AFFINITY=1
+
+if [ "$minimise" = 1 ]; then
+    queue=out/$target/default/queue
+    [ -d "$queue" ] || { echo "fuzz: no queue in fuzz/$queue: run the target first" >&2; exit 2; }
+    work=$(mktemp -d)
+    trap 'rm -rf "$work"' EXIT
+    mkdir "$work/in"
+    cp "corpus/$target"/* "$work/in/"
+    find "$queue" -maxdepth 1 -type f -name 'id:*' -exec cp {} "$work/in/" \;
+    # The Python afl-cmin of this AFL++ release records no tuple of these binaries; the
+    # awk one does.
+    cmin=$(ls "$HOME"/.local/share/afl.rs/rustc-*/afl.rs-*/afl/bin/afl-cmin.awk 2>/dev/null | tail -n 1)
+    [ -n "$cmin" ] || { echo "fuzz: afl-cmin.awk not found under ~/.local/share/afl.rs" >&2; exit 2; }
+    PATH=$(dirname "$cmin"):$PATH AFL_PATH=$(dirname "$cmin") "$cmin" -i "$work/in" -o "$work/out" \
+        -t "${FUZZ_TIMEOUT_MS:-1000}" -m "${FUZZ_MEM_MB:-1024}" \
+        -- "$CARGO_TARGET_DIR/release/$target" >"$work/log" 2>&1 ||
+        { cat "$work/log" >&2; exit 2; }
+    rm -rf "corpus/$target"
+    mkdir "corpus/$target"
+    for f in "$work/out"/*; do
+        cp "$f" "corpus/$target/$(sha1sum <"$f" | cut -c1-16)"
+    done
+    echo "fuzz: corpus/$target: $(ls "corpus/$target" | wc -l) files, $(du -sh --apparent-size "corpus/$target" | cut -f1)"
+    exit 0
+fi
 
 stat() { sed -n "s/^$1 *: *//p" "$2"; }
 
