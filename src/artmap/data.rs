@@ -258,6 +258,16 @@ impl Dataset {
                     column: width,
                 });
             }
+            // Quotes keep the spaces the reader trims elsewhere; a padded class would not
+            // survive `to_csv_string`, and a model refuses it (`validate_label`).
+            if label.trim().len() != label.len() {
+                return Err(DataError::PaddedLabel {
+                    line,
+                    row,
+                    column: width,
+                    label: label.to_string(),
+                });
+            }
             data.push_valid(parsed.iter().copied(), label);
             row += 1;
         }
@@ -289,7 +299,9 @@ impl Dataset {
 
 /// Appends a text field, quoted when CSV needs it.
 fn push_field(out: &mut String, field: &str) {
-    if field.contains([',', '"', '\n', '\r']) {
+    // A leading U+FEFF unquoted would, as the text's first field, read back as the
+    // byte-order mark that `from_csv_str` strips.
+    if field.contains([',', '"', '\n', '\r']) || field.starts_with('\u{feff}') {
         out.push('"');
         out.push_str(&field.replace('"', "\"\""));
         out.push('"');

@@ -78,6 +78,59 @@ fn csv_errors_name_line_pattern_and_column() {
     assert_eq!(ok.columns(), ["d1"]);
 }
 
+/// The cause: quotes keep the spaces around a label that the CSV reader trims elsewhere,
+/// and only an empty label was refused, so `" a"` was read as the class ` a`, which
+/// `to_csv_string` wrote back unquoted, read back as `a`, and no saved model accepts.
+/// Found by fuzzing (fuzz/, target `dataset_csv`, its round-trip check).
+#[test]
+fn a_quoted_label_padded_with_whitespace_is_refused() {
+    for label in ["\" a\"", "\"a \"", "\"\ta\"", "\"a\u{3000}\""] {
+        let text = format!("d1,label\n0.5,b\n0.5,{label}\n");
+        let e = Dataset::from_csv_str(&text).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                DataError::PaddedLabel {
+                    line: 3,
+                    row: 1,
+                    column: 2,
+                    ..
+                }
+            ),
+            "{label}: {e}"
+        );
+    }
+    let e = Dataset::from_csv_str("d1,label\n0.5,\" a\"\n").unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "line 2 (pattern 0), column 2 `label`: the class label ` a` is padded with whitespace"
+    );
+    // Quoted without padding, a label still reads, and round-trips.
+    let ok = Dataset::from_csv_str("d1,label\n0.5,\"a, b\"\n").unwrap();
+    assert_eq!(ok.class_of(0), "a, b");
+    assert_eq!(Dataset::from_csv_str(&ok.to_csv_string()), Ok(ok));
+}
+
+/// The cause: `to_csv_string` wrote a first column name that begins with U+FEFF (read
+/// from a quoted field, or after the one byte-order mark stripped) unquoted at the very
+/// start of the text, where reading it back strips it as a byte-order mark: the name
+/// lost its first character, or became empty and was refused. Found by fuzzing (fuzz/,
+/// target `dataset_csv`, its round-trip check).
+#[test]
+fn a_column_name_that_begins_with_a_byte_order_mark_round_trips() {
+    for text in [
+        "\u{feff}\"\u{feff})c.a\", c,label\r\n 0 ,\"1\",x\r\n",
+        "\u{feff}\u{feff}d1,d2,label\n0.5,0.25,a\n",
+        " \u{feff},  UU  c ,label",
+    ] {
+        let set = Dataset::from_csv_str(text).unwrap();
+        assert!(set.columns()[0].starts_with('\u{feff}'), "{text:?}");
+        let csv = set.to_csv_string();
+        assert!(csv.starts_with("\"\u{feff}"), "{csv:?}");
+        assert_eq!(Dataset::from_csv_str(&csv), Ok(set), "{text:?}");
+    }
+}
+
 #[test]
 fn network_errors_name_the_feature_and_learn_nothing() {
     let mut net = FuzzyArtmap::new(3, Params::default()).unwrap();
