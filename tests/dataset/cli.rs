@@ -5,42 +5,8 @@
 
 use crate::util::{self, ok, run, scratch};
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::{Duration, Instant};
-
-/// Every file under `dir` (relative path, bytes).
-fn tree(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
-    fn walk(root: &Path, dir: &Path, out: &mut BTreeMap<PathBuf, Vec<u8>>) {
-        for e in std::fs::read_dir(dir).unwrap().flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                walk(root, &p, out);
-            } else {
-                out.insert(
-                    p.strip_prefix(root).unwrap().to_path_buf(),
-                    std::fs::read(&p).unwrap(),
-                );
-            }
-        }
-    }
-    let mut out = BTreeMap::new();
-    walk(dir, dir, &mut out);
-    out
-}
-
-fn assert_same_tree(a: &Path, b: &Path) {
-    let (ta, tb) = (tree(a), tree(b));
-    assert_eq!(
-        ta.keys().collect::<Vec<_>>(),
-        tb.keys().collect::<Vec<_>>(),
-        "{} and {} hold other files",
-        a.display(),
-        b.display()
-    );
-    for (k, v) in &ta {
-        assert!(v == &tb[k], "{} differs", k.display());
-    }
-}
 
 fn dataset(dir: &Path, extra: &[&str]) -> String {
     let d = dir.to_str().unwrap();
@@ -176,11 +142,11 @@ fn same_seed_same_bytes_whatever_jobs() {
     let dir = scratch("dataset_cli_jobs");
     dataset(&dir.join("one"), &["--jobs", "1"]);
     dataset(&dir.join("three"), &["--jobs", "3"]);
-    assert_same_tree(&dir.join("one"), &dir.join("three"));
+    util::assert_same_tree(&dir.join("one"), &dir.join("three"), &[]);
     // The drawn source too.
     dataset(&dir.join("d1"), &["--source", "drawn", "--jobs", "1"]);
     dataset(&dir.join("d2"), &["--source", "drawn", "--jobs", "2"]);
-    assert_same_tree(&dir.join("d1"), &dir.join("d2"));
+    util::assert_same_tree(&dir.join("d1"), &dir.join("d2"), &[]);
 }
 
 #[test]
@@ -233,7 +199,7 @@ fn a_run_killed_part_way_and_resumed_ends_as_one_never_stopped() {
     let mut whole_args = args(&whole);
     whole_args[6] = "2".into();
     ok(&whole_args.iter().map(String::as_str).collect::<Vec<_>>());
-    assert_same_tree(&killed, &whole);
+    util::assert_same_tree(&killed, &whole, &[]);
 }
 
 #[test]

@@ -4,7 +4,6 @@
 //! leaves it, costs that one cycle; another batch's journal is refused.
 
 use crate::util::{self, scratch};
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -53,38 +52,10 @@ fn kill_after(out: &Path, cycles: usize) -> bool {
     }
 }
 
-/// Every output of a batch but the wall times, by name.
-fn outputs(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
-    let mut files = BTreeMap::new();
-    for sub in [PathBuf::new(), PathBuf::from("frames")] {
-        for e in std::fs::read_dir(dir.join(&sub)).unwrap() {
-            let p = e.unwrap().path();
-            let name = sub.join(p.file_name().unwrap());
-            let keep = p.is_file()
-                && !["timings.json", "journal.jsonl"]
-                    .contains(&p.file_name().unwrap().to_str().unwrap());
-            if keep {
-                files.insert(name, std::fs::read(&p).unwrap());
-            }
-        }
-    }
-    files
-}
-
+/// The outputs of two runs of one batch are the same bytes, but the wall times and the
+/// journal (its head names the build).
 fn assert_same_outputs(whole: &Path, resumed: &Path) {
-    let (a, b) = (outputs(whole), outputs(resumed));
-    assert_eq!(
-        a.keys().collect::<Vec<_>>(),
-        b.keys().collect::<Vec<_>>(),
-        "the same files"
-    );
-    for (name, bytes) in &a {
-        assert!(
-            bytes == &b[name],
-            "{} differs from the uninterrupted run's",
-            name.display()
-        );
-    }
+    util::assert_same_tree(whole, resumed, &["timings.json", "journal.jsonl"]);
 }
 
 #[test]

@@ -348,3 +348,47 @@ pub fn fixture_zone2_frame(
         ..FrameSpec::default()
     })
 }
+
+/// Every file under `dir` (relative path, bytes), but those named in `leave_out` (wall
+/// times, journals: what may differ between two runs of the same batch).
+pub fn tree(dir: &Path, leave_out: &[&str]) -> std::collections::BTreeMap<PathBuf, Vec<u8>> {
+    fn walk(
+        root: &Path,
+        dir: &Path,
+        leave_out: &[&str],
+        out: &mut std::collections::BTreeMap<PathBuf, Vec<u8>>,
+    ) {
+        for e in std::fs::read_dir(dir).unwrap().flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                walk(root, &p, leave_out, out);
+            } else if !leave_out
+                .iter()
+                .any(|n| p.file_name().is_some_and(|f| f == *n))
+            {
+                out.insert(
+                    p.strip_prefix(root).unwrap().to_path_buf(),
+                    std::fs::read(&p).unwrap(),
+                );
+            }
+        }
+    }
+    let mut out = std::collections::BTreeMap::new();
+    walk(dir, dir, leave_out, &mut out);
+    out
+}
+
+/// Asserts that `a` and `b` hold the same files with the same bytes, but `leave_out`.
+pub fn assert_same_tree(a: &Path, b: &Path, leave_out: &[&str]) {
+    let (ta, tb) = (tree(a, leave_out), tree(b, leave_out));
+    assert_eq!(
+        ta.keys().collect::<Vec<_>>(),
+        tb.keys().collect::<Vec<_>>(),
+        "{} and {} hold other files",
+        a.display(),
+        b.display()
+    );
+    for (k, v) in &ta {
+        assert!(v == &tb[k], "{} differs", k.display());
+    }
+}
