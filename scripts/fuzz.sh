@@ -47,7 +47,7 @@ fi
 # cargo-afl builds AFL++ from the source it ships when it is installed.
 if ! cargo afl --version >/dev/null 2>&1; then
     echo "fuzz: installing cargo-afl (AFL++ is built from source: a few minutes)" >&2
-    cargo install --locked cargo-afl || { echo "fuzz: cannot install cargo-afl" >&2; exit 2; }
+    cargo install --locked --version 0.18.2 cargo-afl || { echo "fuzz: cannot install cargo-afl" >&2; exit 2; }
 fi
 
 export CARGO_TARGET_DIR=${FUZZ_TARGET_DIR:-$PWD/target}

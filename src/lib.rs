@@ -10,18 +10,27 @@
 
 pub mod artmap;
 pub mod cell;
+#[cfg(feature = "sim")]
 pub mod cli;
+#[cfg(feature = "sim")]
 pub mod dataset;
 pub mod experiment;
+#[cfg(feature = "sim")]
 pub mod frame_json;
 pub mod geometry;
 pub mod io;
+#[cfg(feature = "sim")]
 pub mod network;
+#[cfg(feature = "sim")]
 pub mod physics;
+#[cfg(feature = "sim")]
 pub mod pool;
+#[cfg(feature = "sim")]
 pub mod render;
+#[cfg(feature = "sim")]
 pub mod robot;
 pub mod scene;
 pub mod shape;
+#[cfg(feature = "sim")]
 pub mod synthetic;
 pub mod vision;

@@ -13,19 +13,30 @@
 //!
 //! The wire format is documented for people in `docs/protocol.md`.
 
+#[cfg(feature = "sim")]
 pub mod calibration;
+#[cfg(feature = "sim")]
 pub mod camera;
+#[cfg(feature = "sim")]
 pub mod client;
+#[cfg(feature = "sim")]
 pub mod error;
+#[cfg(feature = "sim")]
 pub mod frames;
 pub mod protocol;
+#[cfg(feature = "sim")]
 pub mod server;
+#[cfg(feature = "sim")]
 pub mod service;
+#[cfg(feature = "sim")]
 pub mod stage;
 
+#[cfg(feature = "sim")]
 pub use error::CameraError;
+#[cfg(feature = "sim")]
 use image::GrayImage;
 
+#[cfg(feature = "sim")]
 /// Where the vision service gets its frames: a camera that can be sent to a zone.
 ///
 /// `Send` so that one source can serve many connections from behind a lock.
@@ -34,6 +45,7 @@ pub trait FrameSource: Send {
     fn acquire(&mut self, zone: u8) -> Result<GrayImage, CameraError>;
 }
 
+#[cfg(feature = "sim")]
 /// A borrowed source serves as well: the cell lends its camera to the service and reads
 /// the camera's records between requests.
 impl<T: FrameSource + ?Sized> FrameSource for &mut T {
