@@ -1,7 +1,8 @@
 # The two entry points of the README. Each installs what is missing (the Rust check,
 # Mesa's software Vulkan driver for the headless renderer, netcat for the protocol tests,
 # a Python virtual environment in target/venv with the reference consumers that tests
-# check against: pycocotools and scikit-image),
+# check against: pycocotools, scikit-image with SciPy, junitparser, and OpenCV for the
+# example recognizer plug-in),
 # builds and runs.
 
 CARGO ?= cargo
