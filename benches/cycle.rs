@@ -11,6 +11,7 @@ use criterion::{Criterion, SamplingMode, criterion_group};
 use std::hint::black_box;
 use std::sync::Arc;
 use std::time::Duration;
+use twin::cell::eye::Eye;
 use twin::experiment::{CellRunner, plan, run_batch};
 use twin::render::Renderer;
 use twin::scene::Scene;
@@ -79,7 +80,7 @@ fn batch(c: &mut Criterion) {
     for jobs in [1usize, 2] {
         group.bench_function(format!("jobs{jobs}"), |b| {
             b.iter(|| {
-                let records = run_batch(&scene, classifier(), &specs, jobs, |o| {
+                let records = run_batch(&scene, &Eye::BuiltIn(classifier()), &specs, jobs, |o| {
                     black_box(o);
                     Ok(())
                 })

@@ -131,8 +131,21 @@ fn true_piece(
 }
 
 impl FrameReport {
-    /// The report of a recognition that took `total_us`.
+    /// The report of a recognition that took `total_us`, its numbers rounded as the spec
+    /// prints them.
     pub fn of_recognition(rec: &Recognition, total_us: u64) -> Self {
+        FrameReport::of_recognition_at(rec, total_us, round)
+    }
+
+    /// The report of a recognition with every number as computed: what `twin recognize
+    /// --plugin` answers, so that the cell reads back the very poses the built-in eye
+    /// gives (a rounding to 3 decimals here and to the wire's 2 there would differ).
+    pub fn exact_of_recognition(rec: &Recognition, total_us: u64) -> Self {
+        FrameReport::of_recognition_at(rec, total_us, |v, _| v)
+    }
+
+    fn of_recognition_at(rec: &Recognition, total_us: u64, round: fn(f64, i32) -> f64) -> Self {
+        let round2 = |p: [f64; 2], d: i32| [round(p[0], d), round(p[1], d)];
         FrameReport {
             image: ImageSize {
                 width: rec.width_px,
@@ -153,7 +166,12 @@ impl FrameReport {
                     orientation_deg: p.orientation_deg.map(|a| round(a, 3)),
                     bbox_px: p.bbox_px,
                     area_px: p.area_px,
-                    descriptor: descriptor_values(&p.descriptor),
+                    descriptor: p
+                        .descriptor
+                        .values()
+                        .into_iter()
+                        .map(|v| v.map(|x| round(x, 4)))
+                        .collect(),
                 })
                 .collect(),
             rejected: rec

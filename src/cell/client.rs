@@ -18,6 +18,7 @@
 //! At most [`Client::max_retries`] requests follow the first; then [`ClientError::GaveUp`].
 
 use super::FrameSource;
+use super::eye::{BuiltInEye, Recognizer};
 use super::protocol::{ErrorCode, MAX_REPLY_BYTES, PartInfo, Reply, Request};
 use super::service::VisionService;
 use std::io::{self, BufRead, BufReader, Write};
@@ -40,9 +41,11 @@ pub trait Transport {
 }
 
 /// The vision service in the same process: no wire, nothing lost.
-pub struct InProcess<'a, S: FrameSource>(pub &'a mut VisionService<S>);
+pub struct InProcess<'a, S: FrameSource, R: Recognizer = BuiltInEye>(
+    pub &'a mut VisionService<S, R>,
+);
 
-impl<S: FrameSource> Transport for InProcess<'_, S> {
+impl<S: FrameSource, R: Recognizer> Transport for InProcess<'_, S, R> {
     fn exchange(&mut self, line: &[u8]) -> io::Result<Vec<u8>> {
         Ok(self.0.handle_line(line))
     }

@@ -6,6 +6,8 @@
 //! | the wire format (`$SENDINF#1*4F`, `$INF#...`, `$ERR#...`) | [`protocol`] |
 //! | the recognizer's settings for each zone of a cell, made once | [`calibration`] |
 //! | the vision service: request line in, reply line out | [`service`] |
+//! | the eye that recognises a frame: the built-in pipeline or a plug-in | [`eye`] |
+//! | a recognizer plug-in: the user's program, fed a frame per line | [`plugin`] |
 //! | the service on TCP (`twin serve`) | [`server`] |
 //! | the controller's client: resends on a bad checksum or a timeout | [`client`] |
 //! | where the service's frames come from: the rendered cell, or files | [`camera`], [`frames`] |
@@ -22,7 +24,10 @@ pub mod client;
 #[cfg(feature = "sim")]
 pub mod error;
 #[cfg(feature = "sim")]
+pub mod eye;
+#[cfg(feature = "sim")]
 pub mod frames;
+pub mod plugin;
 pub mod protocol;
 #[cfg(feature = "sim")]
 pub mod server;

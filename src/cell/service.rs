@@ -4,16 +4,19 @@
 //! and the controller may call it in-process through [`super::client::InProcess`].
 
 use super::FrameSource;
+use super::eye::{BuiltInEye, Recognizer};
 use super::protocol::{self, ErrorCode, PartInfo, Reply, RequestKind};
 use crate::vision::{self, Calibration, Classifier, Recognition};
+use image::GrayImage;
 use std::panic::AssertUnwindSafe;
 use std::sync::Arc;
 
-/// The vision system of chapter 6.1 as a service: answers `SENDINF` and `RESEND`.
-pub struct VisionService<S: FrameSource> {
+/// The vision system of chapter 6.1 as a service: answers `SENDINF` and `RESEND`; its
+/// eye is the built-in pipeline unless it is given another.
+pub struct VisionService<S: FrameSource, R: Recognizer = BuiltInEye> {
     source: S,
     calibrations: [Calibration; 2],
-    classifier: Arc<dyn Classifier + Send + Sync>,
+    eye: R,
     /// The last reply line sent for each zone (to any client), for `RESEND`.
     last_reply: [Option<Vec<u8>>; 2],
     /// What the last `SENDINF` of each zone recognised, when it got a frame.
@@ -28,10 +31,18 @@ impl<S: FrameSource> VisionService<S> {
         calibrations: [Calibration; 2],
         classifier: Arc<dyn Classifier + Send + Sync>,
     ) -> Self {
+        VisionService::with_eye(source, calibrations, BuiltInEye(classifier))
+    }
+}
+
+impl<S: FrameSource, R: Recognizer> VisionService<S, R> {
+    /// A service over `source` that recognises zone `z` with `calibrations[z - 1]` by
+    /// `eye`.
+    pub fn with_eye(source: S, calibrations: [Calibration; 2], eye: R) -> Self {
         VisionService {
             source,
             calibrations,
-            classifier,
+            eye,
             last_reply: [None, None],
             last_recognition: [None, None],
         }
@@ -73,14 +84,15 @@ impl<S: FrameSource> VisionService<S> {
         // around it) down: the request fails, the next one is served.
         let source = &mut self.source;
         let calibration = &self.calibrations[i];
-        let classifier = &*self.classifier;
+        let eye = &mut self.eye;
         let outcome = std::panic::catch_unwind(AssertUnwindSafe(|| {
             source
                 .acquire(zone)
-                .map(|frame| vision::recognize_with(&frame, calibration, classifier))
+                .map(|frame: GrayImage| eye.recognize(zone, &frame, calibration))
         }));
         let rec = match outcome {
-            Ok(Ok(rec)) => rec,
+            Ok(Ok(Ok(rec))) => rec,
+            Ok(Ok(Err(why))) => return vision_error(&why),
             Ok(Err(e)) => return vision_error(&format!("cannot acquire a frame: {e:#}")),
             Err(panic) => {
                 let what = panic

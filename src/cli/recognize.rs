@@ -1,5 +1,6 @@
 //! `twin recognize`: frames in, poses out.
 
+use crate::cell::plugin::wire::Request;
 use crate::frame_json::FrameReport;
 use crate::io::frame;
 use crate::network::{ArtmapClassifier, FeatureScale};
@@ -12,15 +13,24 @@ use std::time::Instant;
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// Frames to recognise (PNG or PGM; greyscale 8/16 bit, RGB or RGBA).
-    #[arg(required = true, value_name = "FRAME")]
+    #[arg(required_unless_present = "plugin", value_name = "FRAME")]
     pub frames: Vec<PathBuf>,
+    /// Be a recognizer plug-in (docs/recognizer-plugin.md): read one request line per
+    /// frame on stdin, answer each with its JSON line on stdout, until stdin ends. The
+    /// zone, calibration and frame come with each request; the classifier is the cell's
+    /// network unless --classifier says otherwise. `twin run --recognizer 'twin
+    /// recognize --plugin'` is the built-in eye through the plug-in door.
+    #[arg(long, conflicts_with_all = ["frames", "json", "zone", "height_mm", "scene"])]
+    pub plugin: bool,
     /// Print one JSON object per frame and line (the spec's schema) instead of a table.
     #[arg(long)]
     pub json: bool,
     /// Which classifier names the parts: the prototypes of the Primitive Knowledge Base,
-    /// or a trained Fuzzy ARTMAP network (needs --model).
-    #[arg(long, value_enum, default_value_t = ClassifierKind::Prototype)]
-    pub classifier: ClassifierKind,
+    /// a trained Fuzzy ARTMAP network (needs --model), or the cell's own network
+    /// (models/cell-artmap.json, as `twin run` has it). Default: prototype, and cell
+    /// with --plugin.
+    #[arg(long, value_enum)]
+    pub classifier: Option<ClassifierKind>,
     /// The trained model for --classifier artmap (JSON, from `twin train`).
     #[arg(long, value_name = "FILE")]
     pub model: Option<PathBuf>,
@@ -45,6 +55,8 @@ pub enum ClassifierKind {
     Prototype,
     /// A trained Fuzzy ARTMAP network.
     Artmap,
+    /// The cell's built-in network.
+    Cell,
 }
 
 /// Recognises every frame; returns exit code 2 if any could not be read.
@@ -64,20 +76,35 @@ pub fn run(args: &Args) -> anyhow::Result<i32> {
             c
         }
     };
-    let network;
-    let classifier: &dyn vision::Classifier = match (args.classifier, &args.model) {
-        (ClassifierKind::Prototype, None) => vision::PrototypeClassifier::shared(),
-        (ClassifierKind::Prototype, Some(_)) => {
-            anyhow::bail!("--model needs --classifier artmap")
-        }
-        (ClassifierKind::Artmap, None) => anyhow::bail!("--classifier artmap needs --model FILE"),
-        (ClassifierKind::Artmap, Some(path)) => {
-            let net = super::common::read_model(path)?;
-            network = ArtmapClassifier::new(net, FeatureScale::default())
-                .map_err(|e| super::InputError(anyhow::anyhow!("{}: {e}", path.display())))?;
-            &network
-        }
+    let default = if args.plugin {
+        ClassifierKind::Cell
+    } else {
+        ClassifierKind::Prototype
     };
+    let classifier: Box<dyn vision::Classifier> =
+        match (args.classifier.unwrap_or(default), &args.model) {
+            (ClassifierKind::Artmap, Some(path)) => {
+                let net = super::common::read_model(path)?;
+                Box::new(
+                    ArtmapClassifier::new(net, FeatureScale::default()).map_err(|e| {
+                        super::InputError(anyhow::anyhow!("{}: {e}", path.display()))
+                    })?,
+                )
+            }
+            (ClassifierKind::Artmap, None) => {
+                anyhow::bail!("--classifier artmap needs --model FILE")
+            }
+            (_, Some(_)) => anyhow::bail!("--model needs --classifier artmap"),
+            (ClassifierKind::Prototype, None) => Box::new(vision::PrototypeClassifier::new()),
+            (ClassifierKind::Cell, None) => Box::new(
+                crate::network::cell_classifier()
+                    .map_err(|e| anyhow::anyhow!("the built-in model: {e}"))?,
+            ),
+        };
+    let classifier = &*classifier;
+    if args.plugin {
+        return plugin(classifier);
+    }
     let mut out = super::Stdout;
     let mut code = 0;
     for path in &args.frames {
@@ -106,6 +133,58 @@ pub fn run(args: &Args) -> anyhow::Result<i32> {
     }
     out.flush()?;
     Ok(code)
+}
+
+/// The plug-in's loop: a request line in, its reply line out, flushed, until stdin
+/// ends. A request that cannot be served gets `{"frame": ..., "error": ...}`, which the
+/// cell reports as the reason its frame failed.
+fn plugin(classifier: &dyn vision::Classifier) -> anyhow::Result<i32> {
+    use std::io::{BufRead as _, Read as _};
+    let stdin = std::io::stdin();
+    let mut input = stdin.lock();
+    let mut out = super::Stdout;
+    let mut line = Vec::new();
+    loop {
+        line.clear();
+        // A request is a few hundred bytes; a longer line is not one.
+        let n = (&mut input).take(1 << 20).read_until(b'\n', &mut line)?;
+        if n == 0 {
+            return Ok(0);
+        }
+        let reply = match plugin_reply(&line, classifier) {
+            Ok(reply) => reply,
+            Err((frame, why)) => {
+                eprintln!("twin recognize --plugin: {why}");
+                serde_json::json!({ "frame": frame, "error": why })
+            }
+        };
+        writeln!(out, "{reply}")?;
+        out.flush()?;
+    }
+}
+
+/// The reply to one request line, or the frame it named (if any) and why there is none.
+fn plugin_reply(
+    line: &[u8],
+    classifier: &dyn vision::Classifier,
+) -> Result<serde_json::Value, (Option<String>, String)> {
+    let text =
+        std::str::from_utf8(line).map_err(|_| (None, "a request that is not UTF-8".to_string()))?;
+    let request =
+        Request::parse(text).map_err(|e| (None, format!("a request that is not one: {e}")))?;
+    let frame_of = |why: String| (Some(request.frame.clone()), why);
+    let img = frame::load(std::path::Path::new(&request.frame))
+        .map_err(|e| frame_of(format!("{}: {e}", request.frame)))?;
+    let started = Instant::now();
+    let rec = vision::recognize_with(&img, &request.calibration, classifier);
+    let report = FrameReport::exact_of_recognition(&rec, started.elapsed().as_micros() as u64);
+    let mut object = serde_json::Map::new();
+    object.insert("frame".into(), request.frame.clone().into());
+    match serde_json::to_value(report) {
+        Ok(serde_json::Value::Object(fields)) => object.extend(fields),
+        _ => return Err(frame_of("the report could not be put into JSON".into())),
+    }
+    Ok(serde_json::Value::Object(object))
 }
 
 fn warn_about_zone(path: &std::path::Path, rec: &Recognition) {

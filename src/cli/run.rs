@@ -2,14 +2,18 @@
 
 use super::InputError;
 use super::common::{build_id, cell_classifier, load_scene, progress_bar, write};
+use crate::cell::eye::Eye;
+use crate::cell::plugin::PluginSpec;
 use crate::experiment::journal::{JOURNAL_FILE, Journal, JournalEntry, JournalError, Resume};
 use crate::experiment::outputs::{self, TIMINGS_FILE};
 use crate::experiment::report::CycleFrames;
 use crate::experiment::shard::{self, Shard, ShardManifest};
 use crate::experiment::{self, StageTimes, plan};
+use crate::vision::Classifier;
 use std::fmt::Write as _;
 use std::path::PathBuf;
-use std::time::Instant;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
 
 /// Arguments of `twin run`.
 #[derive(clap::Args, Debug)]
@@ -46,15 +50,25 @@ pub struct Args {
     pub jobs: u64,
     /// The Fuzzy ARTMAP model that names the pegs (JSON, from `twin train`); the cell's
     /// built-in model (models/cell-artmap.json, `make model`) without it.
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, value_name = "FILE", conflicts_with = "recognizer")]
     pub model: Option<PathBuf>,
+    /// Your own eye instead of the built-in one: CMD (split into words as a shell would,
+    /// never run through one) is started once per job and handed each frame, as
+    /// docs/recognizer-plugin.md writes; its stderr goes to recognizer.log in --out.
+    #[arg(long, value_name = "'CMD ARGS'")]
+    pub recognizer: Option<String>,
+    /// How long the plug-in may take over one frame, s; a frame it has not answered by
+    /// then fails its cycle, and the plug-in is started again for the next.
+    #[arg(long, value_name = "S", default_value_t = 5.0, requires = "recognizer", value_parser = positive_seconds)]
+    pub recognizer_timeout: f64,
     /// The report shows the frames of the first N cycles (and of every failed cycle).
     #[arg(long, value_name = "N", default_value_t = 50)]
     pub report_frames: usize,
     /// Go on with the batch in DIR (killed, pre-empted or out of disk) with the arguments
     /// its journal holds; the same as running its command again with --out DIR.
     #[arg(long, value_name = "DIR", conflicts_with_all = [
-        "cycles", "protocol", "shard", "shards", "seed", "scene", "out", "model", "report_frames"
+        "cycles", "protocol", "shard", "shards", "seed", "scene", "out", "model", "report_frames",
+        "recognizer", "recognizer_timeout"
     ])]
     pub resume: Option<PathBuf>,
 }
@@ -71,6 +85,12 @@ struct BatchArgs {
     scene: Option<PathBuf>,
     model: Option<PathBuf>,
     report_frames: usize,
+    /// Left out of the journal without a plug-in, so that a built-in batch's journal is
+    /// what it was before plug-ins.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    recognizer: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    recognizer_timeout: Option<f64>,
 }
 
 impl BatchArgs {
@@ -91,6 +111,8 @@ impl BatchArgs {
             scene: args.scene.as_deref().map(absolute),
             model: args.model.as_deref().map(absolute),
             report_frames: args.report_frames,
+            recognizer: args.recognizer.clone(),
+            recognizer_timeout: args.recognizer.as_ref().map(|_| args.recognizer_timeout),
         }
     }
 
@@ -107,9 +129,41 @@ impl BatchArgs {
             jobs,
             model: self.model,
             report_frames: self.report_frames,
+            recognizer: self.recognizer,
+            recognizer_timeout: self.recognizer_timeout.unwrap_or(DEFAULT_TIMEOUT_S),
             resume: None,
         }
     }
+}
+
+/// `--recognizer-timeout`'s default, s.
+const DEFAULT_TIMEOUT_S: f64 = 5.0;
+
+/// A time limit in seconds: finite and positive.
+fn positive_seconds(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(s) if s.is_finite() && s > 0.0 && s <= 86_400.0 => Ok(s),
+        _ => Err(format!(
+            "`{text}` is not a time in seconds from 0 (excluded) to 86400"
+        )),
+    }
+}
+
+/// The eye of the batch's cells: the built-in pipeline with the model, or the plug-in,
+/// checked to start before the first cycle.
+fn eye_of(args: &Args, classifier: Arc<dyn Classifier + Send + Sync>) -> anyhow::Result<Eye> {
+    let Some(command) = &args.recognizer else {
+        return Ok(Eye::BuiltIn(classifier));
+    };
+    let spec = PluginSpec::new(
+        command,
+        Duration::from_secs_f64(args.recognizer_timeout),
+        args.out.join(outputs::RECOGNIZER_FRAMES_DIR),
+        args.out.join(outputs::RECOGNIZER_LOG),
+    )
+    .and_then(|spec| spec.check_starts().map(|()| spec))
+    .map_err(|e| InputError(e.into()))?;
+    Ok(Eye::Plugin(Arc::new(spec)))
 }
 
 /// The arguments `--resume DIR` names: those of DIR's journal.
@@ -176,6 +230,7 @@ pub fn run(args: &Args) -> anyhow::Result<i32> {
         &all,
         args.scene.as_ref().map(|_| scene_toml.as_bytes()),
         model_json.as_deref().map(str::as_bytes),
+        args.recognizer.as_deref(),
     );
     let manifest = ShardManifest::new(arguments, args.seed, shard, all.len());
     let specs = shard.select(&all);
@@ -200,6 +255,7 @@ pub fn run(args: &Args) -> anyhow::Result<i32> {
         }
         e => e.into(),
     })?;
+    let eye = eye_of(args, classifier)?;
     let resumed = done.len();
     let finished: std::collections::BTreeSet<usize> = done.iter().map(|e| e.record.cycle).collect();
     let todo: Vec<plan::CycleSpec> = specs
@@ -213,7 +269,7 @@ pub fn run(args: &Args) -> anyhow::Result<i32> {
     let (mut records, mut frames): (Vec<_>, Vec<_>) =
         done.into_iter().map(|e| (e.record, e.frames)).unzip();
     let mut times: Vec<(usize, StageTimes)> = Vec::new();
-    let ran = experiment::run_batch(&scene, classifier, &todo, args.jobs as usize, |outcome| {
+    let ran = experiment::run_batch(&scene, &eye, &todo, args.jobs as usize, |outcome| {
         let shown = outputs::write_cycle_frames(&args.out, &outcome, args.report_frames)?;
         journal.append(&JournalEntry {
             record: outcome.record.clone(),
@@ -223,8 +279,13 @@ pub fn run(args: &Args) -> anyhow::Result<i32> {
         times.push((outcome.record.cycle, outcome.times.clone()));
         bar.inc(1);
         Ok(())
-    })?;
+    });
     bar.finish_and_clear();
+    if let Eye::Plugin(spec) = &eye {
+        // Each frame was removed once answered; the folder is left empty.
+        let _ = std::fs::remove_dir(&spec.frames_dir);
+    }
+    let ran = ran?;
     records.extend(ran);
     records.sort_by_key(|r| r.cycle);
     let mut frames: Vec<CycleFrames> = frames.into_iter().flatten().collect();

@@ -3,10 +3,9 @@
 
 use super::{CellRunner, CycleOutcome, CycleRecord, CycleSpec};
 use crate::cell::CameraError;
+use crate::cell::eye::Eye;
 use crate::pool::{Flow, run_ordered};
 use crate::scene::Scene;
-use crate::vision::Classifier;
-use std::sync::Arc;
 
 /// What the caller of [`run_batch`] may fail with while it takes an outcome (writing a
 /// frame, say): any error, kept whole for the caller to report.
@@ -23,14 +22,14 @@ pub enum BatchError {
     Outcome(OutcomeError),
 }
 
-/// Runs `specs` on `jobs` threads (each with its own cell and renderer) and calls
+/// Runs `specs` on `jobs` threads (each with its own cell, renderer and `eye`) and calls
 /// `on_outcome` with every outcome in the order of `specs`, as soon as all before it are
 /// done; returns the records. Only the outcomes that wait for an earlier one are held, so
 /// memory stays flat however many cycles run. An error of `on_outcome` or of a cell that
 /// cannot run at all stops the batch.
 pub fn run_batch(
     scene: &Scene,
-    classifier: Arc<dyn Classifier + Send + Sync>,
+    eye: &Eye,
     specs: &[CycleSpec],
     jobs: usize,
     mut on_outcome: impl FnMut(CycleOutcome) -> Result<(), OutcomeError>,
@@ -39,7 +38,7 @@ pub fn run_batch(
     run_ordered(
         specs.len(),
         jobs,
-        || Ok(CellRunner::new(scene.clone(), classifier.clone())),
+        || Ok(CellRunner::with_eye(scene.clone(), eye.open())),
         |cell, i| cell.run(&specs[i]).map_err(BatchError::from),
         |_, outcome| {
             records.push(outcome.record.clone());

@@ -14,6 +14,7 @@ use crate::cell::CameraError;
 use crate::cell::calibration::calibrations_for;
 use crate::cell::camera::{Acquisition, RenderedCamera};
 use crate::cell::client::{Client, InProcess};
+use crate::cell::eye::{CellEye, Eye};
 use crate::cell::protocol::PartInfo;
 use crate::cell::service::VisionService;
 use crate::physics::World;
@@ -213,16 +214,23 @@ fn zone_pose(reported: &PartInfo, truth: &PartTruth) -> ZonePose {
 /// from cycle to cycle (making a device costs tens of ms).
 pub struct CellRunner {
     scene: Scene,
-    classifier: Arc<dyn Classifier + Send + Sync>,
+    eye: CellEye,
     renderer: Option<Renderer>,
 }
 
 impl CellRunner {
-    /// A cell over `scene` whose vision system classifies with `classifier`.
+    /// A cell over `scene` whose vision system is the built-in pipeline classifying with
+    /// `classifier`.
     pub fn new(scene: Scene, classifier: Arc<dyn Classifier + Send + Sync>) -> CellRunner {
+        CellRunner::with_eye(scene, Eye::BuiltIn(classifier).open())
+    }
+
+    /// A cell over `scene` whose vision system recognises with `eye` (a plug-in's
+    /// process is kept from cycle to cycle).
+    pub fn with_eye(scene: Scene, eye: CellEye) -> CellRunner {
         CellRunner {
             scene,
-            classifier,
+            eye,
             renderer: None,
         }
     }
@@ -306,7 +314,7 @@ impl CellRunner {
     }
 
     fn cycle(
-        &self,
+        &mut self,
         scene: &Scene,
         spec: &CycleSpec,
         camera: &mut RenderedCamera,
@@ -366,7 +374,7 @@ impl CellRunner {
         let t = Instant::now();
         camera.set_view(world.snapshot());
         let calibrations = calibrations_for(Some(scene)).at(CycleStage::Scene)?;
-        let mut service = VisionService::new(&mut *camera, calibrations, self.classifier.clone());
+        let mut service = VisionService::with_eye(&mut *camera, calibrations, &mut self.eye);
         let parts1 = Client::new(InProcess(&mut service)).send_inf(1);
         let acq1: Option<Acquisition> = service.source().last().cloned();
         if let (Some(a), Some(r)) = (&acq1, service.last_recognition(1)) {

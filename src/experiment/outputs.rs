@@ -18,6 +18,12 @@ pub const MANIFEST_FILE: &str = "manifest.json";
 /// The name of the wall-time file, the one output that differs from run to run.
 pub const TIMINGS_FILE: &str = "timings.json";
 
+/// The plug-in's stderr, appended to across its restarts and resumed runs.
+pub const RECOGNIZER_LOG: &str = "recognizer.log";
+
+/// Where the frames handed to a plug-in are written, each removed once answered.
+pub const RECOGNIZER_FRAMES_DIR: &str = "recognizer-frames";
+
 /// The most cycles whose Table 1 the terminal shows row by row (the chapter's 18 and a
 /// little more); a larger batch prints its statistics instead.
 pub const TERMINAL_ROWS: usize = 50;

@@ -256,20 +256,26 @@ pub fn content_hash(bytes: &[u8]) -> String {
 }
 
 /// A batch's arguments in the canonical spelling a shard's manifest holds: what decides
-/// the records (the cycle list, and the scene and model by content: `None` for the
-/// built-in ones), never `--jobs`, `--out` or `--shard`.
+/// the records (the cycle list, the scene and model by content: `None` for the built-in
+/// ones; a recognizer plug-in by its command), never `--jobs`, `--out` or `--shard`.
 pub fn canonical_arguments(
     specs: &[CycleSpec],
     scene_toml: Option<&[u8]>,
     model_json: Option<&[u8]>,
+    recognizer: Option<&str>,
 ) -> String {
-    format!(
+    let mut text = format!(
         "protocol={} cycles={} scene={} model={}",
         super::plan::fingerprint(specs),
         specs.len(),
         scene_toml.map_or_else(|| "default".to_string(), content_hash),
         model_json.map_or_else(|| "builtin".to_string(), content_hash),
-    )
+    );
+    // Only with a plug-in, so that a built-in batch's manifest is what it was before.
+    if let Some(command) = recognizer {
+        text.push_str(&format!(" recognizer={}", content_hash(command.as_bytes())));
+    }
+    text
 }
 
 /// Why parts cannot be merged into one batch.

@@ -35,7 +35,10 @@ use image::GrayImage;
 
 /// What the recognizer knows of the cell before it looks: the LED criteria of 6.3.2, the
 /// size below which a blob is noise, and the height that goes into the descriptor.
-#[derive(Clone, Debug, PartialEq)]
+///
+/// Serialised whole into each request to a recognizer plug-in, so that an eye outside the
+/// process knows all that the built-in one does.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Calibration {
     /// An LED pixel is brighter than this grey level (the chapter's GL > 245).
     pub led_grey_min: u8,
@@ -77,7 +80,8 @@ impl Calibration {
 }
 
 /// What the pieces look like against their surround.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Polarity {
     /// Pieces are brighter than the background: pegs on the conveyor (zone 1).
     #[default]

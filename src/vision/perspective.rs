@@ -12,7 +12,7 @@
 use super::zone::ZoneFrame;
 
 /// The pinhole camera model the correction needs.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Pinhole {
     /// Focal length, px.
     pub focal_px: f64,

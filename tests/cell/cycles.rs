@@ -4,6 +4,7 @@
 //! errors are against the exact ground truth of the rendered frames.
 
 use std::sync::Arc;
+use twin::cell::eye::Eye;
 use twin::experiment::{CycleRecord, plan, run_batch};
 use twin::scene::Scene;
 
@@ -11,7 +12,7 @@ fn batch(cycles: usize, seed: u64, jobs: usize) -> Vec<CycleRecord> {
     let scene = Scene::default();
     let classifier = Arc::new(twin::network::cell_classifier().expect("the built-in model"));
     let specs = plan::chapter(cycles, seed);
-    run_batch(&scene, classifier, &specs, jobs, |_| Ok(())).expect("the batch runs")
+    run_batch(&scene, &Eye::BuiltIn(classifier), &specs, jobs, |_| Ok(())).expect("the batch runs")
 }
 
 #[test]

@@ -4,6 +4,7 @@
 //! reach the cell.
 
 use std::sync::Arc;
+use twin::cell::eye::Eye;
 use twin::experiment::plan::{self, CycleSpec, PlanError, cycle_seed};
 use twin::experiment::{CellRunner, run_batch};
 use twin::scene::Scene;
@@ -394,7 +395,8 @@ fn an_injected_offset_reaches_the_insertion() {
         s.vision_offset_mm = [0.0, 0.0];
     }
     let specs: Vec<CycleSpec> = injected.iter().chain(&clean).cloned().collect();
-    let records = run_batch(&scene, classifier(), &specs, 2, |_| Ok(())).expect("the batch runs");
+    let records = run_batch(&scene, &Eye::BuiltIn(classifier()), &specs, 2, |_| Ok(()))
+        .expect("the batch runs");
     let (with, without) = records.split_at(6);
     for (a, b) in with.iter().zip(without) {
         let id = format!("cycle {} ({} chamfer {})", a.cycle, a.piece, a.chamfer);
