@@ -243,6 +243,7 @@ pub fn run(args: &Args) -> anyhow::Result<i32> {
         .into());
     }
     outputs::create_folders(&args.out)?;
+    let eye = eye_of(args, classifier)?;
     let command = serde_json::to_string(&BatchArgs::of(args, shard))?;
     let Resume {
         mut journal,
@@ -255,7 +256,6 @@ pub fn run(args: &Args) -> anyhow::Result<i32> {
         }
         e => e.into(),
     })?;
-    let eye = eye_of(args, classifier)?;
     let resumed = done.len();
     let finished: std::collections::BTreeSet<usize> = done.iter().map(|e| e.record.cycle).collect();
     let todo: Vec<plan::CycleSpec> = specs

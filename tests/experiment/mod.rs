@@ -3,6 +3,7 @@
 mod learning_cli;
 mod outputs;
 mod plans;
+mod plugin;
 mod resume;
 mod run_cli;
 mod shard_merge;

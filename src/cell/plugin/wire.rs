@@ -45,10 +45,10 @@ impl Request {
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum ReplyError {
     /// Longer than [`MAX_REPLY_BYTES`].
-    #[error("a reply of more than {MAX_REPLY_BYTES} bytes")]
+    #[error("is longer than {MAX_REPLY_BYTES} bytes")]
     TooLong,
     /// Not JSON at all.
-    #[error("not JSON: {0}")]
+    #[error("is not JSON: {0}")]
     NotJson(String),
     /// The plug-in's own word that it cannot recognise the frame (`{"error": "..."}`).
     #[error("says: {0}")]
