@@ -4,6 +4,12 @@
 //! jobs (each batch makes its own cells and renderers, as `twin run` does). The target for
 //! the batch that `twin run` was built to: <= 5 s in release.
 //!
+//! The eye's door: one rendered zone-1 frame (the golden image) recognised by the built-in
+//! eye in process, and by the same eye through the recognizer plug-in's door (`twin
+//! recognize --plugin` as a process: the PNG written, the request and reply lines, the
+//! reply read back). Their difference is what a plug-in costs per frame; the target is
+//! <= 2 ms.
+//!
 //! Flat sampling, 10 samples: a cycle takes a few hundred ms and a batch seconds, so
 //! criterion's default linear sampling (55 iterations at least) would take many minutes.
 
@@ -93,7 +99,46 @@ fn batch(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, one_cycle, batch);
+fn eye_door(c: &mut Criterion) {
+    use twin::cell::eye::{BuiltInEye, Recognizer};
+    use twin::cell::plugin::{PluginEye, PluginSpec};
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let frame =
+        twin::io::frame::load(&root.join("tests/golden/zone1.png")).expect("the golden frame");
+    let calibration =
+        twin::cell::calibration::zone_calibration(&Scene::default(), 1).expect("zone 1");
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("bench-eye-door");
+    let spec = PluginSpec::new(
+        &format!("{} recognize --plugin", env!("CARGO_BIN_EXE_twin")),
+        Duration::from_secs(5),
+        dir.join("frames"),
+        dir.join("recognizer.log"),
+    )
+    .expect("the plug-in's folders");
+    let mut built_in = BuiltInEye(classifier());
+    let mut door = PluginEye::new(Arc::new(spec));
+    let a = built_in
+        .recognize(1, &frame, &calibration)
+        .expect("in process");
+    let b = door
+        .recognize(1, &frame, &calibration)
+        .expect("through the door");
+    assert_eq!(a.pieces.len(), b.pieces.len());
+    let mut group = c.benchmark_group("eye");
+    group
+        .sample_size(30)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(5));
+    group.bench_function("in_process_zone1", |bench| {
+        bench.iter(|| black_box(built_in.recognize(1, &frame, &calibration)))
+    });
+    group.bench_function("plugin_door_zone1", |bench| {
+        bench.iter(|| black_box(door.recognize(1, &frame, &calibration)))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, eye_door, one_cycle, batch);
 
 /// `criterion_main!`, with Mesa's device-select layer off first, as `twin` itself does
 /// (src/main.rs): on a headless machine it prints "XDG_RUNTIME_DIR is invalid" for every

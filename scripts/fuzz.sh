@@ -19,7 +19,7 @@
 set -uo pipefail
 cd "$(dirname "$0")/../fuzz"
 
-TARGETS=(protocol scene_toml plan_toml frame model_json dataset_csv)
+TARGETS=(protocol scene_toml plan_toml frame model_json dataset_csv plugin_reply)
 
 usage() {
     echo "usage: scripts/fuzz.sh TARGET|all SECONDS   (targets: ${TARGETS[*]})" >&2
