@@ -14,6 +14,7 @@
 //! | the batch's folder: the files written, a part read back | [`outputs`] |
 //! | each finished cycle kept as it finishes, for a batch run again to go on | [`journal`] |
 //! | the statistics of a large batch | [`stats`] |
+//! | limits on those statistics for CI, and their JUnit XML report | [`bounds`] |
 //! | cycles on job threads, outcomes in cycle order | [`batch`] |
 //!
 //! [`run_batch`] ([`batch`]) runs a list of cycles on any number of job threads, each cycle in its
@@ -22,6 +23,8 @@
 
 #[cfg(feature = "sim")]
 pub mod batch;
+#[cfg(feature = "sim")]
+pub mod bounds;
 #[cfg(feature = "sim")]
 pub mod cycle;
 #[cfg(feature = "sim")]
