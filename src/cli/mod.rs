@@ -157,6 +157,10 @@ pub struct InputError(pub anyhow::Error);
 /// (a full disk, a read-only folder, a parent that is a file).
 pub const EXIT_BAD_INPUT: i32 = 2;
 
+/// Exit code of `twin run --bounds` when the batch broke a bound (its outputs are all
+/// written).
+pub const EXIT_BOUNDS_BROKEN: i32 = 1;
+
 /// Runs the command line and returns the process exit code.
 pub fn main() -> i32 {
     let cli = Cli::parse();

@@ -1,7 +1,8 @@
 //! `twin run`: a batch of assembly cycles in the simulated cell, and its Table 1.
 
-use super::InputError;
-use super::common::{build_id, cell_classifier, load_scene, progress_bar, write};
+use super::common::{build_id, cell_classifier, load_scene, progress_bar, read_text, write};
+use super::{EXIT_BOUNDS_BROKEN, InputError};
+use crate::experiment::bounds::{Bounds, JUNIT_FILE};
 use crate::experiment::journal::{JOURNAL_FILE, Journal, JournalEntry, JournalError, Resume};
 use crate::experiment::outputs::{self, TIMINGS_FILE};
 use crate::experiment::report::CycleFrames;
@@ -57,6 +58,11 @@ pub struct Args {
         "cycles", "protocol", "shard", "shards", "seed", "scene", "out", "model", "report_frames"
     ])]
     pub resume: Option<PathBuf>,
+    /// Check the whole batch's statistics against bounds and write junit.xml to --out:
+    /// a TOML file, or `KEY=VALUE,...` (`pos_max_mm=3,in_min=1`), as docs/bounds.md
+    /// writes them. Exit code 1 when a bound is broken.
+    #[arg(long, value_name = "FILE|SPEC", conflicts_with = "shard")]
+    pub bounds: Option<String>,
 }
 
 /// What of `twin run`'s arguments decides a batch, as its journal keeps them for
@@ -108,6 +114,7 @@ impl BatchArgs {
             model: self.model,
             report_frames: self.report_frames,
             resume: None,
+            bounds: None,
         }
     }
 }
@@ -157,8 +164,29 @@ fn specs_of(args: &Args) -> Result<Vec<plan::CycleSpec>, InputError> {
     }
 }
 
-/// Runs the batch (or its shard), writes its outputs and prints Table 1 with the summary.
+/// The bounds `--bounds` names: a file when a file of that name exists, else the inline
+/// form; an input error naming it when they cannot be used.
+fn bounds_of(spec: &str) -> anyhow::Result<Bounds> {
+    let path = std::path::Path::new(spec);
+    if path.is_file() {
+        let text = read_text(path)?;
+        return Bounds::from_toml_str(&text, &path.display().to_string())
+            .map_err(|e| InputError(e.into()).into());
+    }
+    if !spec.contains('=') {
+        return Err(InputError(anyhow::anyhow!(
+            "--bounds {spec}: no such file, and not KEY=VALUE bounds (docs/bounds.md)"
+        ))
+        .into());
+    }
+    Bounds::from_spec(spec, "--bounds").map_err(|e| InputError(e.into()).into())
+}
+
+/// Runs the batch (or its shard), writes its outputs and prints Table 1 with the summary;
+/// with `--bounds`, checks them, writes junit.xml and gives exit code 1 when one broke.
 pub fn run(args: &Args) -> anyhow::Result<i32> {
+    // Before anything runs: a typo in a bound must not cost a batch.
+    let bounds = args.bounds.as_deref().map(bounds_of).transpose()?;
     let from_journal: Args;
     let args = match &args.resume {
         Some(dir) => {
@@ -167,6 +195,16 @@ pub fn run(args: &Args) -> anyhow::Result<i32> {
         }
         None => args,
     };
+    if bounds.is_some()
+        && let Some(part) = &args.shard
+    {
+        // `--shard` itself conflicts with `--bounds`; a journal can hold one all the same.
+        return Err(InputError(anyhow::anyhow!(
+            "--bounds: {} holds shard {part} of a batch, and bounds are of a whole batch",
+            args.out.display()
+        ))
+        .into());
+    }
     let started = Instant::now();
     let all = specs_of(args)?;
     let shard = shard_of(args)?;
@@ -258,6 +296,18 @@ pub fn run(args: &Args) -> anyhow::Result<i32> {
         text.push_str(&outputs::shard_line(&manifest, records.len()));
     }
     let _ = writeln!(text, "report: {}", args.out.join("report.html").display());
+    let mut code = 0;
+    if let Some(bounds) = bounds {
+        // Over every record of the batch, those of a resumed run's journal too.
+        let report = bounds.evaluate(&records);
+        let junit = args.out.join(JUNIT_FILE);
+        write(&junit, report.junit_xml().as_bytes())?;
+        text.push_str(&report.text());
+        let _ = writeln!(text, "junit: {}", junit.display());
+        if report.broken() > 0 {
+            code = EXIT_BOUNDS_BROKEN;
+        }
+    }
     out!("{text}");
-    Ok(0)
+    Ok(code)
 }

@@ -1,5 +1,6 @@
 //! Batch experiments: `twin run`, protocols, outputs, statistics, shards.
 
+mod bounds;
 mod learning_cli;
 mod outputs;
 mod plans;
