@@ -67,6 +67,7 @@ pub fn stdout_gone() -> bool {
 }
 
 mod common;
+mod compare;
 mod experiment_learning;
 mod insert;
 mod learn;
@@ -140,6 +141,14 @@ pub enum Command {
     /// seed; no shard missing or twice) and writes the same table1.csv, table1.json,
     /// figures and report.html as the batch run unsharded; exit code 2 when they are not.
     Merge(merge::Args),
+    /// Compare two `twin run` outputs of one protocol, cycle by cycle, column by column.
+    ///
+    /// Per column: both distributions, a paired test (Wilcoxon signed-rank; exact McNemar
+    /// for IN and NC), the median difference with its 95% interval and a verdict (better,
+    /// worse, no evidence). Writes compare.json and compare.html to --out. Exit code 2
+    /// when the runs are not of one protocol (seed, cycles, scene); with --fail-if-worse,
+    /// 1 when any column is worse.
+    Compare(compare::Args),
     /// Run one of the chapter's experiments and print its figures beside ours.
     Experiment {
         /// Which experiment.
@@ -170,6 +179,7 @@ pub fn main() -> i32 {
         Command::Serve(args) => serve::run(&args),
         Command::Run(args) => run::run(&args),
         Command::Merge(args) => merge::run(&args),
+        Command::Compare(args) => compare::run(&args),
         Command::Experiment { which } => experiment_learning::run(&which),
     };
     match result {

@@ -14,6 +14,8 @@
 //! | the batch's folder: the files written, a part read back | [`outputs`] |
 //! | each finished cycle kept as it finishes, for a batch run again to go on | [`journal`] |
 //! | the statistics of a large batch | [`stats`] |
+//! | paired tests of two runs: signed-rank, Hodges-Lehmann, McNemar | [`paired`] |
+//! | two runs of one protocol compared cycle by cycle (`twin compare`) | [`compare`] |
 //! | cycles on job threads, outcomes in cycle order | [`batch`] |
 //!
 //! [`run_batch`] ([`batch`]) runs a list of cycles on any number of job threads, each cycle in its
@@ -23,6 +25,8 @@
 #[cfg(feature = "sim")]
 pub mod batch;
 #[cfg(feature = "sim")]
+pub mod compare;
+#[cfg(feature = "sim")]
 pub mod cycle;
 #[cfg(feature = "sim")]
 pub mod journal;
@@ -30,6 +34,8 @@ pub mod journal;
 pub mod learning;
 #[cfg(feature = "sim")]
 pub mod outputs;
+#[cfg(feature = "sim")]
+pub mod paired;
 pub mod plan;
 #[cfg(feature = "sim")]
 pub mod plots;
