@@ -427,7 +427,8 @@ pub struct Comparison {
     pub seed: u64,
     /// The cycles of each run.
     pub cycles: usize,
-    /// The arguments' fields that differ, (key, baseline, candidate): what is compared.
+    /// The arguments' fields that differ, (key, baseline, candidate; `(none)` where a run
+    /// has no such field): what is compared.
     pub differences: Vec<(String, String, String)>,
     /// The significance level of the verdicts.
     pub alpha: f64,
@@ -471,8 +472,9 @@ pub fn compare(baseline: &RunTable, candidate: &RunTable) -> Comparison {
     let differences = keys
         .into_iter()
         .filter_map(|k| {
-            let a = baseline.arguments.get(k).cloned().unwrap_or_default();
-            let b = candidate.arguments.get(k).cloned().unwrap_or_default();
+            let none = || "(none)".to_string();
+            let a = baseline.arguments.get(k).cloned().unwrap_or_else(none);
+            let b = candidate.arguments.get(k).cloned().unwrap_or_else(none);
             (a != b).then(|| (k.clone(), a, b))
         })
         .collect();
@@ -589,9 +591,10 @@ impl Comparison {
                 MUST_AGREE
                     .iter()
                     .filter_map(|k| {
-                        let v = self.baseline.arguments.split_whitespace().find_map(|t| {
-                            t.strip_prefix(k).and_then(|t| t.strip_prefix('='))
-                        })?;
+                        let v =
+                            self.baseline.arguments.split_whitespace().find_map(|t| {
+                                t.strip_prefix(k).and_then(|t| t.strip_prefix('='))
+                            })?;
                         Some(format!("{k}={v}"))
                     })
                     .collect::<Vec<_>>()
@@ -602,7 +605,7 @@ impl Comparison {
             lines.push("differ in: nothing (the same arguments)".into());
         }
         for (k, a, b) in &self.differences {
-            lines.push(format!("differ in: {k} {a} (baseline) vs {b} (candidate)"));
+            lines.push(format!("differ in: {k}: baseline {a}, candidate {b}"));
         }
         if self.baseline.version != self.candidate.version {
             lines.push(format!(
@@ -958,6 +961,9 @@ mod tests {
         assert_eq!(short_list(&[]), "none");
         assert_eq!(short_list(&[1, 2]), "1, 2");
         let long: Vec<usize> = (1..=20).collect();
-        assert_eq!(short_list(&long), "1, 2, 3, 4, 5 ... 18, 19, 20 (20 in all)");
+        assert_eq!(
+            short_list(&long),
+            "1, 2, 3, 4, 5 ... 18, 19, 20 (20 in all)"
+        );
     }
 }

@@ -517,7 +517,9 @@ mod tests {
 
     #[test]
     fn exact_p_matches_enumeration() {
-        let d = [0.3, -1.2, 2.2, 0.7, -0.1, 1.9, 3.3, -2.8, 0.9, 1.4, 2.5, -0.6];
+        let d = [
+            0.3, -1.2, 2.2, 0.7, -0.1, 1.9, 3.3, -2.8, 0.9, 1.4, 2.5, -0.6,
+        ];
         let t = signed_rank(&d, SignedRankMethod::Exact);
         let (ranks, _) = average_ranks(&d);
         assert!((t.p_value - enumerate_p(&ranks, t.r_plus)).abs() < 1e-12);
@@ -570,12 +572,27 @@ mod tests {
             .collect();
         d.sort_by(f64::total_cmp);
         let w = brute_walsh(&d);
-        let sel = Walsh { d: &d, sorted: None };
-        for k in [1, 2, 17, w.len() / 3, w.len() / 2, w.len() / 2 + 1, w.len() - 1, w.len()] {
+        let sel = Walsh {
+            d: &d,
+            sorted: None,
+        };
+        for k in [
+            1,
+            2,
+            17,
+            w.len() / 3,
+            w.len() / 2,
+            w.len() / 2 + 1,
+            w.len() - 1,
+            w.len(),
+        ] {
             assert_eq!(sel.kth(k), w[k - 1], "k = {k}");
         }
         let same = vec![1.25; 200];
-        let sel = Walsh { d: &same, sorted: None };
+        let sel = Walsh {
+            d: &same,
+            sorted: None,
+        };
         assert_eq!(sel.kth(5000), 1.25);
     }
 

@@ -1,5 +1,6 @@
-//! Batch experiments: `twin run`, protocols, outputs, statistics, shards.
+//! Batch experiments: `twin run`, protocols, outputs, statistics, shards, `twin compare`.
 
+mod compare;
 mod learning_cli;
 mod outputs;
 mod plans;
