@@ -15,6 +15,8 @@
 //! | each finished cycle kept as it finishes, for a batch run again to go on | [`journal`] |
 //! | the statistics of a large batch | [`stats`] |
 //! | limits on those statistics for CI, and their JUnit XML report | [`bounds`] |
+//! | paired tests of two runs: signed-rank, Hodges-Lehmann, McNemar | [`paired`] |
+//! | two runs of one protocol compared cycle by cycle (`twin compare`) | [`compare`] |
 //! | cycles on job threads, outcomes in cycle order | [`batch`] |
 //!
 //! [`run_batch`] ([`batch`]) runs a list of cycles on any number of job threads, each cycle in its
@@ -26,6 +28,8 @@ pub mod batch;
 #[cfg(feature = "sim")]
 pub mod bounds;
 #[cfg(feature = "sim")]
+pub mod compare;
+#[cfg(feature = "sim")]
 pub mod cycle;
 #[cfg(feature = "sim")]
 pub mod journal;
@@ -33,6 +37,8 @@ pub mod journal;
 pub mod learning;
 #[cfg(feature = "sim")]
 pub mod outputs;
+#[cfg(feature = "sim")]
+pub mod paired;
 pub mod plan;
 #[cfg(feature = "sim")]
 pub mod plots;
