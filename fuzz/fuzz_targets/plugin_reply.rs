@@ -1,11 +1,11 @@
 //! The reader of a recognizer plug-in's reply line, against the request it answers;
 //! also the request reader of `twin recognize --plugin`, fed the same bytes.
 
-use twin::cell::plugin::wire::{Request, read_reply};
+use twin::cell::plugin::wire::{PluginRequest, read_reply};
 use twin::vision::Calibration;
 
 fn main() {
-    let request = Request {
+    let request = PluginRequest {
         zone: 1,
         frame: "/tmp/f.png".into(),
         width: 640,
@@ -21,9 +21,9 @@ fn main() {
             }
         }
         if let Ok(text) = std::str::from_utf8(data)
-            && let Ok(req) = Request::parse(text)
+            && let Ok(req) = PluginRequest::parse(text)
         {
-            assert_eq!(Request::parse(&req.to_line()).ok(), Some(req), "a request does not survive to_line");
+            assert_eq!(PluginRequest::parse(&req.to_line()).ok(), Some(req), "a request does not survive to_line");
         }
     });
 }

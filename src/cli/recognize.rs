@@ -1,6 +1,6 @@
 //! `twin recognize`: frames in, poses out.
 
-use crate::cell::plugin::wire::Request;
+use crate::cell::plugin::wire::PluginRequest;
 use crate::frame_json::FrameReport;
 use crate::io::frame;
 use crate::network::{ArtmapClassifier, FeatureScale};
@@ -170,8 +170,8 @@ fn plugin_reply(
 ) -> Result<serde_json::Value, (Option<String>, String)> {
     let text =
         std::str::from_utf8(line).map_err(|_| (None, "a request that is not UTF-8".to_string()))?;
-    let request =
-        Request::parse(text).map_err(|e| (None, format!("a request that is not one: {e}")))?;
+    let request = PluginRequest::parse(text)
+        .map_err(|e| (None, format!("a request that is not one: {e}")))?;
     let frame_of = |why: String| (Some(request.frame.clone()), why);
     let img = frame::load(std::path::Path::new(&request.frame))
         .map_err(|e| frame_of(format!("{}: {e}", request.frame)))?;

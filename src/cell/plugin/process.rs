@@ -3,7 +3,7 @@
 //! frame) whenever it crashes, hangs or answers anything but its frame. Its stderr goes
 //! to a log file, so that a chatty plug-in can never block on a full pipe.
 
-use super::wire::{MAX_REPLY_BYTES, Request, read_reply};
+use super::wire::{MAX_REPLY_BYTES, PluginRequest, read_reply};
 use crate::cell::eye::Recognizer;
 use crate::vision::{Calibration, Recognition};
 use image::GrayImage;
@@ -264,7 +264,7 @@ impl PluginEye {
         }
     }
 
-    fn ask(&mut self, request: &Request) -> Result<Recognition, String> {
+    fn ask(&mut self, request: &PluginRequest) -> Result<Recognition, String> {
         let running = match &mut self.running {
             Some(r) => r,
             None => self.running.insert(Running::start(&self.spec)?),
@@ -317,7 +317,7 @@ impl Recognizer for PluginEye {
             .join(format!("eye{}-frame{:06}.png", self.eye, self.frames));
         write_png(&path, frame)
             .map_err(|e| format!("cannot write the frame {}: {e}", path.display()))?;
-        let request = Request {
+        let request = PluginRequest {
             zone,
             frame: path.to_string_lossy().into_owned(),
             width: frame.width(),
@@ -326,14 +326,22 @@ impl Recognizer for PluginEye {
         };
         let answer = self.ask(&request);
         let _ = std::fs::remove_file(&path);
-        answer.map_err(|why| {
+        let rec = answer.map_err(|why| {
             // Whatever state it is in, it is out of step with the requests: a new one
             // takes the next frame.
             if let Some(r) = self.running.take() {
                 stop(r.child, Some(r.stdin), Duration::ZERO);
             }
             format!("the recognizer plug-in failed: {why}")
-        })
+        })?;
+        // An answer, but none the cell can act on; the plug-in itself is in step.
+        if rec.zone.is_none() {
+            return Err("the recognizer plug-in found no zone frame (leds_px is null)".into());
+        }
+        if rec.pieces.is_empty() {
+            return Err("the recognizer plug-in reported no part".into());
+        }
+        Ok(rec)
     }
 }
 
@@ -345,14 +353,14 @@ impl Drop for PluginEye {
     }
 }
 
-/// Writes a frame as a PNG at the fastest compression: it is read once, at once, and
-/// deleted.
+/// Writes a frame as an uncompressed PNG: it is read once, at once, and deleted, so
+/// compressing it would cost both sides time for nothing.
 fn write_png(path: &Path, frame: &GrayImage) -> Result<(), image::ImageError> {
     use image::codecs::png::{CompressionType, FilterType, PngEncoder};
     let file = std::io::BufWriter::new(std::fs::File::create(path)?);
     frame.write_with_encoder(PngEncoder::new_with_quality(
         file,
-        CompressionType::Fast,
+        CompressionType::Uncompressed,
         FilterType::NoFilter,
     ))
 }

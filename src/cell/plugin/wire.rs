@@ -14,7 +14,7 @@ pub const MAX_REPLY_BYTES: usize = 4 << 20;
 
 /// What the cell asks of the plug-in for one frame: one JSON object on one line.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Request {
+pub struct PluginRequest {
     /// The vision zone (1: pegs on the belt, 2: the holes of the blocks).
     pub zone: u8,
     /// The absolute path of the frame, an 8-bit grey PNG, there until the reply is read.
@@ -28,7 +28,7 @@ pub struct Request {
     pub calibration: Calibration,
 }
 
-impl Request {
+impl PluginRequest {
     /// The request as its line, without the newline.
     pub fn to_line(&self) -> String {
         // A struct of numbers, strings and options always serialises.
@@ -36,14 +36,14 @@ impl Request {
     }
 
     /// Reads a request line (what `twin recognize --plugin` does).
-    pub fn parse(line: &str) -> Result<Request, serde_json::Error> {
+    pub fn parse(line: &str) -> Result<PluginRequest, serde_json::Error> {
         serde_json::from_str(line.trim_end_matches(['\r', '\n']))
     }
 }
 
 /// Why a reply is not an answer to its request.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
-pub enum ReplyError {
+pub enum PluginReplyError {
     /// Longer than [`MAX_REPLY_BYTES`].
     #[error("is longer than {MAX_REPLY_BYTES} bytes")]
     TooLong,
@@ -81,12 +81,12 @@ pub enum ReplyError {
 /// A reply as the contract has it: the frames-and-poses object with the frame it answers.
 /// Keys that the cell does not use (`rejected`, `timing_us`, any other) are allowed.
 #[derive(Deserialize)]
-struct Reply {
+struct PluginReply {
     frame: String,
     image: Size,
     leds_px: Option<[[f64; 2]; 2]>,
     scale_px_per_mm: Option<f64>,
-    pieces: Vec<ReplyPiece>,
+    pieces: Vec<PluginPiece>,
 }
 
 #[derive(Deserialize)]
@@ -96,7 +96,7 @@ struct Size {
 }
 
 #[derive(Deserialize)]
-struct ReplyPiece {
+struct PluginPiece {
     class: String,
     #[serde(default)]
     confidence: Option<f64>,
@@ -114,35 +114,41 @@ struct ReplyPiece {
 /// orientation (reduced on the class's symmetry, none for a circle). What a plug-in need
 /// not give (contours, descriptors, threshold) is left empty. Any bytes are refused or
 /// read, never a panic.
-pub fn read_reply(line: &[u8], request: &Request) -> Result<Recognition, ReplyError> {
+pub fn read_reply(line: &[u8], request: &PluginRequest) -> Result<Recognition, PluginReplyError> {
     if line.len() > MAX_REPLY_BYTES {
-        return Err(ReplyError::TooLong);
+        return Err(PluginReplyError::TooLong);
     }
     let text = std::str::from_utf8(line)
-        .map_err(|e| ReplyError::NotJson(format!("not UTF-8 ({e})")))?
+        .map_err(|e| PluginReplyError::NotJson(format!("not UTF-8 ({e})")))?
         .trim_end_matches(['\r', '\n']);
-    let value: serde_json::Value =
-        serde_json::from_str(text).map_err(|e| ReplyError::NotJson(e.to_string()))?;
-    if let Some(why) = value.get("error").and_then(|e| e.as_str()) {
-        return Err(ReplyError::Refused(why.chars().take(500).collect()));
-    }
-    let reply: Reply =
-        serde_json::from_value(value).map_err(|e| ReplyError::Schema(e.to_string()))?;
+    // A good reply is read in one pass; only one that is not is looked at again, to
+    // tell garbage, a refusal and a schema break apart.
+    let reply: PluginReply = match serde_json::from_str(text) {
+        Ok(reply) => reply,
+        Err(schema) => {
+            let value: serde_json::Value =
+                serde_json::from_str(text).map_err(|e| PluginReplyError::NotJson(e.to_string()))?;
+            if let Some(why) = value.get("error").and_then(|e| e.as_str()) {
+                return Err(PluginReplyError::Refused(why.chars().take(500).collect()));
+            }
+            return Err(PluginReplyError::Schema(schema.to_string()));
+        }
+    };
     if reply.frame != request.frame {
-        return Err(ReplyError::WrongFrame {
+        return Err(PluginReplyError::WrongFrame {
             got: reply.frame,
             expected: request.frame.clone(),
         });
     }
     if (reply.image.width, reply.image.height) != (request.width, request.height) {
-        return Err(ReplyError::WrongSize {
+        return Err(PluginReplyError::WrongSize {
             got_w: reply.image.width,
             got_h: reply.image.height,
             w: request.width,
             h: request.height,
         });
     }
-    let schema = |what: String| ReplyError::Schema(what);
+    let schema = |what: String| PluginReplyError::Schema(what);
     let zone = match (reply.leds_px, reply.scale_px_per_mm) {
         (Some([a, b]), Some(scale)) => {
             if !(a.iter().chain(&b).all(|v| v.is_finite()) && scale.is_finite() && scale > 0.0) {
@@ -186,7 +192,7 @@ pub fn read_reply(line: &[u8], request: &Request) -> Result<Recognition, ReplyEr
     })
 }
 
-fn piece(p: ReplyPiece, zone_frame: bool, part_height_mm: f64) -> Result<Piece, String> {
+fn piece(p: PluginPiece, zone_frame: bool, part_height_mm: f64) -> Result<Piece, String> {
     let class: Class = p.class.parse()?;
     let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
     if !finite(&p.centroid_px) {
@@ -236,8 +242,8 @@ fn piece(p: ReplyPiece, zone_frame: bool, part_height_mm: f64) -> Result<Piece, 
 mod tests {
     use super::*;
 
-    fn request() -> Request {
-        Request {
+    fn request() -> PluginRequest {
+        PluginRequest {
             zone: 1,
             frame: "/tmp/f.png".into(),
             width: 640,
@@ -265,21 +271,21 @@ mod tests {
         let r = request();
         assert!(matches!(
             read_reply(b"hello", &r),
-            Err(ReplyError::NotJson(_))
+            Err(PluginReplyError::NotJson(_))
         ));
         assert!(matches!(
             read_reply(b"{\"image\":5}", &r),
-            Err(ReplyError::Schema(_))
+            Err(PluginReplyError::Schema(_))
         ));
         let other = GOOD.replace("/tmp/f.png", "/tmp/g.png");
         assert!(matches!(
             read_reply(other.as_bytes(), &r),
-            Err(ReplyError::WrongFrame { .. })
+            Err(PluginReplyError::WrongFrame { .. })
         ));
         let small = GOOD.replace("\"width\":640", "\"width\":320");
         assert!(matches!(
             read_reply(small.as_bytes(), &r),
-            Err(ReplyError::WrongSize { .. })
+            Err(PluginReplyError::WrongSize { .. })
         ));
         let bad_class = GOOD.replace("\"square\"", "\"hexagon\"");
         let e = read_reply(bad_class.as_bytes(), &r)
@@ -289,23 +295,23 @@ mod tests {
         let no_mm = GOOD.replace("[40.0,45.0]", "null");
         assert!(matches!(
             read_reply(no_mm.as_bytes(), &r),
-            Err(ReplyError::Schema(_))
+            Err(PluginReplyError::Schema(_))
         ));
         assert!(matches!(
             read_reply(&[0xff, 0xfe], &r),
-            Err(ReplyError::NotJson(_))
+            Err(PluginReplyError::NotJson(_))
         ));
         let refused = br#"{"frame":"/tmp/f.png","error":"cannot read it"}"#;
         assert_eq!(
             read_reply(refused, &r),
-            Err(ReplyError::Refused("cannot read it".into()))
+            Err(PluginReplyError::Refused("cannot read it".into()))
         );
     }
 
     #[test]
     fn a_request_round_trips_through_its_line() {
         let r = request();
-        assert_eq!(Request::parse(&r.to_line()).unwrap(), r);
+        assert_eq!(PluginRequest::parse(&r.to_line()).unwrap(), r);
         assert!(!r.to_line().contains('\n'));
     }
 }
