@@ -78,19 +78,20 @@ fn the_built_in_eye_through_the_plugin_door_gives_the_same_table() {
 }
 
 #[test]
-fn the_opencv_eye_runs_the_cycle() {
-    let out = scratch("plugin_opencv");
+fn the_opencv_eye_runs_the_cycle_and_compares_worse_in_zone_1() {
+    let dir = scratch("plugin_opencv");
+    let (built_in, opencv) = (dir.join("built-in"), dir.join("opencv"));
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/opencv_recognizer.py");
     let plugin = format!("{} {}", venv_python().display(), script.display());
     let (code, err) = run_into(
-        &out,
-        &["--cycles", "9", "--jobs", "2", "--recognizer", &plugin],
+        &opencv,
+        &["--cycles", "18", "--jobs", "2", "--recognizer", &plugin],
     );
     assert_eq!(code, Some(0), "{err}");
-    let rows = table(&out);
-    assert_eq!(rows.len(), 9);
+    let rows = table(&opencv);
+    assert_eq!(rows.len(), 18);
     let named = rows.iter().filter(|r| r["NC"] == "Y").count();
-    assert!(named >= 7, "the OpenCV eye named {named} of 9 pegs");
+    assert!(named >= 15, "the OpenCV eye named {named} of 18 pegs");
     for r in rows.iter().filter(|r| r["NC"] == "Y") {
         let e: f64 = r["zone1_err_x_mm"]
             .parse::<f64>()
@@ -102,7 +103,42 @@ fn the_opencv_eye_runs_the_cycle() {
             r["cycle"]
         );
     }
-    assert_nothing_half_written(&out);
+    assert_nothing_half_written(&opencv);
+
+    // The same cycles seen by the built-in eye: the plain OpenCV eye is worse where it
+    // finds the pegs' centroids (its mask's moments, no sub-pixel edge), and the paired
+    // test says so.
+    let (code, err) = run_into(&built_in, &["--cycles", "18", "--jobs", "2"]);
+    assert_eq!(code, Some(0), "{err}");
+    let report = dir.join("compare");
+    let o = util::run(&[
+        "compare",
+        built_in.to_str().unwrap(),
+        opencv.to_str().unwrap(),
+        "--out",
+        report.to_str().unwrap(),
+        "--fail-if-worse",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(report.join("compare.json")).unwrap()).unwrap();
+    let verdict = |column: &str| {
+        json["columns"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|c| c["column"] == column)
+            .map(|c| c["verdict"].as_str().unwrap().to_string())
+            .unwrap()
+    };
+    for column in ["zone1_err_x_mm", "zone1_err_y_mm", "zone1_err_pos_mm"] {
+        assert_eq!(verdict(column), "worse", "{column}");
+    }
 }
 
 /// A plug-in that passes every frame to `twin recognize --plugin` but misbehaves, as
