@@ -660,35 +660,18 @@ mod tests {
         inserted: bool,
         nc: bool,
     ) -> CycleRecord {
+        let spec = &crate::experiment::plan::chapter(1, 1)[0];
         CycleRecord {
             cycle,
             piece: Class::Square,
-            chamfer: true,
-            location: 1,
-            placed_deg: 0.0,
-            light_gain: 1.0,
-            key_intensity: 1.0,
             inserted,
-            failure: None,
             tc_s: times_s.map(|t| t.0),
             ta_s: times_s.map(|t| t.1),
             zone1,
             zone2,
             network_class: Some(Class::Square),
             nc,
-            grasp_offset_mm: None,
-            grasp_angle_deg: None,
-            insert_offset_mm: None,
-            insert_angle_deg: None,
-            peak_force_n: None,
-            searched: None,
-            insert_steps: None,
-            stage1: None,
-            stage2: None,
-            resends: 0,
-            size_mm: None,
-            vision_offset_mm: [0.0, 0.0],
-            vision_angle_deg: 0.0,
+            ..CycleRecord::of_spec(spec)
         }
     }
 

@@ -239,36 +239,7 @@ impl CellRunner {
     /// error is for a cell that cannot run at all (no graphics adapter).
     pub fn run(&mut self, spec: &CycleSpec) -> Result<CycleOutcome, CameraError> {
         let t_start = Instant::now();
-        let mut record = CycleRecord {
-            cycle: spec.cycle,
-            piece: spec.piece,
-            chamfer: spec.chamfer,
-            location: spec.location,
-            placed_deg: spec.placed_deg,
-            light_gain: spec.light_gain,
-            key_intensity: 0.0,
-            inserted: false,
-            failure: None,
-            tc_s: None,
-            ta_s: None,
-            zone1: None,
-            zone2: None,
-            network_class: None,
-            nc: false,
-            grasp_offset_mm: None,
-            grasp_angle_deg: None,
-            insert_offset_mm: None,
-            insert_angle_deg: None,
-            peak_force_n: None,
-            searched: None,
-            insert_steps: None,
-            stage1: None,
-            stage2: None,
-            resends: 0,
-            size_mm: spec.size_mm,
-            vision_offset_mm: spec.vision_offset_mm,
-            vision_angle_deg: spec.vision_angle_deg,
-        };
+        let mut record = CycleRecord::of_spec(spec);
         let mut times = StageTimes::default();
         let scene = match spec_scene(&self.scene, spec) {
             Ok(s) => s,

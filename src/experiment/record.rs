@@ -202,6 +202,42 @@ pub struct CycleRecord {
     pub vision_angle_deg: f64,
 }
 
+impl CycleRecord {
+    /// The record of `spec` before anything of it has run: what was asked, no outcome.
+    pub fn of_spec(spec: &super::CycleSpec) -> CycleRecord {
+        CycleRecord {
+            cycle: spec.cycle,
+            piece: spec.piece,
+            chamfer: spec.chamfer,
+            location: spec.location,
+            placed_deg: spec.placed_deg,
+            light_gain: spec.light_gain,
+            key_intensity: 0.0,
+            inserted: false,
+            failure: None,
+            tc_s: None,
+            ta_s: None,
+            zone1: None,
+            zone2: None,
+            network_class: None,
+            nc: false,
+            grasp_offset_mm: None,
+            grasp_angle_deg: None,
+            insert_offset_mm: None,
+            insert_angle_deg: None,
+            peak_force_n: None,
+            searched: None,
+            insert_steps: None,
+            stage1: None,
+            stage2: None,
+            resends: 0,
+            size_mm: spec.size_mm,
+            vision_offset_mm: spec.vision_offset_mm,
+            vision_angle_deg: spec.vision_angle_deg,
+        }
+    }
+}
+
 /// Wall-clock milliseconds one cycle spent in each stage (not part of the deterministic
 /// outputs).
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
