@@ -156,6 +156,10 @@ for line in sys.stdin:
         if mode == "crash":
             sys.exit(3)
         if mode == "hang":
+            # A worker of its own, which must die with it.
+            worker = subprocess.Popen(["sleep", "3600"])
+            with open(sys.argv[3], "w") as f:
+                f.write(str(worker.pid))
             time.sleep(3600)
         if mode == "garbage":
             print("<html>not json</html>", flush=True)
@@ -179,10 +183,11 @@ fn misbehave(mode: &str) -> (Vec<std::collections::BTreeMap<String, String>>, Pa
     std::fs::write(&script, MISBEHAVING).unwrap();
     let out = dir.join("out");
     let plugin = format!(
-        "{} {} {} {mode}",
+        "{} {} {} {mode} {}",
         venv_python().display(),
         script.display(),
-        env!("CARGO_BIN_EXE_twin")
+        env!("CARGO_BIN_EXE_twin"),
+        dir.join("worker.pid").display()
     );
     let (code, err) = run_into(
         &out,
@@ -226,8 +231,23 @@ fn a_plugin_that_crashes_on_its_third_frame_fails_that_cycle_only() {
 }
 
 #[test]
-fn a_plugin_that_hangs_is_timed_out() {
+fn a_plugin_that_hangs_is_timed_out_and_killed_with_what_it_started() {
     assert_only_cycle_2_failed("hang", "no reply in 2.0 s");
+    let pid = std::fs::read_to_string(scratch_path("plugin_hang").join("worker.pid")).unwrap();
+    // Gone, or a zombie waiting for a reaper (a container's init may not reap).
+    let state = std::fs::read_to_string(format!("/proc/{}/stat", pid.trim()))
+        .map(|s| s.rsplit(')').next().unwrap_or("").trim().chars().next())
+        .ok()
+        .flatten();
+    assert!(
+        matches!(state, None | Some('Z')),
+        "the plug-in's worker {pid} lives on ({state:?})"
+    );
+}
+
+/// The folder `scratch(name)` made, without emptying it.
+fn scratch_path(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_TARGET_TMPDIR")).join(name)
 }
 
 #[test]

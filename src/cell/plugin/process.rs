@@ -8,6 +8,7 @@ use crate::cell::eye::Recognizer;
 use crate::vision::{Calibration, Recognition};
 use image::GrayImage;
 use std::io::{BufRead, BufReader, Read as _, Write as _};
+use std::os::unix::process::CommandExt as _;
 use std::path::{Path, PathBuf};
 use std::process::{Child, ChildStdin, Command, Stdio};
 use std::sync::Arc;
@@ -117,8 +118,11 @@ impl PluginSpec {
                 path: self.log.clone(),
                 source,
             })?;
+        // A group of its own: a plug-in that is a wrapper (a shell script, a Python that
+        // starts a worker) is killed with all it started, never left running.
         Command::new(&self.program)
             .args(&self.args)
+            .process_group(0)
             .stdin(Stdio::piped())
             .stdout(Stdio::piped())
             .stderr(Stdio::from(log))
@@ -214,8 +218,9 @@ impl Running {
     }
 }
 
-/// Stops a plug-in: its stdin is closed (a well-behaved one exits on end of input), then
-/// it is killed if it has not exited within `grace`.
+/// Stops a plug-in: its stdin is closed (a well-behaved one exits on end of input, and
+/// what it started with it), then, if it has not exited within `grace`, its whole
+/// process group is killed.
 fn stop(mut child: Child, stdin: Option<ChildStdin>, grace: Duration) {
     drop(stdin);
     drop(child.stdin.take());
@@ -225,6 +230,12 @@ fn stop(mut child: Child, stdin: Option<ChildStdin>, grace: Duration) {
             return;
         }
         std::thread::sleep(Duration::from_millis(5));
+    }
+    // Not reaped yet, so its pid is still its group's id and names no other process.
+    if let Ok(pid) = libc::pid_t::try_from(child.id()) {
+        // SAFETY: kill(2) with a negative pid signals that process group; it touches no
+        // memory of this process.
+        unsafe { libc::kill(-pid, libc::SIGKILL) };
     }
     let _ = child.kill();
     let _ = child.wait();
