@@ -3,6 +3,7 @@
 
 use super::InputError;
 use crate::artmap::{Dataset, FuzzyArtmap};
+use crate::experiment::bounds::{Bounds, JUNIT_FILE};
 use crate::io::output::write_atomic;
 use crate::scene::{DEFAULT_SCENE_TOML, Scene};
 use crate::vision::Classifier;
@@ -113,4 +114,46 @@ pub(super) fn build_id() -> String {
         }
         Err(_) => env!("CARGO_PKG_VERSION").to_string(),
     }
+}
+
+/// The bounds `--bounds` names: a file when a file of that name exists, else the inline
+/// form; an input error naming it when they cannot be used.
+pub(super) fn read_bounds(spec: &str) -> anyhow::Result<Bounds> {
+    let path = std::path::Path::new(spec);
+    if path.is_file() {
+        let text = read_text(path)?;
+        return Bounds::from_toml_str(&text, &path.display().to_string())
+            .map_err(|e| InputError(e.into()).into());
+    }
+    if !spec.contains('=') {
+        return Err(InputError(anyhow::anyhow!(
+            "--bounds {spec}: no such file, and not KEY=VALUE bounds (docs/bounds.md)"
+        ))
+        .into());
+    }
+    Bounds::from_spec(spec, "--bounds").map_err(|e| InputError(e.into()).into())
+}
+
+/// Checks `bounds` (when given) on a whole batch's `records`: writes junit.xml in `out`,
+/// adds the bounds' lines to `text`, and gives the exit code (1 when one is broken).
+pub(super) fn check_bounds(
+    bounds: Option<&Bounds>,
+    records: &[crate::experiment::CycleRecord],
+    out: &Path,
+    text: &mut String,
+) -> anyhow::Result<i32> {
+    use std::fmt::Write as _;
+    let Some(bounds) = bounds else {
+        return Ok(0);
+    };
+    let report = bounds.evaluate(records);
+    let junit = out.join(JUNIT_FILE);
+    write(&junit, report.junit_xml().as_bytes())?;
+    text.push_str(&report.text());
+    let _ = writeln!(text, "junit: {}", junit.display());
+    Ok(if report.broken() > 0 {
+        super::EXIT_BOUNDS_BROKEN
+    } else {
+        0
+    })
 }

@@ -17,10 +17,21 @@ pub struct Args {
     /// The folder for the merged table1.csv, table1.json, figures, report.html and frames.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
+    /// Check the merged batch's statistics against bounds and write junit.xml to --out,
+    /// as `twin run --bounds` does (docs/bounds.md). Exit code 1 when a bound is broken.
+    #[arg(long, value_name = "FILE|SPEC")]
+    pub bounds: Option<String>,
 }
 
-/// Merges the parts, writes the outputs and prints Table 1 with the summary.
+/// Merges the parts, writes the outputs and prints Table 1 with the summary; with
+/// `--bounds`, checks them on the whole batch.
 pub fn run(args: &Args) -> anyhow::Result<i32> {
+    // Before anything is read or written: a typo in a bound must not cost the merge.
+    let bounds = args
+        .bounds
+        .as_deref()
+        .map(super::common::read_bounds)
+        .transpose()?;
     let parts = args
         .parts
         .iter()
@@ -58,6 +69,7 @@ pub fn run(args: &Args) -> anyhow::Result<i32> {
         args.out.display()
     );
     let _ = writeln!(text, "report: {}", args.out.join("report.html").display());
+    let code = super::common::check_bounds(bounds.as_ref(), &records, &args.out, &mut text)?;
     out!("{text}");
-    Ok(0)
+    Ok(code)
 }

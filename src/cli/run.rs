@@ -1,10 +1,11 @@
 //! `twin run`: a batch of assembly cycles in the simulated cell, and its Table 1.
 
-use super::common::{build_id, cell_classifier, load_scene, progress_bar, read_text, write};
-use super::{EXIT_BOUNDS_BROKEN, InputError};
+use super::InputError;
+use super::common::{
+    build_id, cell_classifier, check_bounds, load_scene, progress_bar, read_bounds, write,
+};
 use crate::cell::eye::Eye;
 use crate::cell::plugin::PluginSpec;
-use crate::experiment::bounds::{Bounds, JUNIT_FILE};
 use crate::experiment::journal::{JOURNAL_FILE, Journal, JournalEntry, JournalError, Resume};
 use crate::experiment::outputs::{self, TIMINGS_FILE};
 use crate::experiment::report::CycleFrames;
@@ -218,29 +219,11 @@ fn specs_of(args: &Args) -> Result<Vec<plan::CycleSpec>, InputError> {
     }
 }
 
-/// The bounds `--bounds` names: a file when a file of that name exists, else the inline
-/// form; an input error naming it when they cannot be used.
-fn bounds_of(spec: &str) -> anyhow::Result<Bounds> {
-    let path = std::path::Path::new(spec);
-    if path.is_file() {
-        let text = read_text(path)?;
-        return Bounds::from_toml_str(&text, &path.display().to_string())
-            .map_err(|e| InputError(e.into()).into());
-    }
-    if !spec.contains('=') {
-        return Err(InputError(anyhow::anyhow!(
-            "--bounds {spec}: no such file, and not KEY=VALUE bounds (docs/bounds.md)"
-        ))
-        .into());
-    }
-    Bounds::from_spec(spec, "--bounds").map_err(|e| InputError(e.into()).into())
-}
-
 /// Runs the batch (or its shard), writes its outputs and prints Table 1 with the summary;
 /// with `--bounds`, checks them, writes junit.xml and gives exit code 1 when one broke.
 pub fn run(args: &Args) -> anyhow::Result<i32> {
     // Before anything runs: a typo in a bound must not cost a batch.
-    let bounds = args.bounds.as_deref().map(bounds_of).transpose()?;
+    let bounds = args.bounds.as_deref().map(read_bounds).transpose()?;
     let from_journal: Args;
     let args = match &args.resume {
         Some(dir) => {
@@ -357,18 +340,8 @@ pub fn run(args: &Args) -> anyhow::Result<i32> {
         text.push_str(&outputs::shard_line(&manifest, records.len()));
     }
     let _ = writeln!(text, "report: {}", args.out.join("report.html").display());
-    let mut code = 0;
-    if let Some(bounds) = bounds {
-        // Over every record of the batch, those of a resumed run's journal too.
-        let report = bounds.evaluate(&records);
-        let junit = args.out.join(JUNIT_FILE);
-        write(&junit, report.junit_xml().as_bytes())?;
-        text.push_str(&report.text());
-        let _ = writeln!(text, "junit: {}", junit.display());
-        if report.broken() > 0 {
-            code = EXIT_BOUNDS_BROKEN;
-        }
-    }
+    // Over every record of the batch, those of a resumed run's journal too.
+    let code = check_bounds(bounds.as_ref(), &records, &args.out, &mut text)?;
     out!("{text}");
     Ok(code)
 }

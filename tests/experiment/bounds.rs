@@ -315,6 +315,46 @@ fn bounds_after_a_resume_are_of_the_whole_batch() {
     );
 }
 
+/// A batch run as two shards and merged with `twin merge --bounds`: the bounds are of the
+/// whole batch, and junit.xml is that of the batch run at once.
+#[test]
+fn bounds_on_merged_shards_are_of_the_whole_batch() {
+    let dir = scratch("bounds-merge");
+    let spec = "pos_p95_mm=3,tc_max_s=0.1";
+    let whole = dir.join("whole");
+    assert_eq!(run3(&whole, &["--bounds", spec]).status.code(), Some(1));
+    let (one, two, merged) = (dir.join("one"), dir.join("two"), dir.join("merged"));
+    assert_eq!(run3(&one, &["--shard", "1/2"]).status.code(), Some(0));
+    assert_eq!(run3(&two, &["--shard", "2/2"]).status.code(), Some(0));
+    let merge = |bounds: &str| {
+        util::run(&[
+            "merge",
+            one.to_str().unwrap(),
+            two.to_str().unwrap(),
+            "--out",
+            merged.to_str().unwrap(),
+            "--bounds",
+            bounds,
+        ])
+    };
+    let run = merge("pos_p95_mm=3,bogus_max=1");
+    assert_eq!(run.status.code(), Some(2), "{}", text(&run.stderr));
+    assert!(
+        text(&run.stderr).contains("bogus_max"),
+        "{}",
+        text(&run.stderr)
+    );
+    assert!(!merged.exists(), "a bad bound stopped nothing");
+    let run = merge(spec);
+    let stdout = text(&run.stdout);
+    assert_eq!(run.status.code(), Some(1), "{stdout}{}", text(&run.stderr));
+    assert!(stdout.contains("Bounds on the 3 cycles:"), "{stdout}");
+    assert_eq!(
+        std::fs::read(whole.join("junit.xml")).unwrap(),
+        std::fs::read(merged.join("junit.xml")).unwrap()
+    );
+}
+
 /// The examples of docs/bounds.md are bounds `twin run` takes: the inline ones of its
 /// commands and its TOML file.
 #[test]
