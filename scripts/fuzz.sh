@@ -15,7 +15,7 @@
 # usage or setup error. Environment: FUZZ_TARGET_DIR (default fuzz/target; the
 # instrumented build must not share a directory with the normal one, or each rebuilds the
 # other), FUZZ_TIMEOUT_MS (per input, default 1000: longer is a hang), FUZZ_MEM_MB
-# (default 1024).
+# (default 1024), FUZZ_JOBS (targets fuzzed at once, default one per core).
 set -uo pipefail
 cd "$(dirname "$0")/../fuzz"
 
@@ -89,17 +89,38 @@ fi
 
 stat() { sed -n "s/^$1 *: *//p" "$2"; }
 
+# Runs afl-fuzz on target $1; its exit status is in out/$1.status.
+fuzz_one() {
+    local t=$1
+    rm -rf "out/$t"
+    echo "fuzz: $t for ${seconds}s" >&2
+    cargo afl fuzz -i "corpus/$t" -o "out/$t" -V "$seconds" \
+        -t "${FUZZ_TIMEOUT_MS:-1000}" -m "${FUZZ_MEM_MB:-1024}" \
+        -- "$CARGO_TARGET_DIR/release/$t" >"out/$t.log" 2>&1
+    echo $? >"out/$t.status"
+}
+
+# FUZZ_JOBS targets at once (default: one per core); each fuzzer is one process on one
+# core, so on an idle machine N at once cost the wall time of one.
+jobs=${FUZZ_JOBS:-$(nproc 2>/dev/null || echo 1)}
+[[ "$jobs" =~ ^[1-9][0-9]*$ ]] || usage
+mkdir -p out
+running=0
+for t in "${selected[@]}"; do
+    fuzz_one "$t" &
+    running=$((running + 1))
+    if [ "$running" -ge "$jobs" ]; then
+        wait -n
+        running=$((running - 1))
+    fi
+done
+wait
+
 failed=0
 summary=()
 for t in "${selected[@]}"; do
     out=out/$t
-    rm -rf "$out"
-    mkdir -p out
-    echo "fuzz: $t for ${seconds}s" >&2
-    cargo afl fuzz -i "corpus/$t" -o "$out" -V "$seconds" \
-        -t "${FUZZ_TIMEOUT_MS:-1000}" -m "${FUZZ_MEM_MB:-1024}" \
-        -- "$CARGO_TARGET_DIR/release/$t" >"out/$t.log" 2>&1
-    status=$?
+    status=$(cat "out/$t.status" 2>/dev/null || echo "?")
     stats=$out/default/fuzzer_stats
     if [ ! -f "$stats" ]; then
         tail -n 30 "out/$t.log" >&2
