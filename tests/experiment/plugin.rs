@@ -262,7 +262,7 @@ fn a_plugin_that_breaks_the_schema_fails_that_cycle_only() {
 
 #[test]
 fn a_plugin_that_answers_another_frame_fails_that_cycle_only() {
-    assert_only_cycle_2_failed("wrong_frame", "answers frame /elsewhere/frame.png");
+    assert_only_cycle_2_failed("wrong_frame", "answers another frame (frame.png)");
 }
 
 #[test]

@@ -56,14 +56,10 @@ pub enum PluginReplyError {
     /// JSON, but not the frames-and-poses object.
     #[error("breaks the schema: {0}")]
     Schema(String),
-    /// An answer to another frame.
-    #[error("answers frame {got}, not {expected}")]
-    WrongFrame {
-        /// The frame the reply names.
-        got: String,
-        /// The frame asked about.
-        expected: String,
-    },
+    /// An answer to another frame. Only the file's name is kept: the frames' folder
+    /// lies in `--out`, and a reason in Table 1 must not depend on where that is.
+    #[error("answers another frame ({0})")]
+    WrongFrame(String),
     /// The reply's image size is not the frame's.
     #[error("gives the image as {got_w} x {got_h} px; the frame is {w} x {h}")]
     WrongSize {
@@ -135,10 +131,12 @@ pub fn read_reply(line: &[u8], request: &PluginRequest) -> Result<Recognition, P
         }
     };
     if reply.frame != request.frame {
-        return Err(PluginReplyError::WrongFrame {
-            got: reply.frame,
-            expected: request.frame.clone(),
-        });
+        let name = std::path::Path::new(&reply.frame)
+            .file_name()
+            .map_or_else(|| reply.frame.clone(), |n| n.to_string_lossy().into_owned());
+        return Err(PluginReplyError::WrongFrame(
+            name.chars().take(100).collect(),
+        ));
     }
     if (reply.image.width, reply.image.height) != (request.width, request.height) {
         return Err(PluginReplyError::WrongSize {
@@ -280,7 +278,7 @@ mod tests {
         let other = GOOD.replace("/tmp/f.png", "/tmp/g.png");
         assert!(matches!(
             read_reply(other.as_bytes(), &r),
-            Err(PluginReplyError::WrongFrame { .. })
+            Err(PluginReplyError::WrongFrame(_))
         ));
         let small = GOOD.replace("\"width\":640", "\"width\":320");
         assert!(matches!(
