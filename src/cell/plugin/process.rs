@@ -3,7 +3,7 @@
 //! frame) whenever it crashes, hangs or answers anything but its frame. Its stderr goes
 //! to a log file, so that a chatty plug-in can never block on a full pipe.
 
-use super::wire::{MAX_REPLY_BYTES, PluginRequest, read_reply};
+use super::wire::{MAX_PLUGIN_REPLY_BYTES, PluginRequest, read_reply};
 use crate::cell::eye::Recognizer;
 use crate::vision::{Calibration, Recognition};
 use image::GrayImage;
@@ -183,10 +183,10 @@ impl Running {
             let mut reader = BufReader::new(stdout);
             loop {
                 let mut line = Vec::new();
-                let limit = MAX_REPLY_BYTES as u64 + 1;
+                let limit = MAX_PLUGIN_REPLY_BYTES as u64 + 1;
                 let got = match (&mut reader).take(limit).read_until(b'\n', &mut line) {
                     Ok(0) | Err(_) => Line::Closed,
-                    Ok(_) if line.last() != Some(&b'\n') && line.len() > MAX_REPLY_BYTES => {
+                    Ok(_) if line.last() != Some(&b'\n') && line.len() > MAX_PLUGIN_REPLY_BYTES => {
                         Line::TooLong
                     }
                     Ok(_) => Line::Text(line),
@@ -294,7 +294,9 @@ impl PluginEye {
             Ok(Line::Text(reply)) => {
                 read_reply(&reply, request).map_err(|e| format!("its reply {e}"))
             }
-            Ok(Line::TooLong) => Err(format!("its reply is longer than {MAX_REPLY_BYTES} bytes")),
+            Ok(Line::TooLong) => Err(format!(
+                "its reply is longer than {MAX_PLUGIN_REPLY_BYTES} bytes"
+            )),
             Ok(Line::Closed) | Err(RecvTimeoutError::Disconnected) => {
                 Err(gone(running, "before it answered"))
             }

@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 
 /// The longest reply line read, bytes: a frame of fifty parts with their 185-value
 /// descriptors written at full precision takes about 200 KiB.
-pub const MAX_REPLY_BYTES: usize = 4 << 20;
+pub const MAX_PLUGIN_REPLY_BYTES: usize = 4 << 20;
 
 /// What the cell asks of the plug-in for one frame: one JSON object on one line.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -44,8 +44,8 @@ impl PluginRequest {
 /// Why a reply is not an answer to its request.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum PluginReplyError {
-    /// Longer than [`MAX_REPLY_BYTES`].
-    #[error("is longer than {MAX_REPLY_BYTES} bytes")]
+    /// Longer than [`MAX_PLUGIN_REPLY_BYTES`].
+    #[error("is longer than {MAX_PLUGIN_REPLY_BYTES} bytes")]
     TooLong,
     /// Not JSON at all.
     #[error("is not JSON: {0}")]
@@ -111,7 +111,7 @@ struct PluginPiece {
 /// not give (contours, descriptors, threshold) is left empty. Any bytes are refused or
 /// read, never a panic.
 pub fn read_reply(line: &[u8], request: &PluginRequest) -> Result<Recognition, PluginReplyError> {
-    if line.len() > MAX_REPLY_BYTES {
+    if line.len() > MAX_PLUGIN_REPLY_BYTES {
         return Err(PluginReplyError::TooLong);
     }
     let text = std::str::from_utf8(line)
