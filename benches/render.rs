@@ -1,14 +1,15 @@
 //! Benchmarks of the two per-frame costs of the twin: rendering one 640x480 frame with
 //! shadows, the lens blur and the LED bloom, and reading it back (target: median <= 10 ms
 //! on lavapipe), and one physics step of the cell with three pegs riding the belt
-//! (target: median <= 0.5 ms). A frame grabbed from the running belt adds the motion pass.
+//! (target: median <= 0.5 ms). A frame grabbed from the running belt adds the motion pass;
+//! the servo's first look draws only the LEDs' windows.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 use twin::cell::camera::{render_zone_with, zone_snapshot};
 use twin::physics::World;
-use twin::render::{Lighting, Renderer};
+use twin::render::{CameraModel, FrameWindow, Lighting, Renderer};
 use twin::scene::Scene;
 
 fn render(c: &mut Criterion) {
@@ -98,6 +99,39 @@ fn physics(c: &mut Criterion) {
                 left -= n;
             }
             total
+        })
+    });
+}
+
+/// The servo's first look over zone 1: only the windows round the two LEDs (100 px
+/// square), which the cell draws before its whole frame.
+fn render_servo_windows(c: &mut Criterion) {
+    let Ok(mut renderer) = Renderer::new() else {
+        return;
+    };
+    let scene = Scene::default();
+    let z = &scene.zones[0];
+    let cam = CameraModel::at_zone(&scene, z);
+    let windows: Vec<FrameWindow> = scene
+        .led_centres_mm(z)
+        .iter()
+        .filter_map(|&p| cam.project(p))
+        .filter_map(|p| FrameWindow::around(p, 50, (cam.width_px, cam.height_px)))
+        .collect();
+    let snapshot = zone_snapshot(&scene, 1, 1).expect("snapshot");
+    let lighting = Lighting::draw(&scene, 1, 1.0);
+    renderer
+        .render_windows_from(&scene, 1, &cam, &snapshot, &lighting, 1, &windows)
+        .expect("render");
+    let mut seed = 0u64;
+    c.bench_function("render_readback_zone1_servo_windows", |b| {
+        b.iter(|| {
+            seed += 1;
+            black_box(
+                renderer
+                    .render_windows_from(&scene, 1, &cam, &snapshot, &lighting, seed, &windows)
+                    .expect("render"),
+            )
         })
     });
 }
@@ -232,6 +266,7 @@ fn render_min_times(_c: &mut Criterion) {
 criterion_group!(
     benches,
     render,
+    render_servo_windows,
     physics,
     render_optics,
     render_moving,

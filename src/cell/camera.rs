@@ -9,7 +9,7 @@ use super::stage::{Stage, StageParams, StageVisit, correction_mm};
 use crate::physics::World;
 use crate::render::camera::CameraModel;
 use crate::render::truth::{GroundTruth, ground_truth_from};
-use crate::render::{Lighting, Renderer, placed_blocks};
+use crate::render::{FrameWindow, Lighting, Renderer, placed_blocks};
 use crate::scene::snapshot::Snapshot;
 use crate::scene::{Scene, Surface};
 use crate::vision;
@@ -231,6 +231,8 @@ impl RenderedCamera {
         let criteria = super::calibration::zone_calibration(&self.scene, zone as usize)?;
         let max = self.stage.params().max_iterations;
         let tolerance = self.stage.params().tolerance_px;
+        let leds_mm = self.scene.led_centres_mm(&z);
+        let half_px = led_window_half_px(&criteria);
         for iteration in 0..=max {
             let mut cam = nominal;
             let p = self.stage.position_mm();
@@ -243,14 +245,36 @@ impl RenderedCamera {
             };
             let renderer = self.renderer.insert(renderer);
             let t0 = Instant::now();
-            let frame = renderer.render_from(
-                &self.scene,
-                zone as usize,
-                &cam,
-                &snapshot,
-                &lighting,
-                noise_seed,
-            )?;
+            // The first look after a move only finds how far off the stage stopped: the
+            // LEDs' windows are enough, and the same there as in a whole frame. After a
+            // correction the frame is likely the one grabbed, and is drawn whole.
+            let size = (cam.width_px, cam.height_px);
+            let windows: Vec<FrameWindow> = leds_mm
+                .iter()
+                .filter_map(|&c| cam.project(c))
+                .filter_map(|c| FrameWindow::around(c, half_px, size))
+                .collect();
+            let whole = iteration > 0 || windows.len() < leds_mm.len();
+            let mut frame = if whole {
+                renderer.render_from(
+                    &self.scene,
+                    zone as usize,
+                    &cam,
+                    &snapshot,
+                    &lighting,
+                    noise_seed,
+                )?
+            } else {
+                renderer.render_windows_from(
+                    &self.scene,
+                    zone as usize,
+                    &cam,
+                    &snapshot,
+                    &lighting,
+                    noise_seed,
+                    &windows,
+                )?
+            };
             self.render_time += t0.elapsed();
             time_s += FRAME_S;
             let leds = vision::zone::find_leds(&frame, &criteria);
@@ -266,6 +290,18 @@ impl RenderedCamera {
                 found.led_a_px[1] - reference[1],
             ];
             let residual_px = e[0].hypot(e[1]);
+            if residual_px <= tolerance && !whole {
+                let t0 = Instant::now();
+                frame = renderer.render_from(
+                    &self.scene,
+                    zone as usize,
+                    &cam,
+                    &snapshot,
+                    &lighting,
+                    noise_seed,
+                )?;
+                self.render_time += t0.elapsed();
+            }
             if residual_px <= tolerance {
                 let truth = ground_truth_from(&self.scene, zone as usize, &z, &cam, &snapshot);
                 return Ok(Acquisition {
@@ -290,6 +326,14 @@ impl RenderedCamera {
             "LED A did not come within {tolerance} px of its place over zone {zone} in {max} corrections"
         )))
     }
+}
+
+/// The half-width of the window round each LED that the servo's first look draws, px:
+/// the widest LED core the recogniser admits (its perimeter range), the margin it searches
+/// round a core at full resolution, and the far ring it reads the surround on, twice over.
+fn led_window_half_px(criteria: &vision::Calibration) -> u32 {
+    let core_px = (criteria.led_perimeter_px[1] / std::f64::consts::PI).ceil();
+    (2.0 * core_px) as u32 + 24
 }
 
 impl FrameSource for RenderedCamera {

@@ -12,3 +12,4 @@ mod recognition;
 mod sensor;
 mod sensor_optics;
 mod shadows;
+mod windows;

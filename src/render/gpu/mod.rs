@@ -13,8 +13,10 @@ mod readback;
 mod shaders;
 mod targets;
 mod uniforms;
+mod windows;
 
 pub use device::NO_ADAPTER_HINT;
+pub use windows::FrameWindow;
 
 use super::Lighting;
 use super::camera::CameraModel;
@@ -27,6 +29,7 @@ use kernels::{gaussian_kernel, halo_quarter_sigma};
 use pipelines::{Distortion, Kernels, Pipelines};
 use targets::{Targets, TargetsKey};
 use uniforms::{BloomUniform, Globals, SensorUniform, UniformBuffers};
+use windows::{PassReach, WindowScissors};
 
 /// The renderer's results.
 type Result<T> = std::result::Result<T, RenderError>;
@@ -139,6 +142,38 @@ impl Renderer {
         lighting: &Lighting,
         seed: u64,
     ) -> Result<GrayImage> {
+        self.draw(scene, zone, cam, snapshot, lighting, seed, None)
+    }
+
+    /// Renders only `windows` of the frame [`Renderer::render_from`] would give: inside
+    /// each window the same pixels, black elsewhere (for the servo, which looks only at
+    /// the LEDs, at a fraction of a frame's cost).
+    #[allow(clippy::too_many_arguments)]
+    pub fn render_windows_from(
+        &mut self,
+        scene: &Scene,
+        zone: usize,
+        cam: &CameraModel,
+        snapshot: &Snapshot,
+        lighting: &Lighting,
+        seed: u64,
+        windows: &[FrameWindow],
+    ) -> Result<GrayImage> {
+        self.draw(scene, zone, cam, snapshot, lighting, seed, Some(windows))
+    }
+
+    /// Records and reads back one frame, whole or in `windows`.
+    #[allow(clippy::too_many_arguments)]
+    fn draw(
+        &mut self,
+        scene: &Scene,
+        zone: usize,
+        cam: &CameraModel,
+        snapshot: &Snapshot,
+        lighting: &Lighting,
+        seed: u64,
+        windows: Option<&[FrameWindow]>,
+    ) -> Result<GrayImage> {
         let z = scene.zone(zone)?;
         let (w, h) = (cam.width_px, cam.height_px);
         let samples = if self.msaa_ok { scene.camera.msaa } else { 1 };
@@ -175,7 +210,19 @@ impl Renderer {
         );
         let vertices = self.upload_vertices(&mesh.vertices)?;
         let count = mesh.vertices.len() as u32;
-        let moves = longest_smear_px(&mesh.vertices, cam, s.exposure_time_s.0) >= MIN_SMEAR_PX;
+        let smear_px = longest_smear_px(&mesh.vertices, cam, s.exposure_time_s.0);
+        let moves = smear_px >= MIN_SMEAR_PX;
+        let reach = PassReach {
+            lens_radius_px: lens_kernel.len().saturating_sub(1) as u32,
+            halo_radius_q: halo_kernel.len().saturating_sub(1) as u32,
+            halo_block_px: kernels::HALO_BLOCK_PX,
+            smear_px: if moves { smear_px } else { 0.0 },
+        };
+        let scissors: Option<Vec<WindowScissors>> = windows.map(|ws| {
+            ws.iter()
+                .map(|win| reach.scissors(win, cam, (w, h)))
+                .collect()
+        });
 
         self.ensure_kernels(lens_kernel, halo_kernel);
         self.ensure_targets((w, h, samples, shadow_px));
@@ -205,6 +252,7 @@ impl Renderer {
                 .filter(|_| distorts)
                 .map(|d| &d.pipeline),
             size: (w, h),
+            windows: scissors.as_deref(),
         };
         let mut enc = self.device.create_command_encoder(&Default::default());
         passes::encode(&mut enc, &frame);

@@ -1,9 +1,12 @@
 //! The passes of one frame, recorded in order: the shadow map, the lit radiance, then
 //! the full-screen passes (the motion smear, the lens's distortion, the bloom's two
 //! quarter-resolution passes, the sensor), then the copy of the output for the readback.
+//! A frame drawn in windows draws each pass but the shadow map once per window, in its
+//! scissor (`super::windows`).
 
 use super::pipelines::{Kernels, Pipelines};
 use super::targets::Targets;
+use super::windows::{Rect, WindowScissors};
 use std::ops::Range;
 
 /// What the passes of one frame draw with.
@@ -22,6 +25,32 @@ pub(super) struct PassInputs<'a> {
     pub distortion: Option<&'a wgpu::RenderPipeline>,
     /// The frame's size, px.
     pub size: (u32, u32),
+    /// The windows to draw, with their scissors in each pass; `None` for the whole frame.
+    pub windows: Option<&'a [WindowScissors]>,
+}
+
+/// Which of a window's scissors a pass draws in.
+type Scissor = fn(&WindowScissors) -> Rect;
+
+/// Runs `draw` once per window of `frame` in its `scissor`, or once for a whole frame.
+fn in_windows(
+    pass: &mut wgpu::RenderPass,
+    frame: &PassInputs,
+    scissor: Scissor,
+    draw: impl Fn(&mut wgpu::RenderPass),
+) {
+    match frame.windows {
+        None => draw(pass),
+        Some(windows) => {
+            for w in windows {
+                let r = scissor(w);
+                if r.x1 > r.x && r.y1 > r.y {
+                    r.apply(pass);
+                    draw(pass);
+                }
+            }
+        }
+    }
 }
 
 /// Records every pass of `frame`.
@@ -37,7 +66,7 @@ pub(super) fn encode(enc: &mut wgpu::CommandEncoder, frame: &PassInputs) {
     }
     if let Some(pipeline) = frame.distortion {
         let (view, bind) = (&t.distorted_view, &t.distort_binds[src]);
-        full_screen(enc, "distort", view, pipeline, bind);
+        full_screen(enc, frame, "distort", view, pipeline, bind, |w| w.upstream);
         src = 2;
     }
     if frame.blooms {
@@ -131,29 +160,47 @@ fn lit(enc: &mut wgpu::CommandEncoder, frame: &PassInputs) {
     pass.set_vertex_buffer(0, frame.vertices.slice(..));
     // Nearest first (bodies, then the scenery), so that early depth tests spare the
     // shading of hidden surfaces.
-    pass.draw(frame.casters.clone(), 0..1);
-    pass.draw(0..frame.casters.start, 0..1);
+    in_windows(
+        &mut pass,
+        frame,
+        |w| w.upstream,
+        |pass| {
+            pass.draw(frame.casters.clone(), 0..1);
+            pass.draw(0..frame.casters.start, 0..1);
+        },
+    );
 }
 
-/// One full-screen triangle drawn by `pipeline` into `target`.
+/// One full-screen triangle drawn by `pipeline` into `target` (in each window's
+/// `scissor` when the frame is drawn in windows).
 fn full_screen(
     enc: &mut wgpu::CommandEncoder,
+    frame: &PassInputs,
     label: &str,
     target: &wgpu::TextureView,
     pipeline: &wgpu::RenderPipeline,
     bind: &wgpu::BindGroup,
+    scissor: Scissor,
 ) {
     let mut pass = begin(enc, label, &[cleared_colour(None, target)], None);
     pass.set_pipeline(pipeline);
     pass.set_bind_group(0, bind, &[]);
-    pass.draw(0..3, 0..1);
+    in_windows(&mut pass, frame, scissor, |pass| pass.draw(0..3, 0..1));
 }
 
 /// The radiance smeared along image x by each moving pixel's smear.
 fn motion(enc: &mut wgpu::CommandEncoder, frame: &PassInputs) {
     let t = frame.targets;
     let pipeline = &frame.pipelines.motion;
-    full_screen(enc, "motion", &t.moved_view, pipeline, &t.motion_bind);
+    full_screen(
+        enc,
+        frame,
+        "motion",
+        &t.moved_view,
+        pipeline,
+        &t.motion_bind,
+        |w| w.upstream,
+    );
 }
 
 /// The block means of the over-range light of the radiance `src` (lit, or moved).
@@ -162,10 +209,12 @@ fn bloom_down(enc: &mut wgpu::CommandEncoder, frame: &PassInputs, src: usize) {
     let pipeline = &frame.pipelines.down;
     full_screen(
         enc,
+        frame,
         "bloom down",
         &t.halo_views[1],
         pipeline,
         &t.down_binds[src],
+        |w| w.halo,
     );
 }
 
@@ -173,7 +222,15 @@ fn bloom_down(enc: &mut wgpu::CommandEncoder, frame: &PassInputs, src: usize) {
 fn bloom_blur(enc: &mut wgpu::CommandEncoder, frame: &PassInputs) {
     let t = frame.targets;
     let pipeline = &frame.kernels.blur;
-    full_screen(enc, "bloom blur", &t.halo_views[0], pipeline, &t.blur_bind);
+    full_screen(
+        enc,
+        frame,
+        "bloom blur",
+        &t.halo_views[0],
+        pipeline,
+        &t.blur_bind,
+        |w| w.halo,
+    );
 }
 
 /// The lens blur and the sensor's response to the radiance `src` and the halo
@@ -181,5 +238,13 @@ fn bloom_blur(enc: &mut wgpu::CommandEncoder, frame: &PassInputs) {
 fn sensor(enc: &mut wgpu::CommandEncoder, frame: &PassInputs, src: usize, halo_read: usize) {
     let t = frame.targets;
     let bind = &t.sensor_binds[src][halo_read];
-    full_screen(enc, "sensor", &t.output_view, &frame.kernels.sensor, bind);
+    full_screen(
+        enc,
+        frame,
+        "sensor",
+        &t.output_view,
+        &frame.kernels.sensor,
+        bind,
+        |w| w.output,
+    );
 }
