@@ -10,9 +10,9 @@ struct Globals {
     // x: key irradiance, y: ambient irradiance, z: shadow-map texel size (uv), w: unused.
     lights: vec4<f32>,
     // Per material: albedo, specular, shininess, emitted radiance.
-    materials: array<vec4<f32>, 8>,
+    materials: array<vec4<f32>, 10>,
     // Per material: x, the weight of the brushed (anisotropic) specular lobe.
-    anisotropy: array<vec4<f32>, 8>,
+    anisotropy: array<vec4<f32>, 10>,
     // x: the exposure (shutter) time, s; y: the focal length, px.
     motion: vec4<f32>,
 };

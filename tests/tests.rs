@@ -4,6 +4,7 @@
 mod util;
 
 mod artmap;
+mod calibrate;
 mod cell;
 mod cli;
 mod dataset;

@@ -33,10 +33,25 @@ pub fn zone_calibration(scene: &Scene, zone: usize) -> Result<Calibration, Scene
         camera: scene
             .recognizer
             .camera_model
-            .then_some(vision::perspective::Pinhole {
-                focal_px: c.focal_px.0,
-                principal_px: [c.width_px as f64 / 2.0, c.height_px as f64 / 2.0],
+            .then_some(match &scene.recognizer.camera {
+                // The calibrated camera's own matrix, its principal point moved to the vision
+                // system's pixel centres.
+                Some(e) => vision::perspective::Pinhole {
+                    focal_px: (e.fx_px + e.fy_px) / 2.0,
+                    principal_px: [e.cx_px + 0.5, e.cy_px + 0.5],
+                },
+                None => vision::perspective::Pinhole {
+                    focal_px: c.focal_px.0,
+                    principal_px: [c.width_px as f64 / 2.0, c.height_px as f64 / 2.0],
+                },
             }),
+        lens: scene.recognizer.camera.map(|e| vision::perspective::Lens {
+            fx_px: e.fx_px,
+            fy_px: e.fy_px,
+            cx_px: e.cx_px,
+            cy_px: e.cy_px,
+            distortion: e.distortion,
+        }),
         part_height_mm,
         polarity,
         method: match scene.recognizer.method {

@@ -66,6 +66,7 @@ pub fn stdout_gone() -> bool {
     STDOUT_GONE.load(Ordering::Relaxed)
 }
 
+mod calibrate;
 mod common;
 mod compare;
 mod experiment_learning;
@@ -156,6 +157,13 @@ pub enum Command {
         #[command(subcommand)]
         which: experiment_learning::Experiment,
     },
+    /// Calibrate the camera: render views of a target, or estimate the intrinsics and
+    /// lens distortion from frames of one (docs/calibration.md).
+    Calibrate {
+        /// Which calibration.
+        #[command(subcommand)]
+        which: calibrate::Calibrate,
+    },
     /// Study the twin itself: how much of its errors each modelled source makes.
     Study {
         /// Which study.
@@ -193,6 +201,7 @@ pub fn main() -> i32 {
         Command::Compare(args) => compare::run(&args),
         Command::Experiment { which } => experiment_learning::run(&which),
         Command::Study { which } => study::run(&which),
+        Command::Calibrate { which } => calibrate::run(&which),
     };
     match result {
         Ok(code) => code,

@@ -65,6 +65,7 @@ pub(super) fn rendered_objects(
                     [0.0, 0.0],
                 )
             }
+            BodyKind::Target { .. } => continue,
         };
         let polygon_px: Vec<[f64; 2]> = shape
             .outline_mm(ARC_POINTS)

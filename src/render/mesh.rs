@@ -4,6 +4,7 @@
 use crate::scene::Scene;
 use crate::scene::parts::{Fit, P2, block_parts_of, outline_polygon};
 use crate::scene::snapshot::{BodyKind, BodyPose, Snapshot};
+use crate::scene::target::{PLATE_THICKNESS_MM, Target, TargetPattern};
 use glam::{Quat, Vec3};
 
 /// Material slots of the lit shader (indices into its material table).
@@ -24,10 +25,14 @@ pub enum Material {
     Peg = 5,
     /// Calibration LEDs (emissive).
     Led = 6,
+    /// A calibration target's light print (its plate).
+    TargetLight = 7,
+    /// A calibration target's dark print (squares or dots).
+    TargetDark = 8,
 }
 
 /// Number of material slots.
-pub const MATERIAL_COUNT: usize = 8;
+pub const MATERIAL_COUNT: usize = 10;
 
 /// One vertex as the shaders read it.
 #[repr(C)]
@@ -322,6 +327,71 @@ fn block_mesh(
     mesh.fan(&floor, rot * Vec3::Z, Material::Hole);
 }
 
+/// Edges of a target's dot: a regular polygon whose area centroid is the dot's centre
+/// exactly, and whose outline is within 0.05 % of the circle's radius.
+const DOT_SECTORS: u32 = 96;
+
+/// A calibration target: the plate's face (light) a hair behind the dark print, which lies
+/// in the target frame's plane z = 0 (its points' plane), and its edges.
+fn target_mesh(pose: &BodyPose, target: &Target, mesh: &mut Mesh) {
+    let w = |x: f64, y: f64, z: f64| transform(pose, Vec3::new(x as f32, y as f32, z as f32));
+    let face = pose.rotation * Vec3::NEG_Z;
+    // A hair behind the print, so that depth testing keeps the print in front (as the
+    // LEDs lie a hair above their surface).
+    const HAIR_MM: f64 = 0.05;
+    let [x0, y0, x1, y1] = target.plate_mm();
+    mesh.fan(
+        &[
+            w(x0, y0, HAIR_MM),
+            w(x1, y0, HAIR_MM),
+            w(x1, y1, HAIR_MM),
+            w(x0, y1, HAIR_MM),
+        ],
+        face,
+        Material::TargetLight,
+    );
+    let t = PLATE_THICKNESS_MM;
+    let corners = [[x0, y0], [x1, y0], [x1, y1], [x0, y1]];
+    for i in 0..4 {
+        let (a, b) = (corners[i], corners[(i + 1) % 4]);
+        mesh.quad(
+            w(a[0], a[1], HAIR_MM),
+            w(b[0], b[1], HAIR_MM),
+            w(b[0], b[1], t),
+            w(a[0], a[1], t),
+            Material::TargetLight,
+        );
+    }
+    match target.pattern {
+        TargetPattern::Checker => {
+            for [sx0, sy0, sx1, sy1] in target.dark_squares_mm() {
+                mesh.fan(
+                    &[
+                        w(sx0, sy0, 0.0),
+                        w(sx1, sy0, 0.0),
+                        w(sx1, sy1, 0.0),
+                        w(sx0, sy1, 0.0),
+                    ],
+                    face,
+                    Material::TargetDark,
+                );
+            }
+        }
+        TargetPattern::Circles => {
+            let r = target.dot_diameter() / 2.0;
+            for p in target.points_mm() {
+                let pts: Vec<Vec3> = (0..DOT_SECTORS)
+                    .map(|k| {
+                        let a = k as f64 * std::f64::consts::TAU / DOT_SECTORS as f64;
+                        w(p[0] + r * a.cos(), p[1] + r * a.sin(), 0.0)
+                    })
+                    .collect();
+                mesh.fan(&pts, face, Material::TargetDark);
+            }
+        }
+    }
+}
+
 /// The whole frame's geometry: the static scenery plus the snapshot's bodies.
 ///
 /// Bodies farther than `keep_within_mm` (per axis, in x and y) from `centre_xy_mm` are
@@ -348,6 +418,10 @@ pub fn frame_mesh(
             BodyKind::Block { .. } => {
                 scene.block_geometry.side_mm.0 * std::f64::consts::FRAC_1_SQRT_2
             }
+            BodyKind::Target { target } => {
+                let [x0, y0, x1, y1] = target.plate_mm();
+                (x1 - x0).hypot(y1 - y0)
+            }
         };
         let p = body.position_mm;
         if (p.x as f64 - centre_xy_mm[0]).abs() > keep_within_mm[0] + reach
@@ -359,6 +433,7 @@ pub fn frame_mesh(
         match &body.kind {
             BodyKind::Peg { shape, length_mm } => peg_mesh(body, shape, *length_mm, &mut mesh),
             BodyKind::Block { hole, chamfer } => block_mesh(scene, body, hole, *chamfer, &mut mesh),
+            BodyKind::Target { target } => target_mesh(body, target, &mut mesh),
         }
         // Motion across the belt (a settling peg's few mm/s) is left out: the motion pass
         // smears along the belt only.

@@ -174,6 +174,8 @@ pub fn ground_truth_from(
                     body.rotation,
                 )
             }
+            // A calibration target is no part: its truth is its own (`calibrate::views`).
+            BodyKind::Target { .. } => continue,
         };
         let top_w = arr(top);
         let centroid_px = proj(top_w);

@@ -13,6 +13,7 @@ pub mod errors;
 pub mod parts;
 pub mod ranges;
 pub mod snapshot;
+pub mod target;
 pub mod toml_file;
 
 use crate::shape::{Class, Shape};
@@ -404,6 +405,34 @@ pub struct VisionSystem {
     /// chapter's two-LED calibration knows only scale and rotation.
     #[serde(default = "yes")]
     pub camera_model: bool,
+    /// The camera as calibrated (`twin calibrate camera`): with it the recognizer
+    /// undistorts the points it measures, and its focal length and principal point
+    /// replace the nominal ones of the perspective correction. Absent: the lens is
+    /// unknown to the vision system (the chapter's cell).
+    #[serde(default)]
+    pub camera: Option<CalibratedCamera>,
+}
+
+/// A calibrated camera in OpenCV's model (`[recognizer.camera]`, as `twin calibrate
+/// camera` writes it): pixel centres at integers, distortion on normalised coordinates.
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct CalibratedCamera {
+    /// The image size calibrated at, px: the scene's camera's.
+    pub image_size_px: [u32; 2],
+    /// Focal length along x, px (range 10-100000, `scene::ranges`).
+    pub fx_px: f64,
+    /// Focal length along y, px.
+    pub fy_px: f64,
+    /// Principal point x, px (within the frame).
+    pub cx_px: f64,
+    /// Principal point y, px.
+    pub cy_px: f64,
+    /// Brown-Conrady `[k1, k2, p1, p2, k3]` (range -1 to 1 each, as `camera.distortion`).
+    pub distortion: [f64; 5],
+    /// The calibration's RMS reprojection error, px (for the record).
+    #[serde(default)]
+    pub rms_px: Option<f64>,
 }
 
 fn yes() -> bool {
@@ -415,6 +444,7 @@ impl Default for VisionSystem {
         VisionSystem {
             method: RecognizerMethod::Refined,
             camera_model: true,
+            camera: None,
         }
     }
 }
@@ -646,6 +676,10 @@ pub struct Scene {
     /// The parameters fitted to the chapter's Table 1 (none in the ideal cell).
     #[serde(default)]
     pub fitted: Vec<Fitted>,
+    /// The calibration target that `twin calibrate target` places in view (none: the
+    /// default one of the pattern asked for).
+    #[serde(default)]
+    pub target: Option<target::Target>,
 }
 
 impl Default for Scene {
@@ -831,6 +865,24 @@ impl Scene {
                 "items",
                 "at most 12 pegs fit the pick zone".into(),
             ));
+        }
+        if let Some(e) = &self.recognizer.camera
+            && e.image_size_px != [c.width_px, c.height_px]
+        {
+            return Err(err(
+                "recognizer.camera",
+                None,
+                "image_size_px",
+                format!(
+                    "calibrated at {} x {} px, the camera's frames are {} x {} px",
+                    e.image_size_px[0], e.image_size_px[1], c.width_px, c.height_px
+                ),
+            ));
+        }
+        if let Some(t) = &self.target
+            && let Err(message) = t.check()
+        {
+            return Err(err("target", None, "rows", message));
         }
         self.validate_relations(&err)
     }

@@ -324,7 +324,63 @@ pub const RANGES: &[Range] = &[
         "a camera bracket aligned by eye stands within a few tenths of a degree of the \
          vertical; 5 degrees is visibly askew",
     ),
-    // The recogniser has no numbers; the arm's errors.
+    // The recogniser's calibrated camera (`twin calibrate camera`).
+    r(
+        "recognizer.camera.image_size_px",
+        16.0,
+        100000.0,
+        "a 16 px thumbnail to a 100 Mpx sensor's side",
+    ),
+    r(
+        "recognizer.camera.fx_px",
+        10.0,
+        100000.0,
+        "a fisheye on a small sensor to a long telephoto on fine pixels",
+    ),
+    r("recognizer.camera.fy_px", 10.0, 100000.0, "as fx_px"),
+    r(
+        "recognizer.camera.cx_px",
+        -100000.0,
+        100000.0,
+        "anywhere on or beside the largest sensor (the frame's own bounds are not known here)",
+    ),
+    r("recognizer.camera.cy_px", -100000.0, 100000.0, "as cx_px"),
+    r(
+        "recognizer.camera.distortion",
+        -1.0,
+        1.0,
+        "as camera.distortion (k3 of a normal lens is a few tenths at most)",
+    ),
+    r(
+        "recognizer.camera.rms_px",
+        0.0,
+        100.0,
+        "a calibration of a few hundredths of a pixel to one that failed",
+    ),
+    // The calibration target (`twin calibrate target`).
+    r(
+        "target.rows",
+        2.0,
+        40.0,
+        "OpenCV's boards hold 4 to 20 points a side",
+    ),
+    r("target.cols", 2.0, 40.0, "as rows"),
+    r(
+        "target.pitch_mm",
+        1.0,
+        200.0,
+        "a 1 mm microscope target to a metre-wide board's 200 mm squares",
+    ),
+    r(
+        "target.dot_diameter_mm",
+        0.1,
+        200.0,
+        "a dot under its pitch's sqrt(2)",
+    ),
+    r("target.margin_mm", 0.0, 500.0, "none to a wide border"),
+    r("target.light_albedo", 0.0, 1.0, "a reflectance"),
+    r("target.dark_albedo", 0.0, 1.0, "a reflectance"),
+    // The arm's errors.
     r(
         "robot.joint_offset_deg",
         -0.5,
@@ -650,11 +706,24 @@ mod tests {
         toml::from_str(super::super::CHAPTER_CELL_TOML).expect("the chapter's cell parses")
     }
 
+    /// The calibration's optional sections, which neither shipped scene has.
+    fn calibration_doc() -> toml::Table {
+        toml::from_str(
+            "[target]\npattern = 'circles'\nrows = 11\ncols = 4\npitch_mm = 9.0\n\
+             dot_diameter_mm = 7.0\nmargin_mm = 18.0\nlight_albedo = 0.8\n\
+             dark_albedo = 0.05\n[recognizer.camera]\nimage_size_px = [640, 480]\n\
+             fx_px = 1600.0\nfy_px = 1600.0\ncx_px = 319.5\ncy_px = 239.5\n\
+             distortion = [-0.08, 0.05, 0.0003, -0.0002, 0.0]\nrms_px = 0.03\n",
+        )
+        .expect("the calibration sections parse")
+    }
+
     #[test]
     fn every_number_of_the_default_scene_has_a_range() {
         // The ideal cell leaves the error sources' keys out; the chapter's cell has them all.
         let mut paths = numeric_paths(&default_doc());
         paths.extend(numeric_paths(&chapter_doc()));
+        paths.extend(numeric_paths(&calibration_doc()));
         paths.sort();
         paths.dedup();
         assert!(paths.len() > 40, "{paths:?}");

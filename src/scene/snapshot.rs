@@ -23,6 +23,12 @@ pub enum BodyKind {
         /// Whether the mouth is chamfered.
         chamfer: bool,
     },
+    /// A calibration target: a printed plate, its frame that of
+    /// [`Target`](super::target::Target) (the printed face at z = 0, facing -z).
+    Target {
+        /// Its geometry and print.
+        target: super::target::Target,
+    },
 }
 
 /// One body and its pose in the world frame (mm).

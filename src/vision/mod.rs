@@ -69,6 +69,10 @@ pub struct Calibration {
     /// perspective to the plane under the part's top at `part_height_mm`; without it the
     /// image is taken as an orthographic view of the LED plane.
     pub camera: Option<perspective::Pinhole>,
+    /// The lens, when calibrated: the LED centres and the pieces' centroids are then
+    /// undistorted before the zone frame reads them (the frame itself is not resampled).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lens: Option<perspective::Lens>,
     /// Whose centroid and orientation estimates the pipeline uses: the twin's refined
     /// ones (the default, left out of the JSON) or the chapter's own (eqs. 1-3).
     #[serde(default, skip_serializing_if = "Method::is_refined")]
@@ -112,6 +116,7 @@ impl Default for Calibration {
             histogram_stride_px: 8,
             polarity: Polarity::BrightPieces,
             camera: None,
+            lens: None,
             method: Method::Refined,
         }
     }
@@ -701,7 +706,10 @@ fn describe(
     let bof = bof::from_profile(&profile, start_rad);
     let image_to_zone_deg = zone.map_or(0.0, |z| z.x_axis_deg());
     let centroid_mm = zone.map(|z| {
-        let seen = z.to_zone_mm(centroid_px);
+        let measured = calibration
+            .lens
+            .map_or(centroid_px, |l| l.undistort_px(centroid_px));
+        let seen = z.to_zone_mm(measured);
         match &calibration.camera {
             Some(cam) => cam.to_plane_mm(z, seen, calibration.part_height_mm),
             None => seen,

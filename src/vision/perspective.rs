@@ -20,6 +20,58 @@ pub struct Pinhole {
     pub principal_px: [f64; 2],
 }
 
+/// The lens as a calibration measured it (OpenCV's camera matrix and Brown-Conrady
+/// distortion, pixel centres at integers): what moves each measured point to where a
+/// distortion-free camera of the same matrix would have seen it.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Lens {
+    /// Focal length along x, px.
+    pub fx_px: f64,
+    /// Focal length along y, px.
+    pub fy_px: f64,
+    /// Principal point x (OpenCV's pixel centres at integers), px.
+    pub cx_px: f64,
+    /// Principal point y, px.
+    pub cy_px: f64,
+    /// `[k1, k2, p1, p2, k3]`.
+    pub distortion: [f64; 5],
+}
+
+/// Fixed-point steps of the undistortion: OpenCV's `undistortPoints` takes 5 by default;
+/// 20 bring a point of a lens in the scene's range to 1e-12 of a pixel over the frame.
+const UNDISTORT_STEPS: usize = 20;
+
+impl Lens {
+    /// The point where the distortion-free camera sees what the lens shows at `p_px`
+    /// (the vision system's pixel coordinates, pixel centres at half pixels, in and out).
+    pub fn undistort_px(&self, p_px: [f64; 2]) -> [f64; 2] {
+        let k = &self.distortion;
+        let xd = (p_px[0] - 0.5 - self.cx_px) / self.fx_px;
+        let yd = (p_px[1] - 0.5 - self.cy_px) / self.fy_px;
+        let (mut x, mut y) = (xd, yd);
+        for _ in 0..UNDISTORT_STEPS {
+            let r2 = x * x + y * y;
+            let radial = 1.0 + r2 * (k[0] + r2 * (k[1] + r2 * k[4]));
+            let dx = 2.0 * k[2] * x * y + k[3] * (r2 + 2.0 * x * x);
+            let dy = k[2] * (r2 + 2.0 * y * y) + 2.0 * k[3] * x * y;
+            if !(radial.is_finite() && radial.abs() > 1e-9) {
+                return p_px;
+            }
+            x = (xd - dx) / radial;
+            y = (yd - dy) / radial;
+        }
+        let out = [
+            self.cx_px + self.fx_px * x + 0.5,
+            self.cy_px + self.fy_px * y + 0.5,
+        ];
+        if out.iter().all(|v| v.is_finite()) {
+            out
+        } else {
+            p_px
+        }
+    }
+}
+
 impl Pinhole {
     /// The camera's height above the LED plane, mm: f / s.
     pub fn height_mm(&self, zone: &ZoneFrame) -> f64 {
@@ -54,6 +106,28 @@ impl Pinhole {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn undistortion_inverts_opencv_distortion() {
+        let lens = Lens {
+            fx_px: 1600.0,
+            fy_px: 1590.0,
+            cx_px: 319.5,
+            cy_px: 239.5,
+            distortion: [-0.08, 0.05, 0.0003, -0.0002, 0.01],
+        };
+        for (x, y) in [(0.0, 0.0), (0.2, 0.15), (-0.2, 0.15), (0.1, -0.05)] {
+            let k = lens.distortion;
+            let r2: f64 = x * x + y * y;
+            let radial = 1.0 + r2 * (k[0] + r2 * (k[1] + r2 * k[4]));
+            let xd = x * radial + 2.0 * k[2] * x * y + k[3] * (r2 + 2.0 * x * x);
+            let yd = y * radial + k[2] * (r2 + 2.0 * y * y) + 2.0 * k[3] * x * y;
+            let seen = [1600.0 * xd + 320.0, 1590.0 * yd + 240.0];
+            let u = lens.undistort_px(seen);
+            assert!((u[0] - (1600.0 * x + 320.0)).abs() < 1e-9, "{u:?}");
+            assert!((u[1] - (1590.0 * y + 240.0)).abs() < 1e-9, "{u:?}");
+        }
+    }
 
     #[test]
     fn a_raised_point_is_seen_pushed_from_the_principal_point() {

@@ -329,7 +329,13 @@ pub fn pair_leds(leds: &[Led], calibration: &Calibration) -> LedSearch {
         [] => LedSearch::NoPair {
             candidates: leds.len(),
         },
-        [(a, b)] => LedSearch::Found(ZoneFrame::from_leds(*a, *b, calibration.led_spacing_mm)),
+        [(a, b)] => {
+            let (a, b) = match &calibration.lens {
+                Some(l) => (l.undistort_px(*a), l.undistort_px(*b)),
+                None => (*a, *b),
+            };
+            LedSearch::Found(ZoneFrame::from_leds(a, b, calibration.led_spacing_mm))
+        }
         many => LedSearch::Ambiguous { pairs: many.len() },
     }
 }

@@ -6,6 +6,7 @@
 use super::super::Lighting;
 use super::super::camera::CameraModel;
 use super::super::mesh::{MATERIAL_COUNT, Material};
+use crate::scene::target::{Target, TargetPattern};
 use crate::scene::{Scene, Zone};
 use glam::{Mat4, Vec3};
 
@@ -88,6 +89,9 @@ fn materials(scene: &Scene) -> [[f32; 4]; MATERIAL_COUNT] {
     let p = &scene.pegs;
     let g = &scene.block_geometry;
     let c = &scene.conveyor;
+    let target = scene
+        .target
+        .unwrap_or_else(|| Target::default_for(TargetPattern::Checker));
     let slots = [
         (Material::Table, [scene.table.albedo.0, 0.04, 8.0, 0.0]),
         (Material::Belt, [c.belt_albedo.0, 0.02, 4.0, 0.0]),
@@ -99,6 +103,9 @@ fn materials(scene: &Scene) -> [[f32; 4]; MATERIAL_COUNT] {
             [p.albedo.0, p.specular.0, p.shininess.0, 0.0],
         ),
         (Material::Led, [0.0, 0.0, 1.0, scene.leds.radiance.0]),
+        // Matte print (laser toner on paper): no highlight to move the points.
+        (Material::TargetLight, [target.light_albedo, 0.0, 1.0, 0.0]),
+        (Material::TargetDark, [target.dark_albedo, 0.0, 1.0, 0.0]),
     ];
     let mut materials = [[0.0f32; 4]; MATERIAL_COUNT];
     for (slot, v) in slots {
