@@ -271,33 +271,25 @@ fn is_saddle_ring(s: &Grey, x: f64, y: f64) -> bool {
     if asym > 0.25 * contrast {
         return false;
     }
-    // Sign changes with hysteresis of a tenth of the contrast.
+    // Sign changes round the ring (the wrap included), with hysteresis of a tenth of
+    // the contrast.
     let band = 0.1 * contrast;
-    let mut state: Option<bool> = None;
-    let mut first: Option<bool> = None;
-    let mut changes = 0;
-    for v in ring.iter().chain(ring.iter()) {
-        let s = if *v > mid + band {
-            Some(true)
-        } else if *v < mid - band {
-            Some(false)
-        } else {
-            None
-        };
-        if let Some(s) = s {
-            if first.is_none() {
-                first = Some(s);
+    let states: Vec<bool> = ring
+        .iter()
+        .filter_map(|v| {
+            if *v > mid + band {
+                Some(true)
+            } else if *v < mid - band {
+                Some(false)
+            } else {
+                None
             }
-            if let Some(prev) = state
-                && prev != s
-            {
-                changes += 1;
-            }
-            state = Some(s);
-        }
-    }
-    // Twice round the ring counts each change twice (the wrap included).
-    changes == 8 || changes == 9
+        })
+        .collect();
+    let changes = (0..states.len())
+        .filter(|&i| states[i] != states[(i + 1) % states.len()])
+        .count();
+    changes == 4
 }
 
 /// Candidate dot centres: the round dark blobs below Otsu's threshold, at the centroid of

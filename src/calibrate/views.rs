@@ -17,9 +17,9 @@ use rand_chacha::ChaCha8Rng;
 /// The smallest tilt of the target from facing the camera, degrees: Zhang's method needs
 /// views whose planes differ; 10 degrees apart is the least OpenCV's guide asks for.
 const MIN_TILT_DEG: f64 = 10.0;
-/// The largest tilt, degrees: beyond about 45 degrees a checker's far squares shrink
-/// under 10 px and the detectors lose them (OpenCV's guide keeps under 45).
-const MAX_TILT_DEG: f64 = 35.0;
+/// The largest tilt, degrees: OpenCV's guide keeps views under 45 degrees, beyond which a
+/// checker's far squares shrink and foreshortened dots lose their shape.
+const MAX_TILT_DEG: f64 = 45.0;
 /// How far in from the frame's edge every target point stays, px: the detector's ring
 /// (5 px) and refining window (5 px) with room to spare.
 const EDGE_MARGIN_PX: f64 = 14.0;
@@ -107,6 +107,11 @@ pub struct TargetView {
 pub fn scene_with_target(scene: &Scene, target: &Target) -> Scene {
     let mut s = scene.clone();
     s.target = Some(*target);
+    // A sensor's pixel integrates the light over its area; one sample a pixel (the
+    // cell's frames, whose edges the vision system reads at pixel level) would leave
+    // the print's edges aliased, a tenth of a pixel on a corner. Four samples a pixel
+    // are the renderer's pixel aperture.
+    s.camera.msaa = 4;
     s
 }
 
@@ -215,7 +220,7 @@ fn camera_pose(cam: &CameraModel, position_mm: [f64; 3], rotation: DQuat) -> Opt
     Some(TargetPose::from_matrix(rows, tc.to_array()))
 }
 
-/// Draws a pose of the target in view: tilted from facing the camera by 10-35 degrees
+/// Draws a pose of the target in view: tilted from facing the camera by 10-45 degrees
 /// about an axis of any direction, turned by any angle about its normal, its centre on a
 /// stand 20-90 mm above the surface; every point 14 px inside the frame, the plate above
 /// the surface. The camera pose and the world pose (position, rotation).
