@@ -23,9 +23,9 @@ const MAX_TILT_DEG: f64 = 45.0;
 /// How far in from the frame's edge every target point stays, px: the detector's ring
 /// (5 px) and refining window (5 px) with room to spare.
 const EDGE_MARGIN_PX: f64 = 14.0;
-/// How high above the zone's surface the target's centre stands, mm: 20 to 90 mm, the
+/// How high above the zone's surface the target's centre stands, mm: 20 to 120 mm, the
 /// plate on a stand (a 3D-printed wedge or a small tripod), so that it can tilt.
-const STAND_MM: [f64; 2] = [20.0, 90.0];
+const STAND_MM: [f64; 2] = [20.0, 120.0];
 /// The most poses drawn for one view before the target is declared not to fit.
 const MAX_DRAWS: usize = 2000;
 
@@ -112,8 +112,15 @@ pub fn scene_with_target(scene: &Scene, target: &Target) -> Scene {
     // the print's edges aliased, a tenth of a pixel on a corner. Four samples a pixel
     // are the renderer's pixel aperture.
     s.camera.msaa = 4;
+    // The exposure locked so that the light print reads under full scale (a clipped
+    // white spreads into the bloom's halo), as docs/calibration.md tells a user to.
+    s.sensor.exposure.0 *= VIEW_EXPOSURE;
     s
 }
+
+/// The views' exposure, of the scene's: the white print (0.8) then reads about 200 of 255
+/// under the brightest key light.
+const VIEW_EXPOSURE: f64 = 0.75;
 
 /// The target the scene holds for `pattern`, or the pattern's default.
 pub fn scene_target(scene: &Scene, pattern: super::target::TargetPattern) -> Target {
@@ -222,7 +229,7 @@ fn camera_pose(cam: &CameraModel, position_mm: [f64; 3], rotation: DQuat) -> Opt
 
 /// Draws a pose of the target in view: tilted from facing the camera by 10-45 degrees
 /// about an axis of any direction, turned by any angle about its normal, its centre on a
-/// stand 20-90 mm above the surface; every point 14 px inside the frame, the plate above
+/// stand 20-120 mm above the surface; every point 14 px inside the frame, the plate above
 /// the surface. The camera pose and the world pose (position, rotation).
 fn draw_pose(
     rng: &mut ChaCha8Rng,

@@ -54,8 +54,8 @@ impl PatternArg {
 #[derive(clap::Args, Debug)]
 pub struct TargetArgs {
     /// The target's pattern; its geometry is the scene's `[target]` when that is of this
-    /// pattern, else the pattern's default (9 x 6 corners of 10 mm, or 4 x 11 dots of
-    /// pitch 7 mm).
+    /// pattern, else the pattern's default (9 x 6 corners of 12 mm, or 4 x 11 dots of
+    /// pitch 8.5 mm).
     #[arg(long, value_enum)]
     pub pattern: PatternArg,
     /// How many views.

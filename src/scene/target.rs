@@ -79,13 +79,13 @@ fn dark_albedo() -> f64 {
 pub const PLATE_THICKNESS_MM: f64 = 3.0;
 
 impl Target {
-    /// The default target of `pattern`: a 9 x 6 checker (OpenCV's sample board) of 10 mm
-    /// squares, or a 4 x 11 dot grid (OpenCV's `acircles_pattern`) of pitch 7 mm: about
-    /// half the view's width at the belt, so that tilted views can reach its corners.
+    /// The default target of `pattern`: a 9 x 6 checker (OpenCV's sample board) of 12 mm
+    /// squares, or a 4 x 11 dot grid (OpenCV's `acircles_pattern`) of pitch 8.5 mm: about
+    /// half the view at the belt, so that tilted views reach the frame's corners.
     pub fn default_for(pattern: TargetPattern) -> Target {
         let (rows, cols, pitch_mm) = match pattern {
-            TargetPattern::Checker => (6, 9, 10.0),
-            TargetPattern::Circles => (11, 4, 7.0),
+            TargetPattern::Checker => (6, 9, 12.0),
+            TargetPattern::Circles => (11, 4, 8.5),
         };
         Target {
             pattern,
@@ -224,12 +224,12 @@ mod tests {
         let p = t.points_mm();
         assert_eq!(p.len(), 44);
         // OpenCV's samples: ((2j + i % 2) s, i s, 0).
-        assert_eq!(p[1], [14.0, 0.0, 0.0]);
-        assert_eq!(p[4], [7.0, 7.0, 0.0]);
+        assert_eq!(p[1], [17.0, 0.0, 0.0]);
+        assert_eq!(p[4], [8.5, 8.5, 0.0]);
         let c = Target::default_for(TargetPattern::Checker);
         let q = c.points_mm();
         assert_eq!(q.len(), 54);
-        assert_eq!(q[9], [0.0, 10.0, 0.0]);
+        assert_eq!(q[9], [0.0, 12.0, 0.0]);
         assert_eq!(c.dark_squares_mm().len(), 35);
     }
 }
