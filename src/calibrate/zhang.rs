@@ -127,7 +127,7 @@ pub fn calibrate(
         .collect::<Result<_, _>>()?;
     let k = closed_form(&homographies, image_size_px)?;
     let poses: Vec<TargetPose> = homographies.iter().map(|h| pose_from(h, &k)).collect();
-    let start = Params {
+    let start = ZhangParams {
         intrinsics: [k[(0, 0)], k[(1, 1)], k[(0, 2)], k[(1, 2)]],
         k: [0.0; 5],
         poses,
@@ -268,7 +268,8 @@ fn closed_form(
         why: "the homographies are not finite".into(),
     })?;
     let ratio = sv[3] / sv[0].max(1e-300);
-    if !(ratio >= MIN_CONSTRAINT_RATIO) {
+    // A ratio that is not a number is degenerate too.
+    if ratio.is_nan() || ratio < MIN_CONSTRAINT_RATIO {
         return Err(CalibrationError::Degenerate {
             why: format!(
                 "the target's planes in the {} views are parallel (or nearly): the \
@@ -331,7 +332,7 @@ fn pose_from(h: &Matrix3<f64>, k: &Matrix3<f64>) -> TargetPose {
 
 /// Every parameter of the calibration.
 #[derive(Clone, Debug)]
-struct Params {
+struct ZhangParams {
     intrinsics: [f64; 4],
     k: [f64; 5],
     poses: Vec<TargetPose>,
@@ -342,7 +343,7 @@ fn intrinsic_count(options: &CalibrationOptions) -> usize {
     if options.k3 { 9 } else { 8 }
 }
 
-impl Params {
+impl ZhangParams {
     fn to_vector(&self, n_int: usize) -> Vec<f64> {
         let mut x = Vec::with_capacity(n_int + 6 * self.poses.len());
         x.extend_from_slice(&self.intrinsics);
@@ -354,7 +355,7 @@ impl Params {
         x
     }
 
-    fn from_vector(x: &[f64], n_int: usize, views: usize) -> Params {
+    fn from_vector(x: &[f64], n_int: usize, views: usize) -> ZhangParams {
         let mut k = [0.0; 5];
         k[..n_int - 4].copy_from_slice(&x[4..n_int]);
         let poses = (0..views)
@@ -366,7 +367,7 @@ impl Params {
                 }
             })
             .collect();
-        Params {
+        ZhangParams {
             intrinsics: [x[0], x[1], x[2], x[3]],
             k,
             poses,
@@ -395,7 +396,7 @@ fn view_residuals(
 }
 
 /// All residuals.
-fn residuals(p: &Params, object: &[[f64; 3]], views: &[Vec<[f64; 2]>]) -> Vec<f64> {
+fn residuals(p: &ZhangParams, object: &[[f64; 3]], views: &[Vec<[f64; 2]>]) -> Vec<f64> {
     let m = 2 * object.len();
     let mut r = vec![0.0; m * views.len()];
     for (v, image) in views.iter().enumerate() {
@@ -428,15 +429,23 @@ fn jacobian(x: &[f64], n_int: usize, object: &[[f64; 3]], views: &[Vec<[f64; 2]>
     for c in 0..n_int {
         let h = step(x[c]);
         xp[c] = x[c] + h;
-        let rp = residuals(&Params::from_vector(&xp, n_int, views.len()), object, views);
+        let rp = residuals(
+            &ZhangParams::from_vector(&xp, n_int, views.len()),
+            object,
+            views,
+        );
         xp[c] = x[c] - h;
-        let rm = residuals(&Params::from_vector(&xp, n_int, views.len()), object, views);
+        let rm = residuals(
+            &ZhangParams::from_vector(&xp, n_int, views.len()),
+            object,
+            views,
+        );
         xp[c] = x[c];
         for r in 0..rp.len() {
             j[(r, c)] = (rp[r] - rm[r]) / (2.0 * h);
         }
     }
-    let p = Params::from_vector(x, n_int, views.len());
+    let p = ZhangParams::from_vector(x, n_int, views.len());
     let (mut rp, mut rm) = (vec![0.0; m], vec![0.0; m]);
     for (v, image) in views.iter().enumerate() {
         for a in 0..6 {
@@ -469,7 +478,7 @@ fn sum_sq(r: &[f64]) -> f64 {
 /// Levenberg-Marquardt (Marquardt's scaling of the damping by the diagonal of J^T J) from
 /// `start`, then the standard errors at the minimum.
 fn refine(
-    start: Params,
+    start: ZhangParams,
     object: &[[f64; 3]],
     views: &[Vec<[f64; 2]>],
     image_size_px: [u32; 2],
@@ -501,7 +510,7 @@ fn refine(
                 continue;
             };
             let xn: Vec<f64> = x.iter().zip(delta.iter()).map(|(a, b)| a + b).collect();
-            let pn = Params::from_vector(&xn, n_int, nv);
+            let pn = ZhangParams::from_vector(&xn, n_int, nv);
             let rn = residuals(&pn, object, views);
             let cn = sum_sq(&rn);
             if cn.is_finite() && cn <= cost {
@@ -533,7 +542,7 @@ fn refine(
     if !converged || !rms_px.is_finite() {
         return Err(CalibrationError::NotConverged { iterations, rms_px });
     }
-    let p = Params::from_vector(&x, n_int, nv);
+    let p = ZhangParams::from_vector(&x, n_int, nv);
     let j = jacobian(&x, n_int, object, views);
     let jtj = j.transpose() * &j;
     let dof = m.saturating_sub(x.len()).max(1) as f64;
@@ -606,8 +615,8 @@ mod tests {
         assert!(e.rms_px < 1e-6, "{e:?}");
         assert!((e.fx_px - 1600.0).abs() < 1e-3 && (e.fy_px - 1602.0).abs() < 1e-3);
         assert!((e.cx_px - 319.5).abs() < 1e-3 && (e.cy_px - 239.5).abs() < 1e-3);
-        for i in 0..4 {
-            assert!((e.k[i] - k[i]).abs() < 1e-6, "{:?}", e.k);
+        for (got, want) in e.k.iter().zip(&k) {
+            assert!((got - want).abs() < 1e-6, "{:?}", e.k);
         }
     }
 

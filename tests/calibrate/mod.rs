@@ -4,6 +4,7 @@
 mod bad_input;
 mod opencv;
 mod rendered;
+mod scene;
 
 use std::sync::OnceLock;
 use twin::calibrate::target::{Target, TargetPattern};
