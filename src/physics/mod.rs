@@ -46,6 +46,19 @@ use rapier3d::prelude::*;
 /// Gravity along -z, mm/s^2.
 pub const GRAVITY_MM_S2: f32 = 9810.0;
 
+/// Consecutive steady steps after which [`World::coast`] may stand in for stepping: 50 ms,
+/// more than twice the 20 calm steps of [`World::settle`], so that a landing's last bounce
+/// (about 10 ms after a 0.5 mm drop) is over.
+pub const STEADY_STEPS: usize = 50;
+/// The largest speed of a peg relative to the belt surface, mm/s, and its largest turn
+/// rate, rad/s, that count as steady for coasting: a peg riding the belt holds about
+/// 0.05 mm/s and 1e-6 rad/s (measured), one landing or being pushed many times more.
+const STEADY_SPEED_MM_S: f32 = 0.2;
+const STEADY_TURN_RAD_S: f32 = 1e-3;
+/// The largest spread of a steady peg's per-step displacement over the window, mm: the
+/// positions' f32 rounding is 8e-6 mm near 100 mm.
+const STEADY_SPREAD_MM: f32 = 1e-4;
+
 /// A peg as the world tracks it.
 #[derive(Clone, Copy, Debug)]
 struct Peg {
@@ -116,6 +129,9 @@ pub struct World {
     blocks: Vec<BodyPose>,
     belt_surface_z_mm: f32,
     time_s: f64,
+    /// The pegs' positions over the last steady steps (oldest first): empty after any
+    /// change from outside the stepping, one entry a step while the pegs hold steady.
+    steady: std::collections::VecDeque<Vec<Vec3>>,
 }
 
 /// The integration parameters for mm-scale contacts (see engine-facts).
@@ -133,6 +149,38 @@ pub fn integration_parameters() -> IntegrationParameters {
         friction_model: FrictionModel::Coulomb,
         ..IntegrationParameters::default()
     }
+}
+
+/// Hulls kept per thread: a batch's cycles build the same blocks again and again.
+const HULL_CACHE_LEN: usize = 512;
+
+thread_local! {
+    /// The convex hulls of the block pieces built so far, by their points' bits.
+    static HULLS: std::cell::RefCell<std::collections::HashMap<Vec<u32>, SharedShape>> =
+        std::cell::RefCell::new(std::collections::HashMap::new());
+}
+
+/// The convex hull of `points` (parry's, the same shape for the same points), from the
+/// thread's cache when these very points were hulled before: hulling the blocks' pieces
+/// took a tenth of a belt cycle's physics.
+fn convex_hull_of(points: &[Vec3]) -> Option<SharedShape> {
+    let key: Vec<u32> = points
+        .iter()
+        .flat_map(|p| [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()])
+        .collect();
+    if let Some(hull) = HULLS.with(|h| h.borrow().get(&key).cloned()) {
+        return Some(hull);
+    }
+    let hull = SharedShape::convex_hull(points)?;
+    HULLS.with(|h| {
+        let mut h = h.borrow_mut();
+        // A sweep over sizes makes new blocks every cycle: start again rather than grow.
+        if h.len() >= HULL_CACHE_LEN {
+            h.clear();
+        }
+        h.insert(key, hull.clone());
+    });
+    Some(hull)
 }
 
 fn quat_z(yaw_rad: f64) -> Quat {
@@ -204,10 +252,9 @@ impl World {
                 world.insert_body(RigidBodyBuilder::fixed().pose(Pose::from_parts(pos, rot)));
             for piece in &parts.pieces {
                 let pts: Vec<Vec3> = piece.iter().map(|p| v3(*p)).collect();
-                let collider = ColliderBuilder::convex_hull(&pts)
-                    .ok_or(PhysicsError::Scene("a female-block piece is degenerate"))?
-                    .friction(0.3);
-                world.insert_collider(collider, Some(body));
+                let hull = convex_hull_of(&pts)
+                    .ok_or(PhysicsError::Scene("a female-block piece is degenerate"))?;
+                world.insert_collider(ColliderBuilder::new(hull).friction(0.3), Some(body));
             }
             blocks.push(BodyPose {
                 kind: BodyKind::Block {
@@ -311,6 +358,7 @@ impl World {
             blocks,
             belt_surface_z_mm: cz as f32,
             time_s: 0.0,
+            steady: std::collections::VecDeque::new(),
         })
     }
 
@@ -318,6 +366,123 @@ impl World {
     pub fn step(&mut self) {
         self.world.step_with_events(&self.hooks, &());
         self.time_s += f64::from(self.world.integration_parameters.dt);
+        self.track_steadiness();
+    }
+
+    /// Records the pegs' positions while every peg moves steadily with the belt surface
+    /// and nothing else in the world moves with it (no joint, no dynamic body but the
+    /// pegs, no kinematic body with colliders); forgets them otherwise.
+    fn track_steadiness(&mut self) {
+        let belt = Vec3::new(self.hooks.speed_mm_s, 0.0, 0.0);
+        let w = &self.world;
+        let alone = w.impulse_joints.is_empty()
+            && w.multibody_joints.iter().next().is_none()
+            && w.bodies.iter().all(|(h, b)| {
+                b.is_fixed()
+                    || (b.is_kinematic() && b.colliders().is_empty())
+                    || self.pegs.iter().any(|p| p.body == h)
+            });
+        let now: Option<Vec<Vec3>> = self
+            .pegs
+            .iter()
+            .map(|p| {
+                w.bodies.get(p.body).and_then(|b| {
+                    ((b.linvel() - belt).length() < STEADY_SPEED_MM_S
+                        && b.angvel().length() < STEADY_TURN_RAD_S)
+                        .then(|| b.translation())
+                })
+            })
+            .collect();
+        match now {
+            Some(now) if alone => {
+                self.steady.push_back(now);
+                if self.steady.len() > STEADY_STEPS + 1 {
+                    self.steady.pop_front();
+                }
+            }
+            _ => self.steady.clear(),
+        }
+    }
+
+    /// Each peg's displacement per step while the pegs have held steady for
+    /// [`STEADY_STEPS`] steps, mm (the mean over them); `None` before.
+    pub fn steady_step_mm(&self) -> Option<Vec<Vec3>> {
+        if self.steady.len() <= STEADY_STEPS {
+            return None;
+        }
+        let (first, last) = (self.steady.front()?, self.steady.back()?);
+        let n = (self.steady.len() - 1) as f32;
+        let mut rates = Vec::with_capacity(first.len());
+        for (i, (a, b)) in first.iter().zip(last).enumerate() {
+            let mean = (*b - *a) / n;
+            // Every step of the window must have moved the peg by the mean.
+            let even = self
+                .steady
+                .iter()
+                .zip(self.steady.iter().skip(1))
+                .all(|(p, q)| (q[i] - p[i] - mean).abs().max_element() < STEADY_SPREAD_MM);
+            if !even {
+                return None;
+            }
+            rates.push(mean);
+        }
+        Some(rates)
+    }
+
+    /// Stands in for `steps` steps of a world whose pegs ride the belt (or rest on it)
+    /// steadily, as [`World::steady_step_mm`] finds: each peg moves on by its steady
+    /// displacement per step, its turn and velocities kept; the simulated time goes on
+    /// as the steps would have taken it. Steps instead while the pegs are not steady.
+    ///
+    /// A steady peg's pose after a coast is within a few micrometres of the simulated one
+    /// (`tests/physics/settling.rs` measures it); the rest of the world does not move.
+    pub fn coast(&mut self, steps: usize) {
+        let Some(rates) = self.steady_step_mm() else {
+            for _ in 0..steps {
+                self.step();
+            }
+            return;
+        };
+        for (peg, rate) in self.pegs.iter().zip(&rates) {
+            if let Some(b) = self.world.bodies.get_mut(peg.body) {
+                let at = b.translation() + *rate * steps as f32;
+                b.set_translation(at, false);
+            }
+        }
+        let dt = f64::from(self.world.integration_parameters.dt);
+        for _ in 0..steps {
+            self.time_s += dt;
+        }
+        // The window goes on from the pegs' new places, as the steps would have left it.
+        let now: Vec<Vec3> = self
+            .pegs
+            .iter()
+            .filter_map(|p| self.world.bodies.get(p.body).map(|b| b.translation()))
+            .collect();
+        self.steady.clear();
+        let n = rates.len().min(now.len());
+        for k in (0..=STEADY_STEPS).rev() {
+            self.steady
+                .push_back((0..n).map(|i| now[i] - rates[i] * k as f32).collect());
+        }
+    }
+
+    /// Advances `steps` steps, coasting ([`World::coast`]) once the pegs hold steady.
+    pub fn advance(&mut self, steps: usize) {
+        let mut left = steps;
+        while left > 0 {
+            if self.steady_step_mm().is_some() {
+                self.coast(left);
+                return;
+            }
+            self.step();
+            left -= 1;
+        }
+    }
+
+    /// Whether the pegs hold steady, so that [`World::coast`] stands in for stepping.
+    pub fn is_steady(&self) -> bool {
+        self.steady_step_mm().is_some()
     }
 
     /// The simulated time since the world was built, s.
@@ -327,6 +492,9 @@ impl World {
 
     /// Sets the belt surface speed along +x, mm/s (0 stops the belt).
     pub fn set_belt_speed_mm_s(&mut self, speed_mm_s: f64) {
+        if self.hooks.speed_mm_s != speed_mm_s as f32 {
+            self.steady.clear();
+        }
         self.hooks.speed_mm_s = speed_mm_s as f32;
     }
 
@@ -357,6 +525,7 @@ impl World {
         body.set_position(Pose::from_parts(position_mm, rotation), true);
         body.set_linvel(Vec3::ZERO, true);
         body.set_angvel(Vec3::ZERO, true);
+        self.steady.clear();
         Ok(())
     }
 
@@ -365,8 +534,26 @@ impl World {
         self.pegs.get(i).map(|p| p.body)
     }
 
+    /// Moves the kinematic body `body` (the robot's gripper) to `pose` by the end of the
+    /// next step.
+    pub fn set_next_kinematic_pose(&mut self, body: RigidBodyHandle, pose: Pose) {
+        if let Some(b) = self.world.bodies.get_mut(body) {
+            b.set_next_kinematic_position(pose);
+        }
+    }
+
+    /// Puts the kinematic body `body` at `pose` at once, at rest: where a coast
+    /// ([`World::coast`]) leaves a gripper that moves through free space.
+    pub fn place_kinematic(&mut self, body: RigidBodyHandle, pose: Pose) {
+        if let Some(b) = self.world.bodies.get_mut(body) {
+            b.set_position(pose, false);
+        }
+    }
+
     /// The rapier world itself, for the robot's bodies and joints to join the cell.
     pub fn rapier_mut(&mut self) -> &mut PhysicsWorld {
+        // What is done through it is not the steady motion the window measured.
+        self.steady.clear();
         &mut self.world
     }
 
@@ -395,18 +582,18 @@ impl World {
     /// or `max_time_s` has passed; returns the simulated time it took, s.
     pub fn settle(&mut self, max_time_s: f64) -> Result<f64> {
         let speed = self.hooks.speed_mm_s;
-        self.hooks.speed_mm_s = 0.0;
+        self.set_belt_speed_mm_s(0.0);
         let start = self.time_s;
         let mut calm = 0;
         while calm < 20 {
             if self.time_s - start > max_time_s {
-                self.hooks.speed_mm_s = speed;
+                self.set_belt_speed_mm_s(f64::from(speed));
                 return Err(PhysicsError::Unsettled { max_time_s });
             }
             self.step();
             calm = if self.is_at_rest() { calm + 1 } else { 0 };
         }
-        self.hooks.speed_mm_s = speed;
+        self.set_belt_speed_mm_s(f64::from(speed));
         Ok(self.time_s - start)
     }
 
