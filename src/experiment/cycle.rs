@@ -34,6 +34,10 @@ use std::time::Instant;
 
 /// How far upstream of its location a peg is put on the belt, mm.
 pub const TRANSPORT_MM: f64 = 80.0;
+/// Steps before its stop that a peg coasting on the belt is simulated again: the stop
+/// then falls on the step it would have fallen on unless a coast's error (micrometres)
+/// moves it across a step's travel.
+const COAST_MARGIN_STEPS: usize = 20;
 /// Simulated time the vision system takes to recognise a frame and answer, s (the
 /// chapter's recognition took under 5 ms; the PC's frame grabber and the serial line
 /// dominate).
@@ -386,9 +390,10 @@ impl CellRunner {
             )
             .at(CycleStage::World)?;
         let limit_s = 3.0 * TRANSPORT_MM / scene.conveyor.speed_mm_s.0 + 1.0;
-        while world
+        while let Some(x) = world
             .peg_pose(0)
-            .is_some_and(|(p, _)| f64::from(p.x) < stop_x)
+            .map(|(p, _)| f64::from(p.x))
+            .filter(|&x| x < stop_x)
         {
             if world.time_s() > limit_s {
                 return Err(Failure::new(
@@ -396,7 +401,18 @@ impl CellRunner {
                     format!("the peg did not reach its location in {limit_s:.1} s"),
                 ));
             }
-            world.step();
+            // Riding the belt steadily, the peg coasts to a few steps short of its stop;
+            // the last steps and the stop are simulated.
+            let ahead = world
+                .steady_step_mm()
+                .and_then(|r| r.first().map(|d| f64::from(d.x)))
+                .filter(|&dx| dx > 0.0)
+                .map_or(0, |dx| ((stop_x - x) / dx) as usize);
+            if ahead > COAST_MARGIN_STEPS {
+                world.coast(ahead - COAST_MARGIN_STEPS);
+            } else {
+                world.step();
+            }
         }
         world.set_belt_speed_mm_s(0.0);
         world

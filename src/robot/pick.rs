@@ -100,9 +100,30 @@ impl Follow<'_> {
             }
             let t = world.time_s() + dt;
             let pose = (self.at)(t, z(k as f64 * dt));
-            if let Some(g) = world.rapier_mut().bodies.get_mut(self.gripper) {
-                g.set_next_kinematic_position(pose);
+            world.set_next_kinematic_pose(self.gripper, pose);
+            step(world, 1, &mut self.max_speed, Some(self.peg));
+        }
+        n
+    }
+
+    /// [`Follow::run`] for a gripper that touches nothing (no fingers in the physics):
+    /// once the peg holds steady on the belt the gripper is put at the move's end and the
+    /// world coasts ([`World::coast`]) over the rest, since nothing it does can reach the
+    /// peg. Returns the steps taken.
+    fn run_free(&mut self, world: &mut World, duration_s: f64, z: &dyn Fn(f64) -> f64) -> usize {
+        let dt = 1e-3;
+        let n = (duration_s / dt).round() as usize;
+        for k in 1..=n {
+            if world.is_steady() {
+                let left = n - (k - 1);
+                let t = world.time_s() + left as f64 * dt;
+                world.place_kinematic(self.gripper, (self.at)(t, z(n as f64 * dt)));
+                world.coast(left);
+                return n;
             }
+            let t = world.time_s() + dt;
+            let pose = (self.at)(t, z(k as f64 * dt));
+            world.set_next_kinematic_pose(self.gripper, pose);
             step(world, 1, &mut self.max_speed, Some(self.peg));
         }
         n
@@ -174,14 +195,10 @@ pub fn pick_with(
     let descent = LinMove::new(&above, &grasp, &ptp.to, arm::NEAR_PARTS)?;
 
     let dt = 1e-3;
-    let mut max_speed = 0.0f64;
-    // The joint move happens far above the belt.
-    step(
-        world,
-        (ptp.duration_s / dt).round() as usize,
-        &mut max_speed,
-        None,
-    );
+    let max_speed = 0.0f64;
+    // The joint move happens far above the belt, where the peg rides it (or rests on it)
+    // untouched: once it holds steady the world coasts.
+    world.advance((ptp.duration_s / dt).round() as usize);
 
     // The peg under the gripper: the one of the class nearest the prediction.
     let here = predict(world.time_s());
@@ -236,12 +253,12 @@ pub fn pick_with(
         max_speed,
     };
     let prof = descent.profile;
-    follow.run(
-        world,
-        prof.duration_s,
-        &|s| tcp_z + APPROACH_MM - prof.position(s),
-        &mut |_, _| false,
-    );
+    let descend = |s: f64| tcp_z + APPROACH_MM - prof.position(s);
+    if jaws.is_some() {
+        follow.run(world, prof.duration_s, &descend, &mut |_, _| false);
+    } else {
+        follow.run_free(world, prof.duration_s, &descend);
+    }
 
     // The fingers close.
     let rel_of = |world: &mut World| -> Result<Pose> {
@@ -260,7 +277,7 @@ pub fn pick_with(
     };
     let jaws_report = match jaws.as_mut() {
         None => {
-            follow.run(world, GRIPPER_S, &|_| tcp_z, &mut |_, _| false);
+            follow.run_free(world, GRIPPER_S, &|_| tcp_z);
             None
         }
         Some(set) => Some(close_jaws(world, &mut follow, set, &rel_of, rot, tcp_z)?),
