@@ -40,7 +40,13 @@
 //! than the 25.1 mm hole, and the controller does not turn it before it has entered),
 //! and yaw plus tilt plus 2 mm together on the chamfered radiused square (refused).
 
+mod episode;
 mod phases;
+
+pub use episode::{
+    Action, ActionBounds, DEFAULT_MAX_STEPS, DEFAULT_PACE, Episode, EpisodeSpec,
+    FORCE_PENALTY_PER_N, Observation, StartDistribution, StartError, Step,
+};
 
 use super::arm::{self, Joints, Transform};
 use super::cell::{ASSEMBLY_DT_S, AssemblyCell, HoleFrame};
