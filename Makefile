@@ -31,9 +31,12 @@ model: deps
 	target/release/twin dataset --source render --patterns 2808 --seed 1 --format csv --out target/model
 	target/release/twin train target/model/patterns.csv --out models/cell-artmap.json --vigilance 0 --seed 1
 
-# The whole test suite.
+# The whole test suite: the crate's, then the Python package's (python/tests, pytest in
+# target/pyvenv against the CLI binary `cargo test` built).
 test: deps
 	$(CARGO) test
+	@sh scripts/install-python-package.sh
+	target/pyvenv/bin/python -m pytest -q python/tests
 
 # The criterion benchmarks (release build).
 bench: deps
