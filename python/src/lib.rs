@@ -210,11 +210,15 @@ fn frame_of(obj: &Bound<'_, PyAny>) -> PyResult<image::GrayImage> {
             "a frame of {w}x{h} pixels: each side must be 1 to 16384"
         )));
     }
-    let pixels = array.as_slice().map_err(|_| {
+    // as_slice takes a Fortran-ordered array too, whose rows it would misread.
+    let pixels = Some(&array)
+        .filter(|a| a.is_c_contiguous())
+        .and_then(|a| a.as_slice().ok())
+        .ok_or_else(|| {
         FrameError::new_err(
             "the frame array is not C-contiguous: pass numpy.ascontiguousarray(frame)",
         )
-    })?;
+        })?;
     image::GrayImage::from_raw(w as u32, h as u32, pixels.to_vec())
         .ok_or_else(|| FrameError::new_err("the frame's pixels do not fill its shape"))
 }
@@ -685,11 +689,14 @@ fn patterns_of(obj: &Bound<'_, PyAny>) -> PyResult<(usize, usize, Vec<f32>)> {
         ))
     })?;
     let shape = array.shape();
-    let slice = array.as_slice().map_err(|_| {
+    let slice = Some(&array)
+        .filter(|a| a.is_c_contiguous())
+        .and_then(|a| a.as_slice().ok())
+        .ok_or_else(|| {
         PatternError::new_err(
             "the patterns array is not C-contiguous: pass numpy.ascontiguousarray(X)",
         )
-    })?;
+        })?;
     Ok((shape[0], shape[1], slice.to_vec()))
 }
 

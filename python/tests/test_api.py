@@ -91,7 +91,8 @@ def test_dataset_x_is_the_cli_csv(tmp_path, cli, source):
     header, body = rows[0], rows[1:]
     expected = np.array([[np.float32(v) for v in r[:-1]] for r in body], dtype=np.float32)
     assert x.dtype == np.float32 and x.shape == (len(body), len(header) - 1)
-    assert x.shape[1] == 185
+    # 184 CFD&POSE features (the CSV has 185 columns with the label).
+    assert x.shape[1] == 184
     assert x.tobytes() == expected.tobytes()
     assert y == [r[-1] for r in body]
 
@@ -211,3 +212,9 @@ def test_bad_run_and_dataset_arguments_raise():
         twin.dataset(10, source="photographs")
     with pytest.raises(twin.DatasetError):
         twin.dataset(0)
+
+
+def test_fortran_patterns_are_refused_not_misread():
+    x = np.asfortranarray(np.full((4, 3), 0.5, dtype=np.float32))
+    with pytest.raises(twin.PatternError, match="C-contiguous"):
+        twin.FuzzyArtmap().fit(x, ["a", "b", "a", "b"])
