@@ -12,7 +12,7 @@ import time
 import numpy as np
 
 import twin
-from twin.env import PegInsertEnv
+from twin.env import PegInsertEnv, scripted_policy
 
 
 def steps_per_second(env, steps, seed=0):
@@ -36,30 +36,37 @@ def main():
     image = PegInsertEnv(shape="square", chamfer=False, obs="image", image_size=(160, 120))
     rate, resets = steps_per_second(image, 1500)
     print(f"env steps/s, 160x120 image: {rate:.0f} (1500 random steps, {resets} resets in them)")
-    env = PegInsertEnv()
-    env.reset(seed=1)
-    started = time.perf_counter()
-    for _ in range(200):
-        env._episode.observation()
-    print(f"reset alone: ", end="")
+    env = PegInsertEnv(shape="square", chamfer=True)
+    policy = scripted_policy(env)
+    steps, started = 0, time.perf_counter()
+    for seed in range(10):
+        obs, _ = env.reset(seed=seed)
+        while True:
+            obs, _, term, trunc, _ = env.step(policy(obs))
+            steps += 1
+            if term or trunc:
+                break
+    rate = steps / (time.perf_counter() - started)
+    print(f"env steps/s, scripted into the chamfered hole (in contact): {rate:.0f} ({steps} steps, 10 resets)")
     started = time.perf_counter()
     for s in range(20):
         env.reset(seed=s)
-    print(f"{1e3 * (time.perf_counter() - started) / 20:.1f} ms")
+    print(f"reset alone: {1e3 * (time.perf_counter() - started) / 20:.1f} ms")
 
     scene = twin.Scene.load()
-    n = 20
     twin.render(scene, 1, 1)  # the renderer's device, made once
-    rust_s = twin._twin.render_seconds_in_rust(scene, 1, 1, n)
-    started = time.perf_counter()
-    for _ in range(n):
-        twin.render(scene, 1, 1)
-    py_s = (time.perf_counter() - started) / n
-    rust_s2 = twin._twin.render_seconds_in_rust(scene, 1, 1, n)
-    rust = min(rust_s, rust_s2)
+    # Alternating rounds, the best of each side: the machine's other load moves both.
+    rust, py = [], []
+    for _ in range(5):
+        rust.append(twin._twin.render_seconds_in_rust(scene, 1, 1, 4))
+        started = time.perf_counter()
+        for _ in range(4):
+            twin.render(scene, 1, 1)
+        py.append((time.perf_counter() - started) / 4)
+    r, p = min(rust), min(py)
     print(
-        f"render zone 1: Rust {1e3 * rust:.2f} ms, Python {1e3 * py_s:.2f} ms a frame "
-        f"({100 * (py_s / rust - 1):+.1f}%)"
+        f"render zone 1 (settling included): Rust {1e3 * r:.2f} ms, Python {1e3 * p:.2f} ms "
+        f"a frame ({100 * (p / r - 1):+.1f}%)"
     )
 
 

@@ -218,3 +218,21 @@ def test_fortran_patterns_are_refused_not_misread():
     x = np.asfortranarray(np.full((4, 3), 0.5, dtype=np.float32))
     with pytest.raises(twin.PatternError, match="C-contiguous"):
         twin.FuzzyArtmap().fit(x, ["a", "b", "a", "b"])
+
+
+def test_ctrl_c_interrupts_a_long_batch():
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    code = "import twin, sys; print('go', flush=True); twin.run(cycles=500)"
+    p = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
+    assert p.stdout.readline().strip() == "go"
+    time.sleep(1.0)
+    sent = time.monotonic()
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=60)
+    assert time.monotonic() - sent < 10
+    assert "KeyboardInterrupt" in err and p.returncode != 0

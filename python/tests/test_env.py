@@ -110,3 +110,11 @@ def test_baselines_over_100_seeds(capsys):
     # The chamfer guides the peg: the controller's insertion fits in 140 steps. Into the
     # chamferless hole its spiral searches take longer (see docs/python.md).
     assert rows[1][1]["success_rate"] >= 0.7
+
+
+def test_gymnasium_vector_env_runs_it():
+    envs = gym.vector.SyncVectorEnv([lambda: gym.make("twin/PegInsert-v0") for _ in range(2)])
+    obs, _ = envs.reset(seed=3)
+    assert obs.shape == (2, 14)
+    obs, reward, term, trunc, _ = envs.step(np.zeros((2, 4)))
+    assert obs.shape == (2, 14) and reward.shape == (2,)
