@@ -131,7 +131,9 @@ fn interruptible<T: Send + 'static>(
                 }
             }
             Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
-                return Err(TwinError::new_err("the worker thread stopped without a result"));
+                return Err(TwinError::new_err(
+                    "the worker thread stopped without a result",
+                ));
             }
         }
     }
@@ -215,9 +217,9 @@ fn frame_of(obj: &Bound<'_, PyAny>) -> PyResult<image::GrayImage> {
         .filter(|a| a.is_c_contiguous())
         .and_then(|a| a.as_slice().ok())
         .ok_or_else(|| {
-        FrameError::new_err(
-            "the frame array is not C-contiguous: pass numpy.ascontiguousarray(frame)",
-        )
+            FrameError::new_err(
+                "the frame array is not C-contiguous: pass numpy.ascontiguousarray(frame)",
+            )
         })?;
     image::GrayImage::from_raw(w as u32, h as u32, pixels.to_vec())
         .ok_or_else(|| FrameError::new_err("the frame's pixels do not fill its shape"))
@@ -507,8 +509,7 @@ fn run(
         None,
         None,
     );
-    let manifest =
-        shard::ShardManifest::new(arguments, seed, shard::Shard::WHOLE, specs.len());
+    let manifest = shard::ShardManifest::new(arguments, seed, shard::Shard::WHOLE, specs.len());
     let fitted: Vec<String> = scene
         .fitted
         .iter()
@@ -625,12 +626,22 @@ fn dataset<'py>(
     let dir = out.unwrap_or_else(temporary_dir);
     let cancel = Arc::new(AtomicBool::new(false));
     let result = interruptible(py, cancel, move || {
-        let built = store::build(&dir, &arguments, &scene, jobs.max(1), &|_: store::Progress| {});
+        let built = store::build(
+            &dir,
+            &arguments,
+            &scene,
+            jobs.max(1),
+            &|_: store::Progress| {},
+        );
         let read = built.map_err(|e| message(&e)).and_then(|_| {
             let csv = std::fs::read_to_string(dir.join("patterns.csv"))
                 .map_err(|e| format!("patterns.csv: {e}"))?;
             let data = twin::artmap::Dataset::from_csv_str(&csv).map_err(|e| e.to_string())?;
-            let shown = if frames { read_frames(&dir)? } else { Vec::new() };
+            let shown = if frames {
+                read_frames(&dir)?
+            } else {
+                Vec::new()
+            };
             Ok((data, shown))
         });
         if !keep {
@@ -693,9 +704,9 @@ fn patterns_of(obj: &Bound<'_, PyAny>) -> PyResult<(usize, usize, Vec<f32>)> {
         .filter(|a| a.is_c_contiguous())
         .and_then(|a| a.as_slice().ok())
         .ok_or_else(|| {
-        PatternError::new_err(
-            "the patterns array is not C-contiguous: pass numpy.ascontiguousarray(X)",
-        )
+            PatternError::new_err(
+                "the patterns array is not C-contiguous: pass numpy.ascontiguousarray(X)",
+            )
         })?;
     Ok((shape[0], shape[1], slice.to_vec()))
 }
@@ -728,8 +739,13 @@ impl FuzzyArtmap {
         let (n, m, flat) = patterns_of(x)?;
         let labels: Vec<String> = y
             .try_iter()
-            .and_then(|it| it.map(|v| v.and_then(|v| v.str().map(|s| s.to_string()))).collect())
-            .map_err(|_| PatternError::new_err(format!("labels: an iterable; got {}", describe(y))))?;
+            .and_then(|it| {
+                it.map(|v| v.and_then(|v| v.str().map(|s| s.to_string())))
+                    .collect()
+            })
+            .map_err(|_| {
+                PatternError::new_err(format!("labels: an iterable; got {}", describe(y)))
+            })?;
         if labels.len() != n {
             return Err(PatternError::new_err(format!(
                 "{n} patterns but {} labels",
@@ -744,7 +760,8 @@ impl FuzzyArtmap {
         }
         let (vigilance, epochs, seed) = (slf.vigilance, slf.epochs, slf.seed);
         let net = slf.py().detach(|| {
-            let mut net = twin::artmap::FuzzyArtmap::new(m, twin::artmap::Params::with_vigilance(vigilance))?;
+            let mut net =
+                twin::artmap::FuzzyArtmap::new(m, twin::artmap::Params::with_vigilance(vigilance))?;
             for epoch in 0..epochs {
                 let stats = net.train_epoch_shuffled(&data, seed.wrapping_add(epoch as u64))?;
                 if stats.converged() {
@@ -805,7 +822,9 @@ impl FuzzyArtmap {
     /// The classes the network knows, in the order it learnt them.
     #[getter]
     fn classes(&self) -> Vec<String> {
-        self.net.as_ref().map_or_else(Vec::new, |n| n.labels().to_vec())
+        self.net
+            .as_ref()
+            .map_or_else(Vec::new, |n| n.labels().to_vec())
     }
 }
 
@@ -859,7 +878,13 @@ struct Episode {
 }
 
 /// What a step gives to Python: observation, reward, terminated, truncated, info.
-type StepTuple<'py> = (Bound<'py, PyArray1<f64>>, f64, bool, bool, Bound<'py, PyDict>);
+type StepTuple<'py> = (
+    Bound<'py, PyArray1<f64>>,
+    f64,
+    bool,
+    bool,
+    Bound<'py, PyDict>,
+);
 
 fn step_info<'py>(
     py: Python<'py>,
@@ -914,7 +939,11 @@ impl Episode {
     }
 
     /// Runs one control cycle with `action`.
-    fn step<'py>(&mut self, py: Python<'py>, action: &Bound<'py, PyAny>) -> PyResult<StepTuple<'py>> {
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        action: &Bound<'py, PyAny>,
+    ) -> PyResult<StepTuple<'py>> {
         let a = action_of(action)?;
         let s = py.detach(|| self.inner.step(a));
         let info = step_info(py, &self.inner, &s)?;
@@ -929,9 +958,9 @@ impl Episode {
 
     /// The twin's own controller's decision now, as an action (None once it gave up).
     fn scripted_action<'py>(&mut self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
-        self.inner.scripted_action().map(|a| {
-            PyArray1::from_vec(py, vec![a.d_mm[0], a.d_mm[1], a.d_mm[2], a.dyaw_rad])
-        })
+        self.inner
+            .scripted_action()
+            .map(|a| PyArray1::from_vec(py, vec![a.d_mm[0], a.d_mm[1], a.d_mm[2], a.dyaw_rad]))
     }
 
     /// The action's bounds: (lateral mm, axial mm, yaw rad).
