@@ -9,6 +9,8 @@
 #![warn(missing_docs)]
 
 pub mod artmap;
+#[cfg(feature = "sim")]
+pub mod calibrate;
 pub mod cell;
 #[cfg(feature = "sim")]
 pub mod cli;

@@ -66,6 +66,7 @@ pub fn stdout_gone() -> bool {
     STDOUT_GONE.load(Ordering::Relaxed)
 }
 
+mod calibrate;
 mod common;
 mod compare;
 mod experiment_learning;
@@ -156,6 +157,12 @@ pub enum Command {
         #[command(subcommand)]
         which: experiment_learning::Experiment,
     },
+    /// Calibrate the cell: the zone frames in the robot's base (hand-eye).
+    Calibrate {
+        /// Which calibration.
+        #[command(subcommand)]
+        which: calibrate::Calibrate,
+    },
     /// Study the twin itself: how much of its errors each modelled source makes.
     Study {
         /// Which study.
@@ -192,6 +199,7 @@ pub fn main() -> i32 {
         Command::Merge(args) => merge::run(&args),
         Command::Compare(args) => compare::run(&args),
         Command::Experiment { which } => experiment_learning::run(&which),
+        Command::Calibrate { which } => calibrate::run(&which),
         Command::Study { which } => study::run(&which),
     };
     match result {

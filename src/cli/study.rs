@@ -2,8 +2,12 @@
 
 use super::InputError;
 use super::common::{cell_classifier, load_scene, progress_bar, write};
+use crate::calibrate::zone_frames::{exact_frame, frame_distance};
 use crate::cell::eye::Eye;
 use crate::experiment::budget::{self, CycleValues};
+use crate::experiment::calibration_study::{
+    self as study, CalibrationRow, CalibrationStudy, RowFigures, StudyRow,
+};
 use crate::experiment::{self, plan};
 use std::path::PathBuf;
 
@@ -18,6 +22,34 @@ pub enum Study {
     /// source's share of the excess with paired bootstrap intervals to DIR/budget.csv,
     /// DIR/budget.json, DIR/budget.svg, DIR/budget.png and DIR/report.html.
     ErrorBudget(ErrorBudgetArgs),
+    /// What the camera and hand-eye calibrations buy: the cell run four ways.
+    ///
+    /// As it was (two LEDs), with the camera calibrated, with the hand-eye calibrated
+    /// (the touch-up point fit, computed inside the study) and with both, over the same
+    /// cycles and seeds; per row the mean and largest position error per zone, the angle
+    /// error, IN, NC and the chamferless insertion rate. Writes DIR/calibration.csv,
+    /// DIR/calibration.json, DIR/calibration.svg, DIR/calibration.png and DIR/report.html.
+    Calibration(CalibrationArgs),
+}
+
+/// Arguments of `twin study calibration`.
+#[derive(clap::Args, Debug)]
+pub struct CalibrationArgs {
+    /// The cell (TOML) to calibrate.
+    #[arg(long, value_name = "FILE")]
+    pub scene: PathBuf,
+    /// Cycles every row runs (the chapter's pieces, chamfered and chamferless alternating).
+    #[arg(long, default_value_t = 18, value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
+    pub cycles: u64,
+    /// Seed of the cycles and of the calibrations.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Cycles run at once (the outputs do not depend on it).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=256))]
+    pub jobs: u64,
+    /// The folder for the table, the chart and report.html.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
 }
 
 /// Arguments of `twin study error-budget`.
@@ -53,6 +85,7 @@ pub struct ErrorBudgetArgs {
 pub fn run(which: &Study) -> anyhow::Result<i32> {
     match which {
         Study::ErrorBudget(args) => run_error_budget(args),
+        Study::Calibration(args) => run_calibration(args),
     }
 }
 
@@ -104,6 +137,95 @@ fn run_error_budget(args: &ErrorBudgetArgs) -> anyhow::Result<i32> {
          budget.png and report.html to {}",
         scenes.len(),
         rows.len(),
+        args.out.display()
+    );
+    Ok(0)
+}
+
+/// Why the camera rows do not run in this build.
+const NO_CAMERA: &str = "the camera calibration (Zhang's method and the recognizer's \
+                         undistortion) is not in this build";
+
+fn run_calibration(args: &CalibrationArgs) -> anyhow::Result<i32> {
+    let specs = study::study_cycles(args.cycles as usize, args.seed);
+    let (scene, _) = load_scene(Some(&args.scene))?;
+    let (classifier, _) = cell_classifier(None)?;
+    let eye = Eye::BuiltIn(classifier);
+    std::fs::create_dir_all(&args.out).map_err(|e| {
+        anyhow::Error::from(e).context(format!("cannot create {}", args.out.display()))
+    })?;
+    let mut planned: Vec<(CalibrationRow, Option<crate::scene::Scene>, Option<String>)> =
+        Vec::new();
+    for row in CalibrationRow::ALL {
+        if row.camera() {
+            planned.push((row, None, None));
+            continue;
+        }
+        if !row.hand_eye() {
+            planned.push((row, Some(scene.clone()), None));
+            continue;
+        }
+        let s = study::hand_eye_scene(&scene, args.seed, None).map_err(|e| InputError(e.into()))?;
+        let mut note = String::from("zone frames off the LEDs' true places by");
+        for f in s.registration.calibration.iter().flat_map(|c| &c.zones) {
+            let exact = exact_frame(&scene, f.zone).map_err(|e| InputError(e.into()))?;
+            let (d, a) = frame_distance(f, &exact);
+            note.push_str(&format!(
+                " zone {}: {d:.3} mm, {a:.4} deg (sd {:.3} mm, {:.4} deg);",
+                f.zone,
+                f.origin_sd_mm[0].hypot(f.origin_sd_mm[1]),
+                f.x_axis_sd_deg
+            ));
+        }
+        planned.push((row, Some(s), Some(note)));
+    }
+    let runs = planned.iter().filter(|p| p.1.is_some()).count();
+    let bar = progress_bar((runs * specs.len()) as u64, "cycles");
+    let mut rows = Vec::new();
+    for (row, s, note) in planned {
+        let Some(s) = s else {
+            rows.push(StudyRow {
+                row,
+                not_built: Some(NO_CAMERA.to_string()),
+                calibration: None,
+                figures: None,
+            });
+            continue;
+        };
+        let records = experiment::run_batch(&s, &eye, &specs, args.jobs as usize, |_| {
+            bar.inc(1);
+            Ok(())
+        })?;
+        rows.push(StudyRow {
+            row,
+            not_built: None,
+            calibration: note,
+            figures: Some(RowFigures::of(&records)),
+        });
+    }
+    bar.finish_and_clear();
+    let result = CalibrationStudy {
+        scene: args.scene.display().to_string(),
+        cycles: specs.len(),
+        seed: args.seed,
+        rows,
+    };
+    let chart = study::chart(&result)?;
+    let (csv, json, html) = (result.csv(), result.json(), study::html(&result, &chart));
+    let files: [(&str, &[u8]); 5] = [
+        ("calibration.csv", csv.as_bytes()),
+        ("calibration.json", json.as_bytes()),
+        ("calibration.svg", chart.svg.as_bytes()),
+        ("calibration.png", &chart.png),
+        ("report.html", html.as_bytes()),
+    ];
+    for (name, bytes) in files {
+        write(&args.out.join(name), bytes)?;
+    }
+    out!("{}", result.text());
+    outln!(
+        "wrote calibration.csv, calibration.json, calibration.svg, calibration.png and \
+         report.html to {}",
         args.out.display()
     );
     Ok(0)

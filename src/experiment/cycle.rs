@@ -80,7 +80,28 @@ impl ZoneMap {
     /// The map the controller has: from the LEDs' places as measured in the robot's
     /// frame, by hand or by touching them up with the arm (whose error there the
     /// measurement then takes in: the controller reads its own nominal kinematics).
-    fn registered(scene: &Scene, zone: &Zone, arm: &RealArm) -> Result<ZoneMap, Failure> {
+    /// Calibrated hand-eye (`n` the zone's number), it is the calibration's frame.
+    fn registered(scene: &Scene, n: usize, zone: &Zone, arm: &RealArm) -> Result<ZoneMap, Failure> {
+        if scene.registration.method == RegistrationMethod::HandEye {
+            let f = scene
+                .registration
+                .calibration
+                .iter()
+                .flat_map(|c| &c.zones)
+                .find(|f| f.zone == n)
+                .ok_or_else(|| {
+                    Failure::new(
+                        CycleStage::Scene,
+                        format!("the hand-eye calibration has no frame for zone {n}"),
+                    )
+                })?;
+            let (s, c) = f.x_axis_deg.to_radians().sin_cos();
+            return Ok(ZoneMap {
+                origin: f.origin_mm,
+                ex: [c, s],
+                ey: [s, -c],
+            });
+        }
         let mut leds = scene.led_registered_mm(zone);
         if scene.registration.method == RegistrationMethod::TouchUp && !scene.robot.is_ideal() {
             // Touched up once, when the cell was set up: its own draw of the deadband.
@@ -356,9 +377,9 @@ impl CellRunner {
     ) -> Result<(), Failure> {
         let zone1 = scene.zone(1).at(CycleStage::Scene)?;
         let zone2 = scene.zone(2).at(CycleStage::Scene)?;
-        let arm = robot::real_arm(scene).at(CycleStage::Moves)?;
-        let map1 = ZoneMap::registered(scene, zone1, &arm)?;
-        let map2 = ZoneMap::registered(scene, zone2, &arm)?;
+        let arm = robot::controlled_arm(scene).at(CycleStage::Moves)?;
+        let map1 = ZoneMap::registered(scene, 1, zone1, &arm)?;
+        let map2 = ZoneMap::registered(scene, 2, zone2, &arm)?;
         let exact1 = ZoneMap::exact(scene, zone1);
         let exact2 = ZoneMap::exact(scene, zone2);
 

@@ -20,6 +20,7 @@
 //! | two runs of one protocol compared cycle by cycle (`twin compare`) | [`compare`] |
 //! | cycles on job threads, outcomes in cycle order | [`batch`] |
 //! | a scene's error budget: each source's share of the excess over the ideal cell | [`budget`] |
+//! | what the camera and hand-eye calibrations buy the chapter's cell | [`calibration_study`] |
 //!
 //! [`run_batch`] ([`batch`]) runs a list of cycles on any number of job threads, each cycle in its
 //! own world and with its own seed, and hands the outcomes over in cycle order, so that
@@ -31,6 +32,8 @@ pub mod batch;
 pub mod bounds;
 #[cfg(feature = "sim")]
 pub mod budget;
+#[cfg(feature = "sim")]
+pub mod calibration_study;
 #[cfg(feature = "sim")]
 pub mod compare;
 #[cfg(feature = "sim")]

@@ -166,6 +166,26 @@ pub fn real_arm(scene: &Scene) -> Result<accuracy::RealArm> {
     })
 }
 
+/// The real arm of `scene` as its controller drives it: [`real_arm`], with the tool's
+/// offset a hand-eye calibration found taken into the controller's tool (what is left
+/// of the tool's error is the calibration's own).
+pub fn controlled_arm(scene: &Scene) -> Result<accuracy::RealArm> {
+    let arm = real_arm(scene)?;
+    let Some(t) = scene
+        .registration
+        .calibration
+        .as_ref()
+        .and_then(|c| c.tool_offset_mm)
+    else {
+        return Ok(arm);
+    };
+    let mut e = *arm.errors();
+    for k in 0..3 {
+        e.tool_error_mm[k] -= t[k];
+    }
+    accuracy::RealArm::new(e)
+}
+
 /// The robot's share of a cycle: from home, pick the peg lying at `pick_xy_mm` (turned by
 /// `pick_deg`) on the belt, carry it to the hole of `block_index`, insert it (taking
 /// `insertion_s`, e.g. an [`InsertReport::ta_s`]), release and return home.

@@ -10,6 +10,7 @@
 #![warn(missing_docs)]
 
 pub mod errors;
+pub mod hand_eye_file;
 pub mod parts;
 pub mod ranges;
 pub mod snapshot;
@@ -210,7 +211,20 @@ pub struct Zone {
     /// The same for LED B, mm.
     #[serde(default)]
     pub led_b_error_mm: Xy,
+    /// The hand-eye calibration's marks on the zone's surface (conical seats a pointer
+    /// tool touches), world x, y, mm; absent: [`DEFAULT_MARK_OFFSETS_MM`] from the camera's
+    /// place. Each must lie on the table and in the camera's view, and they must not all
+    /// lie on one line with the LEDs.
+    #[serde(default)]
+    pub marks_xy_mm: Option<Vec<Xy>>,
 }
+
+/// Where a zone's three calibration marks lie by default, from the point under the
+/// camera, mm: two on the near side of the view and one far, about 90 mm out, which puts
+/// zone 1's on the belt's fixed side rails and zone 2's clear of the blocks, within the
+/// nominal camera's 200 x 150 mm view. A cell's integrator sets them where its fixture
+/// has room (`zones[].marks_xy_mm`), anywhere in view.
+pub const DEFAULT_MARK_OFFSETS_MM: [[f64; 2]; 3] = [[-90.0, -65.0], [90.0, -65.0], [-90.0, 65.0]];
 
 /// One female block with its hole.
 #[derive(Clone, Debug, PartialEq, Deserialize)]
@@ -467,6 +481,10 @@ pub enum RegistrationMethod {
     /// each LED, plus the eye's error `zones[].led_*_error_mm`; the arm's own error there
     /// is taken into the zone's frame.
     TouchUp,
+    /// Calibrated (`twin calibrate hand-eye`): each zone frame's pose in the robot's
+    /// frame as the calibration file `registration.file` gives it; the LEDs' measured
+    /// places (`zones[].led_*_error_mm`) are not used.
+    HandEye,
 }
 
 /// How the cell's zone frames were registered in the robot's frame.
@@ -476,6 +494,13 @@ pub struct Registration {
     /// How the LEDs' places were measured.
     #[serde(default)]
     pub method: RegistrationMethod,
+    /// The hand-eye calibration file (`twin calibrate hand-eye --out`), relative to the
+    /// scene file's folder; only with `method = "hand_eye"`, which needs it.
+    #[serde(default)]
+    pub file: Option<String>,
+    /// The calibration read from `file` (or set by a study): no key of the scene.
+    #[serde(skip)]
+    pub calibration: Option<hand_eye_file::HandEyeCalibration>,
 }
 
 /// How the gripper takes a peg.
@@ -660,9 +685,10 @@ impl Default for Scene {
 impl Scene {
     /// Parses and validates a scene; errors name `file_name`, the key and the line.
     pub fn from_toml_str(text: &str, file_name: &str) -> Result<Scene, SceneError> {
-        let scene: Scene =
+        let mut scene: Scene =
             toml::from_str(text).map_err(|e| toml_error(text, file_name, &e, header_at))?;
         scene.validate(text, file_name)?;
+        scene.load_registration(text, file_name)?;
         Ok(scene)
     }
 
@@ -671,6 +697,71 @@ impl Scene {
         let name = path.display().to_string();
         let text = read_text(path, &name, "cannot read")?;
         Scene::from_toml_str(&text, &name)
+    }
+
+    /// Reads the hand-eye calibration file that `registration.file` names (relative to
+    /// the folder of `file_name`), and checks that it goes with the method.
+    fn load_registration(&mut self, text: &str, file_name: &str) -> Result<(), SceneError> {
+        let err = |message: String| SceneError {
+            file: file_name.to_string(),
+            key: Some("registration.file".into()),
+            line: locate_key(text, "registration", None, "file")
+                .or_else(|| locate_key(text, "registration", None, "method")),
+            message,
+        };
+        let hand_eye = self.registration.method == RegistrationMethod::HandEye;
+        match (&self.registration.file, hand_eye) {
+            (None, false) => Ok(()),
+            (None, true) => Err(err(
+                "registration.method = \"hand_eye\" needs the calibration's file".into(),
+            )),
+            (Some(_), false) => Err(err(
+                "a calibration file is read only with registration.method = \"hand_eye\"".into(),
+            )),
+            (Some(f), true) => {
+                let base = Path::new(file_name).parent().unwrap_or(Path::new(""));
+                let path = base.join(f);
+                let name = path.display().to_string();
+                let body = read_text(&path, &name, "cannot read the hand-eye calibration")?;
+                let calibration = hand_eye_file::parse(&body, &name)?;
+                let frames = &calibration.zones;
+                for z in frames {
+                    if z.zone == 0 || z.zone > self.zones.len() {
+                        return Err(err(format!(
+                            "{name}: zone {} is not one of the scene's zones 1 to {}",
+                            z.zone,
+                            self.zones.len()
+                        )));
+                    }
+                }
+                for n in 1..=self.zones.len() {
+                    if !frames.iter().any(|z| z.zone == n) {
+                        return Err(err(format!("{name} has no frame for zone {n}")));
+                    }
+                }
+                self.registration.calibration = Some(calibration);
+                Ok(())
+            }
+        }
+    }
+
+    /// The hand-eye calibration's marks of `zone` (its own, or the defaults from the
+    /// camera's place), on the zone's surface, world mm.
+    pub fn zone_marks_mm(&self, zone: &Zone) -> Vec<[f64; 3]> {
+        let z = self.surface_z_mm(zone);
+        match &zone.marks_xy_mm {
+            Some(marks) => marks.iter().map(|m| [m[0].0, m[1].0, z]).collect(),
+            None => DEFAULT_MARK_OFFSETS_MM
+                .iter()
+                .map(|o| {
+                    [
+                        zone.camera_xy_mm[0].0 + o[0],
+                        zone.camera_xy_mm[1].0 + o[1],
+                        z,
+                    ]
+                })
+                .collect(),
+        }
     }
 
     /// Zone `n` (1-based, as the cell's protocol numbers them).
@@ -909,6 +1000,19 @@ impl Scene {
                     "led_a_xy_mm",
                     "both LEDs must lie on the table".into(),
                 ));
+            }
+            for m in z.marks_xy_mm.iter().flatten() {
+                if !on_table([m[0].0, m[1].0], [0.0; 2]) {
+                    return Err(err(
+                        "zones",
+                        Some(i),
+                        "marks_xy_mm",
+                        format!(
+                            "the mark at ({}, {}) mm is not on the table",
+                            m[0].0, m[1].0
+                        ),
+                    ));
+                }
             }
         }
         if self.leds.diameter_mm.0 >= spacing {
