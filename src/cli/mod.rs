@@ -70,6 +70,7 @@ mod calibrate;
 mod common;
 mod compare;
 mod experiment_learning;
+mod hand_eye;
 mod insert;
 mod learn;
 mod merge;
@@ -157,7 +158,9 @@ pub enum Command {
         #[command(subcommand)]
         which: experiment_learning::Experiment,
     },
-    /// Calibrate the cell: the zone frames in the robot's base (hand-eye).
+    /// Calibrate the camera (render views of a target, or estimate the intrinsics and
+    /// lens distortion from frames of one) or the hand-eye transform of each zone frame in
+    /// the robot's base (docs/calibration.md).
     Calibrate {
         /// Which calibration.
         #[command(subcommand)]
@@ -199,8 +202,8 @@ pub fn main() -> i32 {
         Command::Merge(args) => merge::run(&args),
         Command::Compare(args) => compare::run(&args),
         Command::Experiment { which } => experiment_learning::run(&which),
-        Command::Calibrate { which } => calibrate::run(&which),
         Command::Study { which } => study::run(&which),
+        Command::Calibrate { which } => calibrate::run(&which),
     };
     match result {
         Ok(code) => code,
