@@ -80,8 +80,8 @@ impl ZoneMethod {
 /// (OpenCV's k1, k2, p1, p2), with which the seen points are undistorted.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct KnownLens {
-    /// Focal length, px.
-    pub focal_px: f64,
+    /// Focal lengths along x and y, px.
+    pub focal_px: [f64; 2],
     /// Principal point, px.
     pub principal_px: [f64; 2],
     /// `[k1, k2, p1, p2]`.
@@ -93,7 +93,7 @@ impl KnownLens {
     pub fn of_scene(scene: &Scene) -> KnownLens {
         let c = &scene.camera;
         KnownLens {
-            focal_px: c.focal_px.0,
+            focal_px: [c.focal_px.0; 2],
             principal_px: [c.width_px as f64 / 2.0, c.height_px as f64 / 2.0],
             distortion: c.distortion.map(|k| k.0),
         }
@@ -101,8 +101,8 @@ impl KnownLens {
 
     /// The undistorted normalised coordinates of a pixel.
     fn normalised(&self, p_px: [f64; 2]) -> [f64; 2] {
-        let x = (p_px[0] - self.principal_px[0]) / self.focal_px;
-        let y = (p_px[1] - self.principal_px[1]) / self.focal_px;
+        let x = (p_px[0] - self.principal_px[0]) / self.focal_px[0];
+        let y = (p_px[1] - self.principal_px[1]) / self.focal_px[1];
         undistort(&self.distortion, x, y)
     }
 
@@ -110,9 +110,20 @@ impl KnownLens {
     fn undistorted_px(&self, p_px: [f64; 2]) -> [f64; 2] {
         let [x, y] = self.normalised(p_px);
         [
-            self.principal_px[0] + self.focal_px * x,
-            self.principal_px[1] + self.focal_px * y,
+            self.principal_px[0] + self.focal_px[0] * x,
+            self.principal_px[1] + self.focal_px[1] * y,
         ]
+    }
+
+    /// A camera calibration's estimate (`twin calibrate camera`), whose pixel centres lie
+    /// at integers (OpenCV's), in the twin's pixels (centres at half-integers). Its k3 is
+    /// left out: the estimate fixes it at 0 unless told.
+    pub fn of_estimate(e: &super::CameraEstimate) -> KnownLens {
+        KnownLens {
+            focal_px: [e.fx_px, e.fy_px],
+            principal_px: [e.cx_px + 0.5, e.cy_px + 0.5],
+            distortion: [e.k[0], e.k[1], e.k[2], e.k[3]],
+        }
     }
 }
 

@@ -2,7 +2,7 @@
 
 use super::InputError;
 use super::common::{cell_classifier, load_scene, progress_bar, write};
-use crate::calibrate::zone_frames::{exact_frame, frame_distance};
+use crate::calibrate::zone_frames::{KnownLens, exact_frame, frame_distance};
 use crate::cell::eye::Eye;
 use crate::experiment::budget::{self, CycleValues};
 use crate::experiment::calibration_study::{
@@ -142,10 +142,6 @@ fn run_error_budget(args: &ErrorBudgetArgs) -> anyhow::Result<i32> {
     Ok(0)
 }
 
-/// Why the camera rows do not run in this build.
-const NO_CAMERA: &str = "the camera calibration (Zhang's method and the recognizer's \
-                         undistortion) is not in this build";
-
 fn run_calibration(args: &CalibrationArgs) -> anyhow::Result<i32> {
     let specs = study::study_cycles(args.cycles as usize, args.seed);
     let (scene, _) = load_scene(Some(&args.scene))?;
@@ -154,19 +150,44 @@ fn run_calibration(args: &CalibrationArgs) -> anyhow::Result<i32> {
     std::fs::create_dir_all(&args.out).map_err(|e| {
         anyhow::Error::from(e).context(format!("cannot create {}", args.out.display()))
     })?;
-    let mut planned: Vec<(CalibrationRow, Option<crate::scene::Scene>, Option<String>)> =
-        Vec::new();
+    let mut renderer = crate::render::Renderer::new()?;
+    let estimate = study::camera_estimate(&mut renderer, &scene, args.seed)
+        .map_err(|e| InputError(e.into()))?;
+    drop(renderer);
+    let lens = KnownLens::of_estimate(&estimate);
+    let camera_note = format!(
+        "Zhang on {} rendered dot-grid views: fx {:.2}, fy {:.2}, cx {:.2}, cy {:.2} px, k1 {:.4}, \
+         k2 {:.4}, p1 {:.5}, p2 {:.5}; RMS {:.4} px",
+        study::STUDY_VIEWS,
+        estimate.fx_px,
+        estimate.fy_px,
+        estimate.cx_px,
+        estimate.cy_px,
+        estimate.k[0],
+        estimate.k[1],
+        estimate.k[2],
+        estimate.k[3],
+        estimate.rms_px
+    );
+    let mut planned: Vec<(CalibrationRow, crate::scene::Scene, String)> = Vec::new();
     for row in CalibrationRow::ALL {
-        if row.camera() {
-            planned.push((row, None, None));
-            continue;
-        }
+        let base = if row.camera() {
+            crate::calibrate::scene_with_estimate(&scene, &estimate)
+        } else {
+            scene.clone()
+        };
         if !row.hand_eye() {
-            planned.push((row, Some(scene.clone()), None));
+            let note = if row.camera() {
+                camera_note.clone()
+            } else {
+                String::new()
+            };
+            planned.push((row, base, note));
             continue;
         }
-        let s = study::hand_eye_scene(&scene, args.seed, None).map_err(|e| InputError(e.into()))?;
-        let mut note = String::from("zone frames off the LEDs' true places by");
+        let s = study::hand_eye_scene(&base, args.seed, row.camera().then_some(lens))
+            .map_err(|e| InputError(e.into()))?;
+        let mut note = String::from("touch-up frames off the LEDs' true places by");
         for f in s.registration.calibration.iter().flat_map(|c| &c.zones) {
             let exact = exact_frame(&scene, f.zone).map_err(|e| InputError(e.into()))?;
             let (d, a) = frame_distance(f, &exact);
@@ -177,21 +198,19 @@ fn run_calibration(args: &CalibrationArgs) -> anyhow::Result<i32> {
                 f.x_axis_sd_deg
             ));
         }
-        planned.push((row, Some(s), Some(note)));
+        if let Some(t) = s
+            .registration
+            .calibration
+            .as_ref()
+            .and_then(|c| c.tool_offset_mm)
+        {
+            note.push_str(&format!(" tool offset found [{:.3}, {:.3}] mm", t[0], t[1]));
+        }
+        planned.push((row, s, note));
     }
-    let runs = planned.iter().filter(|p| p.1.is_some()).count();
-    let bar = progress_bar((runs * specs.len()) as u64, "cycles");
+    let bar = progress_bar((planned.len() * specs.len()) as u64, "cycles");
     let mut rows = Vec::new();
     for (row, s, note) in planned {
-        let Some(s) = s else {
-            rows.push(StudyRow {
-                row,
-                not_built: Some(NO_CAMERA.to_string()),
-                calibration: None,
-                figures: None,
-            });
-            continue;
-        };
         let records = experiment::run_batch(&s, &eye, &specs, args.jobs as usize, |_| {
             bar.inc(1);
             Ok(())
@@ -199,7 +218,7 @@ fn run_calibration(args: &CalibrationArgs) -> anyhow::Result<i32> {
         rows.push(StudyRow {
             row,
             not_built: None,
-            calibration: note,
+            calibration: (!note.is_empty()).then_some(note),
             figures: Some(RowFigures::of(&records)),
         });
     }

@@ -117,6 +117,29 @@ pub fn hand_eye_scene(
     Ok(s)
 }
 
+/// Views of the target the study's camera calibration renders (the count the camera
+/// calibration's tests are checked at).
+pub const STUDY_VIEWS: usize = 20;
+
+/// The camera of `scene` calibrated as `twin calibrate camera` does it: [`STUDY_VIEWS`]
+/// rendered views of the dot grid (the scene's `[target]`, or the default) in zone 1,
+/// detected and estimated by Zhang's method with Levenberg-Marquardt.
+pub fn camera_estimate(
+    renderer: &mut crate::render::Renderer,
+    scene: &Scene,
+    seed: u64,
+) -> Result<crate::calibrate::CameraEstimate, crate::calibrate::CalibrationError> {
+    use crate::calibrate::{detect, target::TargetPattern, views};
+    let target = views::scene_target(scene, TargetPattern::Circles);
+    let rendered = views::render_views(renderer, scene, 1, &target, STUDY_VIEWS, seed)?;
+    let points = rendered
+        .iter()
+        .map(|v| detect::detect(&v.image, &target))
+        .collect::<Result<Vec<_>, _>>()?;
+    let size = [scene.camera.width_px, scene.camera.height_px];
+    crate::calibrate::calibrate(&points, &target, size, Default::default())
+}
+
 /// Mean and largest of a list, or `None` when it is empty.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct MeanMax {
