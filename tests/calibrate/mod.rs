@@ -2,6 +2,7 @@
 //! against the renderer's camera and against OpenCV; bad input.
 
 mod bad_input;
+mod hand_eye;
 mod opencv;
 mod rendered;
 
