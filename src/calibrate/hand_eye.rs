@@ -296,7 +296,7 @@ fn park_rotation(pairs: &[(RigidPose, RigidPose)]) -> Option<Matrix3<f64>> {
     }
     // (M^T M)^-1/2 by its eigen-decomposition.
     let e = SymmetricEigen::new(m.transpose() * m);
-    if e.eigenvalues.iter().any(|&l| !(l > 1e-18)) {
+    if e.eigenvalues.iter().any(|&l| l.is_nan() || l <= 1e-18) {
         return None;
     }
     let d = Matrix3::from_diagonal(&e.eigenvalues.map(|l| 1.0 / l.sqrt()));

@@ -678,6 +678,32 @@ mod tests {
     }
 
     #[test]
+    #[ignore = "prints the arm's error by height at zone 2 (docs/calibration.md)"]
+    fn report_arm_error_by_height() {
+        let s = chapter();
+        let mut e = *robot::real_arm(&s).unwrap().errors();
+        e.deadband_deg = [0.0; 6];
+        e.tool_error_mm[0] += 0.413;
+        e.tool_error_mm[1] += 0.364;
+        let arm = RealArm::new(e).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(0);
+        let p = s.led_centres_mm(s.zone(2).unwrap())[0];
+        for z in [0.0, robot::handover_tcp_z_mm(&s)] {
+            for yaw in [0.0f64, 45.0] {
+                let (er, _) = arm
+                    .tool_down_error(
+                        [p[0], p[1] + 40.0, z],
+                        yaw.to_radians(),
+                        &arm::home(),
+                        &mut rng,
+                    )
+                    .unwrap();
+                eprintln!("z {z} yaw {yaw}: dx {:.3} dy {:.3}", er.dx_mm, er.dy_mm);
+            }
+        }
+    }
+
+    #[test]
     #[ignore = "prints the figures of docs/calibration.md"]
     fn report_arm_and_fit_figures() {
         let s = chapter();

@@ -180,8 +180,8 @@ pub fn controlled_arm(scene: &Scene) -> Result<accuracy::RealArm> {
         return Ok(arm);
     };
     let mut e = *arm.errors();
-    for k in 0..3 {
-        e.tool_error_mm[k] -= t[k];
+    for (v, t) in e.tool_error_mm.iter_mut().zip(t) {
+        *v -= t;
     }
     accuracy::RealArm::new(e)
 }
