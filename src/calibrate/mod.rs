@@ -5,14 +5,23 @@
 //! as a `[recognizer.camera]` section that a scene includes, so that the recognizer
 //! undistorts what it measures.
 //!
-//! Downstream of scene and render (it renders the target's views); vision never imports
-//! it: the estimate reaches the recognizer as data, through the scene.
+//! The hand-eye calibration (`twin calibrate hand-eye`): each zone frame in the robot's
+//! base, by a touch-up point fit ([`point_fit`], [`zone_frames`]) or by AX = XB
+//! (Tsai-Lenz and Park-Martin, [`hand_eye`]), written to a file the scene's
+//! `[registration]` names.
+//!
+//! Downstream of scene, render (it renders the target's views) and robot (the real arm
+//! touches the marks); vision never imports it: the estimate reaches the recognizer as
+//! data, through the scene.
 
 pub mod detect;
 pub mod error;
+pub mod hand_eye;
+pub mod point_fit;
 pub mod target;
 pub mod views;
 pub mod zhang;
+pub mod zone_frames;
 
 pub use error::CalibrationError;
 pub use zhang::{CalibrationOptions, CameraEstimate, calibrate};

@@ -30,6 +30,15 @@ pub enum Calibrate {
     /// Exit code 2 when a frame cannot be read, holds no target, or the views cannot
     /// calibrate (fewer than 3, or all parallel).
     Camera(CameraArgs),
+    /// Calibrate each zone frame in the robot's base (hand-eye), with its uncertainty.
+    ///
+    /// The real arm of the scene (its kinematic errors) touches the LEDs and three marks
+    /// of each zone with a pointer at --poses approach orientations and the camera sees
+    /// them (--method points, a least-squares rigid fit that also finds the tool's
+    /// offset), or carries a target plate the camera sees (--method tsai|park, AX = XB,
+    /// eye-to-hand). Writes the zone frames to --out, which a scene reads with
+    /// `[registration] method = "hand_eye", file = ...`.
+    HandEye(super::hand_eye::HandEyeArgs),
 }
 
 /// The target's pattern on the command line.
@@ -108,6 +117,7 @@ pub fn run(which: &Calibrate) -> anyhow::Result<i32> {
     match which {
         Calibrate::Target(args) => run_target(args),
         Calibrate::Camera(args) => run_camera(args),
+        Calibrate::HandEye(args) => super::hand_eye::run_hand_eye(args),
     }
 }
 

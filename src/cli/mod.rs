@@ -70,6 +70,7 @@ mod calibrate;
 mod common;
 mod compare;
 mod experiment_learning;
+mod hand_eye;
 mod insert;
 mod learn;
 mod merge;
@@ -157,8 +158,9 @@ pub enum Command {
         #[command(subcommand)]
         which: experiment_learning::Experiment,
     },
-    /// Calibrate the camera: render views of a target, or estimate the intrinsics and
-    /// lens distortion from frames of one (docs/calibration.md).
+    /// Calibrate the camera (render views of a target, or estimate the intrinsics and
+    /// lens distortion from frames of one) or the hand-eye transform of each zone frame in
+    /// the robot's base (docs/calibration.md).
     Calibrate {
         /// Which calibration.
         #[command(subcommand)]
