@@ -255,26 +255,27 @@ impl RenderedCamera {
                 .filter_map(|c| FrameWindow::around(c, half_px, size))
                 .collect();
             let whole = iteration > 0 || windows.len() < leds_mm.len();
-            let mut frame = if whole {
-                renderer.render_from(
-                    &self.scene,
+            let (scene, cam_ref) = (&self.scene, &cam);
+            let draw = |renderer: &mut Renderer, windows: Option<&[FrameWindow]>| match windows {
+                None => renderer.render_from(
+                    scene,
                     zone as usize,
-                    &cam,
+                    cam_ref,
                     &snapshot,
                     &lighting,
                     noise_seed,
-                )?
-            } else {
-                renderer.render_windows_from(
-                    &self.scene,
+                ),
+                Some(w) => renderer.render_windows_from(
+                    scene,
                     zone as usize,
-                    &cam,
+                    cam_ref,
                     &snapshot,
                     &lighting,
                     noise_seed,
-                    &windows,
-                )?
+                    w,
+                ),
             };
+            let mut frame = draw(renderer, (!whole).then_some(&windows[..]))?;
             self.render_time += t0.elapsed();
             time_s += FRAME_S;
             let leds = vision::zone::find_leds(&frame, &criteria);
@@ -292,14 +293,7 @@ impl RenderedCamera {
             let residual_px = e[0].hypot(e[1]);
             if residual_px <= tolerance && !whole {
                 let t0 = Instant::now();
-                frame = renderer.render_from(
-                    &self.scene,
-                    zone as usize,
-                    &cam,
-                    &snapshot,
-                    &lighting,
-                    noise_seed,
-                )?;
+                frame = draw(renderer, None)?;
                 self.render_time += t0.elapsed();
             }
             if residual_px <= tolerance {

@@ -12,7 +12,7 @@ use twin::calibrate::target::{Target, TargetPattern};
 use twin::calibrate::views::{TargetView, render_views, scene_target};
 use twin::scene::Scene;
 
-/// The views each target is calibrated from (the 20).
+/// The views each target is calibrated from (20, as a calibration's usual set).
 pub const VIEWS: usize = 20;
 
 /// The chapter's cell: its lens distorts (`camera.distortion`) and its camera tilts.
