@@ -905,6 +905,8 @@ impl Episode {
     /// Resets the cell: the peg above the reported hole, the sensor tared.
     #[new]
     #[pyo3(signature = (shape="square", chamfer=false, seed=0, scene=None, start_error=None, max_steps=140, pace=2.0))]
+    // Python's keyword arguments, each with its default: a struct would only move them.
+    #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         shape: &str,
