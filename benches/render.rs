@@ -121,7 +121,7 @@ fn render_servo_windows(c: &mut Criterion) {
     let snapshot = zone_snapshot(&scene, 1, 1).expect("snapshot");
     let lighting = Lighting::draw(&scene, 1, 1.0);
     renderer
-        .render_windows_from(&scene, 1, &cam, &snapshot, &lighting, 1, &windows)
+        .render_windows_from(&scene, 1, &cam, &snapshot, &lighting, 1, Some(&windows))
         .expect("render");
     let mut seed = 0u64;
     c.bench_function("render_readback_zone1_servo_windows", |b| {
@@ -129,7 +129,15 @@ fn render_servo_windows(c: &mut Criterion) {
             seed += 1;
             black_box(
                 renderer
-                    .render_windows_from(&scene, 1, &cam, &snapshot, &lighting, seed, &windows)
+                    .render_windows_from(
+                        &scene,
+                        1,
+                        &cam,
+                        &snapshot,
+                        &lighting,
+                        seed,
+                        Some(&windows),
+                    )
                     .expect("render"),
             )
         })

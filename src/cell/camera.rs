@@ -256,24 +256,16 @@ impl RenderedCamera {
                 .collect();
             let whole = iteration > 0 || windows.len() < leds_mm.len();
             let (scene, cam_ref) = (&self.scene, &cam);
-            let draw = |renderer: &mut Renderer, windows: Option<&[FrameWindow]>| match windows {
-                None => renderer.render_from(
+            let draw = |renderer: &mut Renderer, windows: Option<&[FrameWindow]>| {
+                renderer.render_windows_from(
                     scene,
                     zone as usize,
                     cam_ref,
                     &snapshot,
                     &lighting,
                     noise_seed,
-                ),
-                Some(w) => renderer.render_windows_from(
-                    scene,
-                    zone as usize,
-                    cam_ref,
-                    &snapshot,
-                    &lighting,
-                    noise_seed,
-                    w,
-                ),
+                    windows,
+                )
             };
             let mut frame = draw(renderer, (!whole).then_some(&windows[..]))?;
             self.render_time += t0.elapsed();

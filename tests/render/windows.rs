@@ -29,7 +29,7 @@ fn agrees(scene: &Scene, zone: usize, snapshot: &Snapshot, centres: &[[f64; 2]],
         .render_from(scene, zone, &cam, snapshot, &lighting, seed)
         .unwrap();
     let part = r
-        .render_windows_from(scene, zone, &cam, snapshot, &lighting, seed, &windows)
+        .render_windows_from(scene, zone, &cam, snapshot, &lighting, seed, Some(&windows))
         .unwrap();
     let mut inside = 0;
     for (x, y, p) in part.enumerate_pixels() {

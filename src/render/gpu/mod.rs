@@ -142,29 +142,14 @@ impl Renderer {
         lighting: &Lighting,
         seed: u64,
     ) -> Result<GrayImage> {
-        self.draw(scene, zone, cam, snapshot, lighting, seed, None)
+        self.render_windows_from(scene, zone, cam, snapshot, lighting, seed, None)
     }
 
     /// Renders only `windows` of the frame [`Renderer::render_from`] would give: inside
     /// each window the same pixels, black elsewhere (for the servo, which looks only at
-    /// the LEDs, at a fraction of a frame's cost).
+    /// the LEDs, at a fraction of a frame's cost); `None` for the whole frame.
     #[allow(clippy::too_many_arguments)]
     pub fn render_windows_from(
-        &mut self,
-        scene: &Scene,
-        zone: usize,
-        cam: &CameraModel,
-        snapshot: &Snapshot,
-        lighting: &Lighting,
-        seed: u64,
-        windows: &[FrameWindow],
-    ) -> Result<GrayImage> {
-        self.draw(scene, zone, cam, snapshot, lighting, seed, Some(windows))
-    }
-
-    /// Records and reads back one frame, whole or in `windows`.
-    #[allow(clippy::too_many_arguments)]
-    fn draw(
         &mut self,
         scene: &Scene,
         zone: usize,
