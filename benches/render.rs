@@ -77,6 +77,36 @@ fn render_optics(c: &mut Criterion) {
     }
 }
 
+/// Zone 1 with the optics and the chapter cell's lens distortion (its own pass, reading a
+/// map drawn once per lens): the distortion's share is this less
+/// `render_readback_640x480_shadows_zone1`.
+fn render_distortion(c: &mut Criterion) {
+    let Ok(mut renderer) = Renderer::new() else {
+        return;
+    };
+    let text = twin::scene::DEFAULT_SCENE_TOML.replace(
+        "msaa = 1\n",
+        "msaa = 1\ndistortion = [-0.08, 0.05, 0.0003, -0.0002]\n",
+    );
+    let scene = Scene::from_toml_str(&text, "the chapter's lens").expect("scene");
+    let snapshot = zone_snapshot(&scene, 1, 1).expect("snapshot");
+    let lighting = Lighting::draw(&scene, 1, 1.0);
+    renderer
+        .render(&scene, 1, &snapshot, &lighting, 1)
+        .expect("render");
+    let mut seed = 0u64;
+    c.bench_function("render_readback_zone1_chapter_lens", |b| {
+        b.iter(|| {
+            seed += 1;
+            black_box(
+                renderer
+                    .render(&scene, 1, &snapshot, &lighting, seed)
+                    .expect("render"),
+            )
+        })
+    });
+}
+
 fn physics(c: &mut Criterion) {
     let scene = Scene::default();
     c.bench_function("physics_step_three_pegs_on_belt", |b| {
@@ -277,6 +307,7 @@ criterion_group!(
     render_servo_windows,
     physics,
     render_optics,
+    render_distortion,
     render_moving,
     render_variants,
     render_min_times

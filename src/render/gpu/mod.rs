@@ -45,6 +45,8 @@ const MOVED_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
 /// The bloom halo at a quarter of the resolution: 16-bit floats, which every adapter
 /// filters (the sensor pass reads it bilinearly).
 const HALO_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R16Float;
+/// The distortion's map: where each pixel's radiance came from, px (x, y).
+const DISTORTION_MAP_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg32Float;
 /// The shortest smear the motion pass draws, px: one a hundredth of a pixel long changes no
 /// pixel by more than a hundredth of an edge's step (a peg at rest on the stopped belt
 /// still creeps by a few micrometres per second in the physics).
@@ -79,6 +81,8 @@ pub struct Renderer {
     kernels: Option<Kernels>,
     distortion: Option<Distortion>,
     targets: Option<Targets>,
+    /// The lens and the targets whose distortion map the targets hold, once drawn.
+    map_drawn_for: Option<([f64; 7], TargetsKey)>,
 }
 
 impl Renderer {
@@ -108,6 +112,7 @@ impl Renderer {
             kernels: None,
             distortion: None,
             targets: None,
+            map_drawn_for: None,
         })
     }
 
@@ -212,10 +217,15 @@ impl Renderer {
         self.ensure_kernels(lens_kernel, halo_kernel);
         self.ensure_targets((w, h, samples, shadow_px));
         let distorts = cam.distorts();
+        let mut draw_map = false;
         if distorts {
             let k = cam.distortion;
             let [cx, cy] = cam.principal_point_px;
-            self.ensure_distortion([k[0], k[1], k[2], k[3], cam.focal_px, cx, cy]);
+            let lens = [k[0], k[1], k[2], k[3], cam.focal_px, cx, cy];
+            self.ensure_distortion(lens);
+            let drawn_for = Some((lens, (w, h, samples, shadow_px)));
+            draw_map = self.map_drawn_for != drawn_for;
+            self.map_drawn_for = drawn_for;
         }
         let frame = passes::PassInputs {
             pipelines: &self.pipelines,
@@ -231,11 +241,12 @@ impl Renderer {
             casters: (mesh.shadow_start as u32).min(count)..count,
             moves,
             blooms,
-            distortion: self
-                .distortion
-                .as_ref()
-                .filter(|_| distorts)
-                .map(|d| &d.pipeline),
+            distortion: self.distortion.as_ref().filter(|_| distorts).map(|d| {
+                passes::DistortionPasses {
+                    pass: &d.pipeline,
+                    map: draw_map.then_some(&d.map_pipeline),
+                }
+            }),
             size: (w, h),
             windows: scissors.as_deref(),
         };

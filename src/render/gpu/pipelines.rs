@@ -6,7 +6,9 @@
 use super::super::mesh::Vertex;
 use super::shaders;
 use super::uniforms::UniformBuffers;
-use super::{DEPTH_FORMAT, HALO_FORMAT, MOVED_FORMAT, OUTPUT_FORMAT, radiance_format};
+use super::{
+    DEPTH_FORMAT, DISTORTION_MAP_FORMAT, HALO_FORMAT, MOVED_FORMAT, OUTPUT_FORMAT, radiance_format,
+};
 
 /// The pipelines and layouts made once, and what the per-size bind groups are made from.
 pub(super) struct Pipelines {
@@ -341,26 +343,38 @@ impl Pipelines {
     }
 }
 
-/// The distortion pass holding its lens as constants, and the lens.
+/// The distortion pass holding its lens as constants, the pass that draws its map, and
+/// the lens.
 pub(super) struct Distortion {
     /// `[k1, k2, p1, p2, focal_px, cx_px, cy_px]`.
     pub lens: [f64; 7],
     pub pipeline: wgpu::RenderPipeline,
+    /// Draws where each pixel's radiance came from (`fs_map`), once per lens and size.
+    pub map_pipeline: wgpu::RenderPipeline,
 }
 
 impl Distortion {
     /// The distortion pass of `lens` (`[k1, k2, p1, p2, focal_px, cx_px, cy_px]`).
     pub(super) fn new(device: &wgpu::Device, pipelines: &Pipelines, lens: [f64; 7]) -> Distortion {
         let module = shaders::module(device, "distort.wgsl", &shaders::distort_with(&lens));
+        let layout = &pipelines.post_pipeline_layout;
         Distortion {
             lens,
             pipeline: full_screen_pipeline(
                 device,
                 "distort",
-                &pipelines.post_pipeline_layout,
+                layout,
                 &module,
                 "fs_main",
                 MOVED_FORMAT,
+            ),
+            map_pipeline: full_screen_pipeline(
+                device,
+                "distortion map",
+                layout,
+                &module,
+                "fs_map",
+                DISTORTION_MAP_FORMAT,
             ),
         }
     }

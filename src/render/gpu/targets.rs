@@ -7,7 +7,10 @@ use super::pipelines::Pipelines;
 use super::radiance_format;
 use super::readback::Readback;
 use super::uniforms::UniformBuffers;
-use super::{DEPTH_FORMAT, HALO_FORMAT, MOVED_FORMAT, OUTPUT_FORMAT, RADIANCE_MSAA_FORMAT};
+use super::{
+    DEPTH_FORMAT, DISTORTION_MAP_FORMAT, HALO_FORMAT, MOVED_FORMAT, OUTPUT_FORMAT,
+    RADIANCE_MSAA_FORMAT,
+};
 use wgpu::TextureUsages as U;
 
 /// A target only drawn into (or resolved from, or copied from): no pass samples it.
@@ -31,6 +34,8 @@ pub(super) struct Targets {
     pub moved_view: wgpu::TextureView,
     /// The radiance after the lens's distortion.
     pub distorted_view: wgpu::TextureView,
+    /// Where the distortion takes each pixel's radiance from, px (drawn once per lens).
+    pub distortion_map_view: wgpu::TextureView,
     /// The halo at a quarter of the resolution: blurred (read by the sensor), block means.
     pub halo_views: [wgpu::TextureView; 2],
     pub depth_view: wgpu::TextureView,
@@ -39,8 +44,11 @@ pub(super) struct Targets {
     pub readback: Readback,
     pub lit_bind: wgpu::BindGroup,
     pub motion_bind: wgpu::BindGroup,
-    /// The distortion pass, reading the lit radiance or the motion pass's output.
+    /// The distortion pass, reading the lit radiance or the motion pass's output, and
+    /// the map.
     pub distort_binds: [wgpu::BindGroup; 2],
+    /// The map's pass, which reads nothing (the layout's textures, but not the map).
+    pub distortion_map_bind: wgpu::BindGroup,
     /// The bloom's first pass, reading the lit radiance, the motion pass's output or the
     /// distortion's.
     pub down_binds: [wgpu::BindGroup; 3],
@@ -171,6 +179,8 @@ impl Targets {
         let radiance_view = intermediate(device, "radiance", size, radiance_format(samples));
         let moved_view = intermediate(device, "moved", size, MOVED_FORMAT);
         let distorted_view = intermediate(device, "distorted", size, MOVED_FORMAT);
+        let distortion_map_view =
+            intermediate(device, "distortion map", size, DISTORTION_MAP_FORMAT);
         let halo_px = (w.div_ceil(HALO_BLOCK_PX), h.div_ceil(HALO_BLOCK_PX));
         let halo_views =
             ["halo", "halo (x)"].map(|l| intermediate(device, l, halo_px, HALO_FORMAT));
@@ -185,16 +195,17 @@ impl Targets {
         );
         let readback = Readback::new(device, w, h);
         let lit_bind = lit_bind(device, uniforms, pipelines, &shadow_view);
-        let post_bind = |label, source| {
+        let bind_two = |label, textures| {
             let (layout, sampler) = (&pipelines.post_layout, &pipelines.samplers.nearest);
-            let textures = [source, &smear_view];
             full_screen_bind(device, label, layout, &uniforms.bloom, textures, sampler)
         };
+        let post_bind = |label, source| bind_two(label, [source, &smear_view]);
         let motion_bind = post_bind("motion", &radiance_view);
         let distort_binds = [
-            post_bind("distort", &radiance_view),
-            post_bind("distort (moved)", &moved_view),
+            bind_two("distort", [&radiance_view, &distortion_map_view]),
+            bind_two("distort (moved)", [&moved_view, &distortion_map_view]),
         ];
+        let distortion_map_bind = post_bind("distortion map", &radiance_view);
         let down_binds = [
             post_bind("bloom down", &radiance_view),
             post_bind("bloom down (moved)", &moved_view),
@@ -218,6 +229,7 @@ impl Targets {
             radiance_view,
             moved_view,
             distorted_view,
+            distortion_map_view,
             halo_views,
             depth_view,
             output_view: view(&output),
@@ -226,6 +238,7 @@ impl Targets {
             lit_bind,
             motion_bind,
             distort_binds,
+            distortion_map_bind,
             down_binds,
             blur_bind,
             sensor_binds,
