@@ -132,6 +132,9 @@ pub struct World {
     /// The pegs' positions over the last steady steps (oldest first): empty after any
     /// change from outside the stepping, one entry a step while the pegs hold steady.
     steady: std::collections::VecDeque<Vec<Vec3>>,
+    /// Bodies of the robot's that move but touch no peg (open jaws on their way down),
+    /// which the steadiness leaves out with their joints ([`World::set_bystanders`]).
+    bystanders: Vec<RigidBodyHandle>,
 }
 
 /// The integration parameters for mm-scale contacts (see engine-facts).
@@ -359,6 +362,7 @@ impl World {
             belt_surface_z_mm: cz as f32,
             time_s: 0.0,
             steady: std::collections::VecDeque::new(),
+            bystanders: Vec::new(),
         })
     }
 
@@ -371,16 +375,21 @@ impl World {
 
     /// Records the pegs' positions while every peg moves steadily with the belt surface
     /// and nothing else in the world moves with it (no joint, no dynamic body but the
-    /// pegs, no kinematic body with colliders); forgets them otherwise.
+    /// pegs, no kinematic body with colliders, bystanders aside); forgets them otherwise.
     fn track_steadiness(&mut self) {
         let belt = Vec3::new(self.hooks.speed_mm_s, 0.0, 0.0);
         let w = &self.world;
-        let alone = w.impulse_joints.is_empty()
+        let aside = |h: RigidBodyHandle| self.bystanders.contains(&h);
+        let alone = w
+            .impulse_joints
+            .iter()
+            .all(|(_, j)| aside(j.body1()) || aside(j.body2()))
             && w.multibody_joints.iter().next().is_none()
             && w.bodies.iter().all(|(h, b)| {
                 b.is_fixed()
                     || (b.is_kinematic() && b.colliders().is_empty())
                     || self.pegs.iter().any(|p| p.body == h)
+                    || aside(h)
             });
         let now: Option<Vec<Vec3>> = self
             .pegs
@@ -548,6 +557,19 @@ impl World {
         if let Some(b) = self.world.bodies.get_mut(body) {
             b.set_position(pose, false);
         }
+    }
+
+    /// Declares `bodies` (the robot's, added through [`World::rapier_mut`]) to touch no peg
+    /// while they stay: the pegs' steadiness, and so [`World::coast`], leaves them and
+    /// their joints out. Whoever declares them checks that they touch nothing before a
+    /// coast, and declares none once they may touch.
+    pub fn set_bystanders(&mut self, bodies: Vec<RigidBodyHandle>) {
+        self.bystanders = bodies;
+    }
+
+    /// The rapier world itself, to read.
+    pub fn rapier(&self) -> &PhysicsWorld {
+        &self.world
     }
 
     /// The rapier world itself, for the robot's bodies and joints to join the cell.

@@ -342,6 +342,86 @@ impl JawSet {
         self.recent_n.len() == HOLD_STEPS && mean(0) >= need && mean(1) >= need
     }
 
+    /// Whether the jaws, carried by `gripper` from its pose `from` to `to` in a straight
+    /// line (the pegs riding on by `shift_of(body)` meanwhile), stay `margin_mm` clear of
+    /// every collider but their own and the gripper's all the way.
+    ///
+    /// The true move is not straight: the gripper follows the belt in x while it descends
+    /// on a profile. But relative to a peg riding the belt it is straight down, and the
+    /// cell's other colliders (belt, rails, table) do not change along x, so a straight
+    /// sweep meets what the true move meets.
+    pub(crate) fn path_clear(
+        &self,
+        world: &PhysicsWorld,
+        gripper: RigidBodyHandle,
+        (from, to): (Pose, Pose),
+        shift_of: &dyn Fn(RigidBodyHandle) -> Vec3,
+        margin_mm: f32,
+    ) -> bool {
+        let own = |b: Option<RigidBodyHandle>| {
+            b.is_some_and(|b| b == gripper || self.jaws.iter().any(|j| j.1 == b))
+        };
+        let options = rapier3d::parry::query::ShapeCastOptions {
+            max_time_of_impact: 1.0,
+            target_distance: margin_mm,
+            stop_at_penetration: true,
+            compute_impact_geometry_on_penetration: false,
+        };
+        self.jaws.iter().all(|&(_, body, _)| {
+            let Some(jaw) = world.bodies.get(body) else {
+                return false;
+            };
+            let travel = (to * from.inv_mul(jaw.position())).translation - jaw.translation();
+            jaw.colliders().iter().all(|&c| {
+                let Some(pad) = world.colliders.get(c) else {
+                    return false;
+                };
+                world
+                    .colliders
+                    .iter()
+                    .filter(|(_, o)| !own(o.parent()))
+                    .all(|(_, o)| {
+                        let shift = o.parent().map_or(Vec3::ZERO, shift_of);
+                        let hit = rapier3d::parry::query::cast_shapes(
+                            pad.position(),
+                            travel,
+                            pad.shape(),
+                            o.position(),
+                            shift,
+                            o.shape(),
+                            options,
+                        );
+                        matches!(hit, Ok(None))
+                    })
+            })
+        })
+    }
+
+    /// Carries the jaws with the gripper from its pose `from` to `to` at their present
+    /// opening, at rest, as a move that touched nothing and ended at rest leaves them;
+    /// `speed_mm_s` is the move's fastest speed, which the jaws then had.
+    pub(crate) fn carry(
+        &mut self,
+        world: &mut PhysicsWorld,
+        (from, to): (Pose, Pose),
+        speed_mm_s: f64,
+    ) {
+        for &(_, body, _) in &self.jaws {
+            if let Some(b) = world.bodies.get_mut(body) {
+                let at = to * from.inv_mul(b.position());
+                b.set_position(at, true);
+                b.set_linvel(Vec3::ZERO, true);
+                b.set_angvel(Vec3::ZERO, true);
+            }
+        }
+        self.max_speed_mm_s = self.max_speed_mm_s.max(speed_mm_s);
+    }
+
+    /// The jaws' bodies.
+    pub(crate) fn bodies(&self) -> Vec<RigidBodyHandle> {
+        self.jaws.iter().map(|j| j.1).collect()
+    }
+
     /// The jaws' parameters.
     pub(crate) fn params(&self) -> &Jaws {
         &self.params

@@ -55,6 +55,11 @@ pub struct PickReport {
     pub jaws: Option<JawsReport>,
 }
 
+/// How far the open jaws' way down must keep from everything for the world to coast over
+/// it, mm: ten times the physics' contact prediction distance (0.2 mm), so that no
+/// contact would have been made, let alone felt.
+const JAWS_CLEAR_MM: f32 = 2.0;
+
 /// Steps the cell `n` times, tracking the speed of peg `peg`.
 fn step(world: &mut World, n: usize, max_speed: &mut f64, peg: Option<usize>) {
     for _ in 0..n {
@@ -104,6 +109,75 @@ impl Follow<'_> {
             step(world, 1, &mut self.max_speed, Some(self.peg));
         }
         n
+    }
+
+    /// [`Follow::run`] for the gripper with its open jaws, which coasts as
+    /// [`Follow::run_free`] does once the jaws' way down to the move's end is clear
+    /// ([`JawSet::path_clear`], by [`JAWS_CLEAR_MM`]): the jaws are then carried to the
+    /// end at rest. Returns the steps taken.
+    fn run_with_open_jaws(
+        &mut self,
+        world: &mut World,
+        duration_s: f64,
+        z: &dyn Fn(f64) -> f64,
+        jaws: &mut JawSet,
+    ) -> usize {
+        let dt = 1e-3;
+        let n = (duration_s / dt).round() as usize;
+        for k in 1..=n {
+            if let Some(rates) = world.steady_step_mm() {
+                let left = n - (k - 1);
+                let t_end = world.time_s() + left as f64 * dt;
+                let end = (self.at)(t_end, z(n as f64 * dt));
+                let now = world
+                    .rapier()
+                    .bodies
+                    .get(self.gripper)
+                    .map(|b| *b.position());
+                let shift_of = |body: RigidBodyHandle| {
+                    (0..world.peg_count())
+                        .position(|i| world.peg_body(i) == Some(body))
+                        .and_then(|i| rates.get(i))
+                        .map_or(Vec3::ZERO, |r| *r * left as f32)
+                };
+                if let Some(now) = now
+                    && jaws.path_clear(
+                        world.rapier(),
+                        self.gripper,
+                        (now, end),
+                        &shift_of,
+                        JAWS_CLEAR_MM,
+                    )
+                {
+                    let speed = self.fastest_mm_s(world.belt_speed_mm_s(), (k - 1..n, dt), z);
+                    world.coast(left);
+                    world.place_kinematic(self.gripper, end);
+                    jaws.carry(world.rapier_mut(), (now, end), speed);
+                    return n;
+                }
+            }
+            let t = world.time_s() + dt;
+            let pose = (self.at)(t, z(k as f64 * dt));
+            world.set_next_kinematic_pose(self.gripper, pose);
+            step(world, 1, &mut self.max_speed, Some(self.peg));
+        }
+        n
+    }
+
+    /// The gripper's fastest speed over the steps `steps` of `dt` s of a move at the
+    /// height `z(s)` that follows the belt at `belt_mm_s`, mm/s.
+    fn fastest_mm_s(
+        &self,
+        belt_mm_s: f64,
+        (steps, dt): (std::ops::Range<usize>, f64),
+        z: &dyn Fn(f64) -> f64,
+    ) -> f64 {
+        steps
+            .map(|k| {
+                let dz = (z((k + 1) as f64 * dt) - z(k as f64 * dt)) / dt;
+                belt_mm_s.hypot(dz)
+            })
+            .fold(0.0, f64::max)
     }
 
     /// [`Follow::run`] for a gripper that touches nothing (no fingers in the physics):
@@ -254,11 +328,16 @@ pub fn pick_with(
     };
     let prof = descent.profile;
     let descend = |s: f64| tcp_z + APPROACH_MM - prof.position(s);
-    if jaws.is_some() {
-        follow.run(world, prof.duration_s, &descend, &mut |_, _| false);
-    } else {
-        follow.run_free(world, prof.duration_s, &descend);
-    }
+    match jaws.as_mut() {
+        Some(set) => {
+            // Open, the jaws touch nothing until the move's end is near; the coast checks.
+            world.set_bystanders(set.bodies());
+            let steps = follow.run_with_open_jaws(world, prof.duration_s, &descend, set);
+            world.set_bystanders(Vec::new());
+            steps
+        }
+        None => follow.run_free(world, prof.duration_s, &descend),
+    };
 
     // The fingers close.
     let rel_of = |world: &mut World| -> Result<Pose> {
