@@ -439,3 +439,59 @@ impl JawSet {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 25 mm square peg 40 mm long standing on the origin, the open jaws on a gripper
+    /// `dx_mm` off its axis, 60 mm above the grasp (the gripper frame 10 mm below the top).
+    fn peg_and_open_jaws(dx_mm: f32) -> (PhysicsWorld, RigidBodyHandle, JawSet, Pose, Pose) {
+        let mut world = PhysicsWorld::new();
+        let peg = world.insert_body(RigidBodyBuilder::fixed());
+        world.insert_collider(
+            ColliderBuilder::cuboid(12.5, 12.5, 20.0).translation(Vec3::new(0.0, 0.0, 20.0)),
+            Some(peg),
+        );
+        let end = Pose::from_translation(Vec3::new(dx_mm, 0.0, 30.0));
+        let start = Pose::from_translation(Vec3::new(dx_mm, 0.0, 90.0));
+        let gripper = world.insert_body(RigidBodyBuilder::kinematic_position_based().pose(start));
+        let jaws = JawSet::attach(&mut world, gripper, start, Jaws::default(), 0.6, 0.0)
+            .expect("the default jaws");
+        (world, gripper, jaws, start, end)
+    }
+
+    #[test]
+    fn open_jaws_coast_down_only_a_path_that_clears_the_peg() {
+        // Open by 44 mm, the pads' inner faces pass the 25 mm peg 9.5 mm off each face
+        // when centred; 8 mm off the axis one passes 1.5 mm off (inside the 2 mm margin)
+        // and 15 mm off it lands on the peg's top.
+        for (dx_mm, clear) in [(0.0, true), (5.0, true), (8.0, false), (15.0, false)] {
+            let (world, gripper, jaws, start, end) = peg_and_open_jaws(dx_mm);
+            let still = |_: RigidBodyHandle| Vec3::ZERO;
+            assert_eq!(
+                jaws.path_clear(&world, gripper, (start, end), &still, 2.0),
+                clear,
+                "{dx_mm} mm off the axis"
+            );
+        }
+    }
+
+    #[test]
+    fn carried_jaws_keep_their_opening_on_the_gripper() {
+        let (mut world, _, mut jaws, start, end) = peg_and_open_jaws(0.0);
+        let before: Vec<Pose> = jaws
+            .bodies()
+            .iter()
+            .map(|b| start.inv_mul(world.bodies[*b].position()))
+            .collect();
+        jaws.carry(&mut world, (start, end), 120.0);
+        for (b, rel) in jaws.bodies().iter().zip(before) {
+            let body = &world.bodies[*b];
+            let now = end.inv_mul(body.position());
+            assert!((now.translation - rel.translation).length() < 1e-4);
+            assert_eq!(body.linvel(), Vec3::ZERO);
+        }
+        assert_eq!(jaws.max_speed_mm_s(), 120.0);
+    }
+}
