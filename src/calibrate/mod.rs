@@ -17,6 +17,7 @@
 pub mod detect;
 pub mod error;
 pub mod hand_eye;
+pub mod pnp;
 pub mod point_fit;
 pub mod target;
 pub mod views;

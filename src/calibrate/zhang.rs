@@ -137,7 +137,7 @@ pub fn calibrate(
 
 /// The homography taking target points (x, y) to image points, by the normalised DLT
 /// (Hartley's conditioning), scaled to `h33 = 1` when possible.
-fn homography(object: &[[f64; 3]], image: &[[f64; 2]]) -> Option<Matrix3<f64>> {
+pub(super) fn homography(object: &[[f64; 3]], image: &[[f64; 2]]) -> Option<Matrix3<f64>> {
     let n = object.len();
     if n < 4 {
         return None;
@@ -309,7 +309,7 @@ fn closed_form(
 
 /// A view's pose from its homography and the camera matrix (Zhang's section 3.1), the
 /// rotation made orthonormal by SVD, the target in front of the camera.
-fn pose_from(h: &Matrix3<f64>, k: &Matrix3<f64>) -> TargetPose {
+pub(super) fn pose_from(h: &Matrix3<f64>, k: &Matrix3<f64>) -> TargetPose {
     let ki = k.try_inverse().unwrap_or_else(Matrix3::identity);
     let (h1, h2, h3) = (ki * h.column(0), ki * h.column(1), ki * h.column(2));
     let mut lambda = 1.0 / h1.norm().max(1e-300);

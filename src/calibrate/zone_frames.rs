@@ -14,8 +14,9 @@
 //!   The 3D rigid fit of the seen points onto the touched ones is the zone frame.
 //! - Eye-to-hand AX = XB ([`ZoneMethod::AxXb`]): the camera stands over the zone and the
 //!   robot carries a target plate through `poses` poses tilted by up to 15 degrees; the
-//!   target's pose in the camera is the true one (a PnP with the scene's own intrinsics)
-//!   with a PnP's noise ([`PNP_SIGMA_MM`], [`PNP_SIGMA_DEG`]). Tsai-Lenz or Park-Martin
+//!   target's pose in the camera is a PnP ([`super::pnp`]) of its points' projections
+//!   through the scene's camera (lens and tilt), undistorted with the lens as known (the
+//!   scene's own, or a calibration's estimate). Tsai-Lenz or Park-Martin
 //!   give the camera's pose in the robot's base; the LEDs' pixels back-projected through
 //!   it onto the zone's surface plane give the LEDs in the robot's frame.
 //!
@@ -25,27 +26,19 @@
 //! arm that is `ZoneMap::exact`'s frame.
 
 use super::hand_eye::{HandEyeError, HandEyeMethod, RigidPose, calibrate_hand_eye};
+use super::pnp::planar_pose;
 use super::point_fit::{RigidFit, fit_rigid};
 use crate::render::camera::{CameraModel, undistort};
 use crate::robot::accuracy::RealArm;
 use crate::robot::arm::{self, Joints, Transform};
 use crate::robot::{self, RobotError};
 use crate::scene::hand_eye_file::{CalibratedZoneFrame, HandEyeCalibration};
+use crate::scene::target::{Target, TargetPattern};
 use crate::scene::{Scene, SceneError};
 use crate::vision::zone::ZoneFrame;
 use nalgebra::{Matrix3, Vector3};
-use rand::{RngExt, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-
-/// The standard deviation of a PnP's translation of the target in the camera, mm, each
-/// axis: a 9 x 6 grid of 20 mm pitch seen from 500 mm with 0.05 px corner noise gives a
-/// few hundredths of a mm across the view and about 0.05 mm along it (OpenCV's
-/// `solvePnP` on such views). Plausible from 0 to 0.5.
-pub const PNP_SIGMA_MM: f64 = 0.05;
-
-/// The standard deviation of a PnP's rotation, degrees, each axis: the same views give
-/// about 0.01 degree. Plausible from 0 to 0.1.
-pub const PNP_SIGMA_DEG: f64 = 0.01;
 
 /// The target plate's place on the tool: 120 mm below the TCP, off its axis by 10 mm (a
 /// plate held in the gripper's jaws). Any fixed pose works; AX = XB estimates it too.
@@ -134,7 +127,7 @@ pub struct HandEyeOptions {
     pub poses: usize,
     /// The method.
     pub method: ZoneMethod,
-    /// The seed of the arm's deadband draws and the PnP's noise.
+    /// The seed of the arm's deadband draws.
     pub seed: u64,
     /// The camera as calibrated, when it is: the seen points are undistorted with it.
     /// Without it the touch-up reads the points as the two-LED recognizer does.
@@ -502,15 +495,8 @@ fn target_pose(centre: [f64; 3], i: usize, n: usize) -> Transform {
     })
 }
 
-fn gaussian(rng: &mut ChaCha8Rng) -> f64 {
-    // Box-Muller: the stream's own normal draw.
-    let u1: f64 = rng.random_range(f64::EPSILON..1.0);
-    let u2: f64 = rng.random_range(0.0..1.0);
-    (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
-}
-
 /// The carried target's observations: (gripper2base as the controller has it,
-/// target2cam as the camera's PnP gives it).
+/// target2cam as the camera's PnP gives it), and the camera's true pose.
 fn target_views(
     scene: &Scene,
     n: usize,
@@ -518,7 +504,21 @@ fn target_views(
 ) -> Result<(Vec<RigidPose>, Vec<RigidPose>, RigidPose), ZoneCalibrationError> {
     let zone = scene.zone(n)?;
     let arm = robot::real_arm(scene)?;
-    let cam = camera_pose(&CameraModel::at_zone(scene, zone));
+    let model = CameraModel::at_zone(scene, zone);
+    let cam = camera_pose(&model);
+    let lens = options.lens.unwrap_or_else(|| KnownLens::of_scene(scene));
+    let target = scene
+        .target
+        .clone()
+        .unwrap_or_else(|| Target::default_for(TargetPattern::Checker));
+    // The plate held by its centre: its points about their centroid.
+    let points = target.points_mm();
+    let m = points.len().max(1) as f64;
+    let mid = [0, 1].map(|k| points.iter().map(|p| p[k]).sum::<f64>() / m);
+    let object: Vec<[f64; 3]> = points
+        .iter()
+        .map(|p| [p[0] - mid[0], p[1] - mid[1], 0.0])
+        .collect();
     let centre = [
         zone.camera_xy_mm[0].0,
         zone.camera_xy_mm[1].0,
@@ -532,13 +532,29 @@ fn target_views(
         let commanded = target_pose(centre, i, options.poses);
         let reached = arm.reach(&commanded, &from, &mut rng)?;
         from = reached.joints_commanded;
-        let truth = cam.inverse().mul(&pose_of(&reached.attained)).mul(&in_tool);
-        let noise = RigidPose::from_rotvec(
-            [0; 3].map(|_| PNP_SIGMA_DEG.to_radians() * gaussian(&mut rng)),
-            [0; 3].map(|_| PNP_SIGMA_MM * gaussian(&mut rng)),
-        );
+        let plate = pose_of(&reached.attained).mul(&in_tool);
+        let (mut seen_obj, mut seen) = (Vec::new(), Vec::new());
+        for p in &object {
+            let w = plate.rotation * Vector3::from(*p) + plate.translation_mm;
+            if let Some(px) = model
+                .project([w[0], w[1], w[2]])
+                .filter(|q| in_view(&model, *q))
+            {
+                seen_obj.push(*p);
+                seen.push(lens.normalised(px));
+            }
+        }
+        let target2cam =
+            planar_pose(&seen_obj, &seen).ok_or_else(|| ZoneCalibrationError::OutOfView {
+                zone: n,
+                what: format!(
+                    "the carried target at pose {i} ({} points seen)",
+                    seen.len()
+                ),
+                px: [f64::NAN; 2],
+            })?;
         g.push(pose_of(&commanded));
-        c.push(truth.mul(&noise));
+        c.push(target2cam);
     }
     Ok((g, c, cam))
 }
@@ -632,8 +648,8 @@ mod tests {
             let c = calibrate_zone(&s, n, &options(ZoneMethod::AxXb(HandEyeMethod::Park), None))
                 .unwrap();
             let (d, a) = frame_distance(&c.frame, &ex);
-            // The PnP's noise alone: 0.05 mm, 0.01 degrees a view.
-            assert!(d < 0.1 && a.abs() < 0.02, "zone {n}: {d} mm, {a} deg");
+            // The PnP of exact projections through the exact lens: exact.
+            assert!(d < 1e-6 && a.abs() < 1e-6, "zone {n}: {d} mm, {a} deg");
         }
     }
 

@@ -4,6 +4,7 @@
 mod bad_input;
 mod hand_eye;
 mod opencv;
+mod pnp;
 mod rendered;
 mod scene;
 
