@@ -47,16 +47,37 @@ fn render(c: &mut Criterion) {
 }
 
 /// The cost of the optics: zone 1 without the lens blur and the bloom, then with each
-/// alone (the frame before the optics were added, and each one's share).
+/// alone (the frame before the optics were added, and each one's share); and with all of
+/// them and the chapter cell's lens distortion (its own pass, reading a map drawn once
+/// per lens), whose share is that less `render_readback_640x480_shadows_zone1`.
 fn render_optics(c: &mut Criterion) {
     let Ok(mut renderer) = Renderer::new() else {
         return;
     };
-    let variants = [("none", 0.0, 0.0), ("lens", 0.7, 0.0), ("bloom", 0.0, 1.0)];
-    for (name, lens, bloom) in variants {
-        let text = twin::scene::DEFAULT_SCENE_TOML
-            .replace("lens_blur_px = 0.7", &format!("lens_blur_px = {lens}"))
-            .replace("bloom_strength = 1.0", &format!("bloom_strength = {bloom}"));
+    let (lens, bloom) = ("lens_blur_px = 0.7", "bloom_strength = 1.0");
+    let variants = [
+        (
+            "none",
+            [(lens, "lens_blur_px = 0"), (bloom, "bloom_strength = 0")],
+        ),
+        ("lens", [(bloom, "bloom_strength = 0"), ("", "")]),
+        ("bloom", [(lens, "lens_blur_px = 0"), ("", "")]),
+        (
+            "chapter_lens",
+            [
+                (
+                    "msaa = 1\n",
+                    "msaa = 1\ndistortion = [-0.08, 0.05, 0.0003, -0.0002]\n",
+                ),
+                ("", ""),
+            ],
+        ),
+    ];
+    for (name, edits) in variants {
+        let mut text = twin::scene::DEFAULT_SCENE_TOML.to_string();
+        for (from, to) in edits.iter().filter(|(from, _)| !from.is_empty()) {
+            text = text.replace(from, to);
+        }
         let scene = Scene::from_toml_str(&text, "optics variant").expect("scene");
         let snapshot = zone_snapshot(&scene, 1, 1).expect("snapshot");
         let lighting = Lighting::draw(&scene, 1, 1.0);
@@ -75,36 +96,6 @@ fn render_optics(c: &mut Criterion) {
             })
         });
     }
-}
-
-/// Zone 1 with the optics and the chapter cell's lens distortion (its own pass, reading a
-/// map drawn once per lens): the distortion's share is this less
-/// `render_readback_640x480_shadows_zone1`.
-fn render_distortion(c: &mut Criterion) {
-    let Ok(mut renderer) = Renderer::new() else {
-        return;
-    };
-    let text = twin::scene::DEFAULT_SCENE_TOML.replace(
-        "msaa = 1\n",
-        "msaa = 1\ndistortion = [-0.08, 0.05, 0.0003, -0.0002]\n",
-    );
-    let scene = Scene::from_toml_str(&text, "the chapter's lens").expect("scene");
-    let snapshot = zone_snapshot(&scene, 1, 1).expect("snapshot");
-    let lighting = Lighting::draw(&scene, 1, 1.0);
-    renderer
-        .render(&scene, 1, &snapshot, &lighting, 1)
-        .expect("render");
-    let mut seed = 0u64;
-    c.bench_function("render_readback_zone1_chapter_lens", |b| {
-        b.iter(|| {
-            seed += 1;
-            black_box(
-                renderer
-                    .render(&scene, 1, &snapshot, &lighting, seed)
-                    .expect("render"),
-            )
-        })
-    });
 }
 
 fn physics(c: &mut Criterion) {
@@ -307,7 +298,6 @@ criterion_group!(
     render_servo_windows,
     physics,
     render_optics,
-    render_distortion,
     render_moving,
     render_variants,
     render_min_times

@@ -509,7 +509,6 @@ fn target_views(
     let lens = options.lens.unwrap_or_else(|| KnownLens::of_scene(scene));
     let target = scene
         .target
-        .clone()
         .unwrap_or_else(|| Target::default_for(TargetPattern::Checker));
     // The plate held by its centre: its points about their centroid.
     let points = target.points_mm();
