@@ -44,6 +44,12 @@ pub enum CalibrationError {
         /// What made it so.
         why: String,
     },
+    /// The view of the target lying flat gave no pose of the zones' plane.
+    #[error("the flat view of the target gives no tilt of the camera: {why}")]
+    NoTilt {
+        /// What made it so.
+        why: String,
+    },
     /// Levenberg-Marquardt did not reach a minimum.
     #[error("the calibration did not converge after {iterations} iterations (RMS {rms_px:.3} px)")]
     NotConverged {

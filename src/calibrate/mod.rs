@@ -39,6 +39,7 @@ impl CameraEstimate {
             cy_px: self.cy_px,
             distortion: self.k,
             rms_px: Some(self.rms_px),
+            tilt_deg: None,
         }
     }
 

@@ -157,54 +157,135 @@ pub fn render_views(
                 target.rows, target.cols, target.pitch_mm
             ))
         })?;
-        let frame_seed = seed
-            .wrapping_mul(0x9e37_79b9_7f4a_7c15)
-            .wrapping_add(view as u64);
-        let snapshot = Snapshot {
-            time_s: 0.0,
-            belt_speed_mm_s: 0.0,
-            bodies: vec![BodyPose {
-                kind: BodyKind::Target { target: *target },
-                position_mm: Vec3::new(world.0[0] as f32, world.0[1] as f32, world.0[2] as f32),
-                rotation: world.1.as_quat(),
-                velocity_mm_s: Vec3::ZERO,
-            }],
-        };
-        let lighting = Lighting::draw(&scene, frame_seed, 1.0);
-        let image = renderer
-            .render_from(&scene, zone, &cam, &snapshot, &lighting, frame_seed)
-            .map_err(|e| CalibrationError::Render(e.to_string()))?;
-        // The renderer's f32 pose, so that the truth is what it drew.
-        let body = &snapshot.bodies[0];
-        let pos = body.position_mm.as_dvec3();
-        let rot = body.rotation.as_dquat();
-        let points_px = target
-            .points_mm()
-            .iter()
-            .map(|p| {
-                let w = pos + rot * glam::DVec3::from_array(*p);
-                cam.project(w.to_array())
-                    .map(|q| [q[0] - 0.5, q[1] - 0.5])
-                    .unwrap_or([f64::NAN; 2])
-            })
-            .collect();
-        let pose = camera_pose(&cam, pos.to_array(), rot).unwrap_or(pose);
-        out.push(TargetView {
-            image,
-            truth: ViewTruth {
-                view,
-                seed: frame_seed,
-                zone,
-                target: *target,
-                pose,
-                world_position_mm: pos.to_array(),
-                world_rotation_xyzw: rot.to_array(),
-                points_px,
-                camera: ViewCamera::of(&cam),
-            },
-        });
+        out.push(render_at(
+            renderer, &scene, zone, &cam, target, world, pose, view, seed,
+        )?);
     }
     Ok(out)
+}
+
+/// The dot grid laid flat for the camera's tilt: OpenCV's asymmetric grid of 11 rows of
+/// 7 dots at 11 mm pitch, 143 x 110 mm of points (a plate of 187 x 154 mm, most of the
+/// view at the table). A tilt shows as the keystone across the grid, which grows with the
+/// square of its extent: over the 4 x 11 default's 60 x 85 mm a 0.3 degree tilt moves the
+/// dots by under 0.3 px, a few times the detection's bias.
+pub fn flat_target() -> Target {
+    Target {
+        cols: 7,
+        pitch_mm: 11.0,
+        ..Target::default_for(super::target::TargetPattern::Circles)
+    }
+}
+
+/// Frame seeds of the flat view, apart from the tilted views'.
+const FLAT_VIEW_DOMAIN: u64 = 0x666c_6174_0000_0001;
+
+/// One view of `target` lying flat on the surface of zone `zone` (1-based) of `scene`, its
+/// print up, centred under the camera and squared to the world's axes: the view whose
+/// pose gives the camera's tilt from the zones' plane (`zhang::flat_view_tilt_deg`), as an
+/// integrator lays the calibrated camera's target on the table once.
+pub fn flat_view(
+    renderer: &mut Renderer,
+    scene: &Scene,
+    zone: usize,
+    target: &Target,
+    seed: u64,
+) -> Result<TargetView, CalibrationError> {
+    target.check().map_err(CalibrationError::BadTarget)?;
+    let z = scene
+        .zone(zone)
+        .map_err(|e| CalibrationError::Render(e.to_string()))?;
+    let scene = scene_with_target(scene, target);
+    let cam = CameraModel::at_zone(&scene, z);
+    // The target's axes those of the camera looking straight down (x along the world's
+    // x, y along its -y, z down): the plate's back, its thickness below the print, on the
+    // surface.
+    let r_wt = DMat3::from_cols(glam::DVec3::X, -glam::DVec3::Y, -glam::DVec3::Z);
+    let [ex, ey] = target.extent_mm();
+    let centre_t = glam::DVec3::new(ex / 2.0, ey / 2.0, 0.0);
+    let centre_w = glam::DVec3::new(
+        cam.position_mm[0],
+        cam.position_mm[1],
+        scene.surface_z_mm(z) + PLATE_THICKNESS_MM,
+    );
+    let pos_w = centre_w - r_wt * centre_t;
+    let rot = DQuat::from_mat3(&r_wt).normalize();
+    let pose = camera_pose(&cam, pos_w.to_array(), rot)
+        .ok_or_else(|| CalibrationError::Render("the flat target has no pose".into()))?;
+    render_at(
+        renderer,
+        &scene,
+        zone,
+        &cam,
+        target,
+        (pos_w.to_array(), rot),
+        pose,
+        0,
+        seed ^ FLAT_VIEW_DOMAIN,
+    )
+}
+
+/// Renders `target` at its world pose `world` (position, rotation) through `cam` in zone
+/// `zone` of `scene` (the target's scene, [`scene_with_target`]), with its truth; `pose`
+/// stands for the camera pose should the renderer's f32 pose give none.
+#[allow(clippy::too_many_arguments)]
+fn render_at(
+    renderer: &mut Renderer,
+    scene: &Scene,
+    zone: usize,
+    cam: &CameraModel,
+    target: &Target,
+    world: ([f64; 3], DQuat),
+    pose: TargetPose,
+    view: usize,
+    seed: u64,
+) -> Result<TargetView, CalibrationError> {
+    let frame_seed = seed
+        .wrapping_mul(0x9e37_79b9_7f4a_7c15)
+        .wrapping_add(view as u64);
+    let snapshot = Snapshot {
+        time_s: 0.0,
+        belt_speed_mm_s: 0.0,
+        bodies: vec![BodyPose {
+            kind: BodyKind::Target { target: *target },
+            position_mm: Vec3::new(world.0[0] as f32, world.0[1] as f32, world.0[2] as f32),
+            rotation: world.1.as_quat(),
+            velocity_mm_s: Vec3::ZERO,
+        }],
+    };
+    let lighting = Lighting::draw(scene, frame_seed, 1.0);
+    let image = renderer
+        .render_from(scene, zone, cam, &snapshot, &lighting, frame_seed)
+        .map_err(|e| CalibrationError::Render(e.to_string()))?;
+    // The renderer's f32 pose, so that the truth is what it drew.
+    let body = &snapshot.bodies[0];
+    let pos = body.position_mm.as_dvec3();
+    let rot = body.rotation.as_dquat();
+    let points_px = target
+        .points_mm()
+        .iter()
+        .map(|p| {
+            let w = pos + rot * glam::DVec3::from_array(*p);
+            cam.project(w.to_array())
+                .map(|q| [q[0] - 0.5, q[1] - 0.5])
+                .unwrap_or([f64::NAN; 2])
+        })
+        .collect();
+    let pose = camera_pose(cam, pos.to_array(), rot).unwrap_or(pose);
+    Ok(TargetView {
+        image,
+        truth: ViewTruth {
+            view,
+            seed: frame_seed,
+            zone,
+            target: *target,
+            pose,
+            world_position_mm: pos.to_array(),
+            world_rotation_xyzw: rot.to_array(),
+            points_px,
+            camera: ViewCamera::of(cam),
+        },
+    })
 }
 
 /// The camera's rotation (rows) and translation: camera coordinates from world ones.

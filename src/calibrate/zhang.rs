@@ -135,6 +135,56 @@ pub fn calibrate(
     refine(start, &object, views, image_size_px, options)
 }
 
+/// The camera's tilt from the plane of a target lying flat in a view, degrees (about the
+/// camera's x axis, then its y axis: the scene's `camera.tilt_deg` convention), from the
+/// view's detected points (OpenCV's pixels) through `estimate`: the points undistorted,
+/// the plane's homography, the target's pose from it (Zhang's section 3.1) and so its
+/// normal in the camera. `None` when the points give no pose.
+pub fn flat_view_tilt_deg(
+    points_px: &[[f64; 2]],
+    target: &Target,
+    estimate: &CameraEstimate,
+) -> Option<[f64; 2]> {
+    let object = target.points_mm();
+    if points_px.len() != object.len() {
+        return None;
+    }
+    let (fx, fy, cx, cy) = (
+        estimate.fx_px,
+        estimate.fy_px,
+        estimate.cx_px,
+        estimate.cy_px,
+    );
+    let k = &estimate.k;
+    let undistorted: Vec<[f64; 2]> = points_px
+        .iter()
+        .map(|p| {
+            let (xd, yd) = ((p[0] - cx) / fx, (p[1] - cy) / fy);
+            let (mut x, mut y) = (xd, yd);
+            // The fixed point of OpenCV's `undistortPoints`; 20 steps reach 1e-12 px at
+            // the scene's lenses.
+            for _ in 0..20 {
+                let d = super::target::distort5(k, x, y);
+                x += xd - d[0];
+                y += yd - d[1];
+            }
+            [cx + fx * x, cy + fy * y]
+        })
+        .collect();
+    let h = homography(&object, &undistorted)?;
+    let km = Matrix3::new(fx, 0.0, cx, 0.0, fy, cy, 0.0, 0.0, 1.0);
+    let r = pose_from(&h, &km).rotation();
+    // The target's normal in the camera, pointing away from it: the straight-down
+    // camera's z axis, which in the tilted camera is (sin ay cos ax, -sin ax, cos ay cos ax).
+    let mut n = [r[0][2], r[1][2], r[2][2]];
+    if n[2] < 0.0 {
+        n = n.map(|v| -v);
+    }
+    let about_x_deg = (-n[1]).clamp(-1.0, 1.0).asin().to_degrees();
+    let about_y_deg = n[0].atan2(n[2]).to_degrees();
+    (about_x_deg.is_finite() && about_y_deg.is_finite()).then_some([about_x_deg, about_y_deg])
+}
+
 /// The homography taking target points (x, y) to image points, by the normalised DLT
 /// (Hartley's conditioning), scaled to `h33 = 1` when possible.
 fn homography(object: &[[f64; 3]], image: &[[f64; 2]]) -> Option<Matrix3<f64>> {

@@ -32,6 +32,7 @@ use crate::robot::arm::{self, Joints, Transform};
 use crate::robot::{self, RobotError};
 use crate::scene::hand_eye_file::{CalibratedZoneFrame, HandEyeCalibration};
 use crate::scene::{Scene, SceneError};
+use crate::vision::perspective::level_normalised;
 use crate::vision::zone::ZoneFrame;
 use nalgebra::{Matrix3, Vector3};
 use rand::{RngExt, SeedableRng};
@@ -86,6 +87,10 @@ pub struct KnownLens {
     pub principal_px: [f64; 2],
     /// `[k1, k2, p1, p2]`.
     pub distortion: [f64; 4],
+    /// The camera's tilt from the zones' plane as measured (`vision::perspective::Lens`'s
+    /// `tilt_deg`): the seen points are levelled as the recognizer levels them. `None`:
+    /// taken as straight down.
+    pub tilt_deg: Option<[f64; 2]>,
 }
 
 impl KnownLens {
@@ -96,7 +101,13 @@ impl KnownLens {
             focal_px: [c.focal_px.0; 2],
             principal_px: [c.width_px as f64 / 2.0, c.height_px as f64 / 2.0],
             distortion: c.distortion.map(|k| k.0),
+            tilt_deg: None,
         }
+    }
+
+    /// The lens with the camera's tilt as measured (a view of the flat target).
+    pub fn with_tilt(self, tilt_deg: Option<[f64; 2]>) -> KnownLens {
+        KnownLens { tilt_deg, ..self }
     }
 
     /// The undistorted normalised coordinates of a pixel.
@@ -107,8 +118,13 @@ impl KnownLens {
     }
 
     /// The pixel an undistorting pinhole of these intrinsics would have seen.
+    /// Levelled by the tilt when it is known, as the recognizer levels what it measures.
     fn undistorted_px(&self, p_px: [f64; 2]) -> [f64; 2] {
         let [x, y] = self.normalised(p_px);
+        let [x, y] = match self.tilt_deg {
+            Some(t) => level_normalised(t, x, y).unwrap_or([f64::NAN; 2]),
+            None => [x, y],
+        };
         [
             self.principal_px[0] + self.focal_px[0] * x,
             self.principal_px[1] + self.focal_px[1] * y,
@@ -123,6 +139,7 @@ impl KnownLens {
             focal_px: [e.fx_px, e.fy_px],
             principal_px: [e.cx_px + 0.5, e.cy_px + 0.5],
             distortion: [e.k[0], e.k[1], e.k[2], e.k[3]],
+            tilt_deg: None,
         }
     }
 }
@@ -675,6 +692,148 @@ mod tests {
         let mut o = options(ZoneMethod::Points, None);
         o.poses = 0;
         assert!(calibrate_zone(&Scene::default(), 1, &o).is_err());
+    }
+
+    /// The chapter cell's camera over zone 2 (tilted, distorting), its lens as the
+    /// vision system knows it when calibrated exactly, with or without the tilt.
+    fn zone2_exact(tilt: bool) -> (Scene, CameraModel, crate::vision::perspective::Lens) {
+        let s = chapter();
+        let cam = CameraModel::at_zone(&s, s.zone(2).unwrap());
+        let d = cam.distortion;
+        let lens = crate::vision::perspective::Lens {
+            fx_px: cam.focal_px,
+            fy_px: cam.focal_px,
+            cx_px: cam.principal_point_px[0] - 0.5,
+            cy_px: cam.principal_point_px[1] - 0.5,
+            distortion: [d[0], d[1], d[2], d[3], 0.0],
+            tilt_deg: tilt.then(|| s.camera.tilt_deg.map(|t| t.0)),
+        };
+        (s, cam, lens)
+    }
+
+    /// Where the recognizer puts a point seen at height `z_mm` above zone 2's table (its
+    /// exact projection through the tilted, distorting camera), in the zone frame: the
+    /// LEDs' exact projections make the frame, `lens` undistorts (and levels), the
+    /// pinhole corrects for the height.
+    fn recognized_mm(
+        s: &Scene,
+        cam: &CameraModel,
+        lens: &crate::vision::perspective::Lens,
+        p: [f64; 3],
+    ) -> [f64; 2] {
+        let [a, b] = s.led_centres_mm(s.zone(2).unwrap());
+        let seen = |q: [f64; 3]| lens.undistort_px(cam.project(q).unwrap());
+        let frame = ZoneFrame::from_leds(seen(a), seen(b), s.leds.spacing_mm.0);
+        let pinhole = crate::vision::perspective::Pinhole {
+            focal_px: cam.focal_px,
+            principal_px: cam.principal_point_px,
+        };
+        pinhole.to_plane_mm(&frame, frame.to_zone_mm(seen(p)), p[2])
+    }
+
+    #[test]
+    fn a_levelled_point_at_the_block_top_is_where_its_ray_meets_that_plane() {
+        // The chapter cell's circle hole centre, on the block top 40 mm above the table.
+        let p = [-60.0, 192.0, 40.0];
+        let (s, cam, tilted) = zone2_exact(true);
+        let [a, _] = s.led_centres_mm(s.zone(2).unwrap());
+        // The LEDs lie along world +x, so the zone frame is (x - ax, -(y - ay)): the
+        // point the pixel's ray meets the plane at 40 mm in, by construction.
+        let truth = [p[0] - a[0], -(p[1] - a[1])];
+        let fixed = recognized_mm(&s, &cam, &tilted, p);
+        let fixed_err = (fixed[0] - truth[0]).hypot(fixed[1] - truth[1]);
+        assert!(fixed_err < 0.05, "levelled: {fixed:?} for {truth:?}");
+        // The lens known but not the tilt: the height correction about the principal
+        // point rather than the nadir, and the plane read by a similarity.
+        let (_, _, untilted) = zone2_exact(false);
+        let old = recognized_mm(&s, &cam, &untilted, p);
+        let old_err = [old[0] - truth[0], old[1] - truth[1]];
+        // The old error is two mechanisms. The height corrected about the point c under
+        // the principal point (where the optical axis meets the table) rather than the
+        // nadir N (under the optical centre): (c - N) Z / H in the world, H 560 mm, Z
+        // 40 mm, from the camera's pose alone. And the tilted plane read by the LEDs'
+        // similarity: the error of the same pixel's ray at the table, scaled by (H - Z) / H.
+        let r = cam.rotation;
+        // The optical axis in the world: the camera's z, R^T's third column, in the
+        // straight-down camera's axes (x, -y, -z of the world).
+        let axis = [r[2][0], -r[2][1], -r[2][2]];
+        let h = cam.position_mm[2];
+        let c = [
+            cam.position_mm[0] + axis[0] * h / -axis[2],
+            cam.position_mm[1] + axis[1] * h / -axis[2],
+        ];
+        let nadir = [
+            (c[0] - cam.position_mm[0]) * p[2] / h,
+            -(c[1] - cam.position_mm[1]) * p[2] / h,
+        ];
+        // Where the ray through the point meets the table: from the optical centre O,
+        // O + (P - O) H / (H - Z).
+        let o = cam.position_mm;
+        let k = h / (h - p[2]);
+        let q = [o[0] + (p[0] - o[0]) * k, o[1] + (p[1] - o[1]) * k, 0.0];
+        let at_table = recognized_mm(&s, &cam, &untilted, q);
+        let keystone = [
+            (at_table[0] - (q[0] - a[0])) / k,
+            (at_table[1] + (q[1] - a[1])) / k,
+        ];
+        let old_len = old_err[0].hypot(old_err[1]);
+        assert!(old_len > 0.1, "without the tilt: {old_err:?}");
+        let parts = [nadir[0] + keystone[0], nadir[1] + keystone[1]];
+        assert!(
+            (old_err[0] - parts[0]).hypot(old_err[1] - parts[1]) < 0.01,
+            "without the tilt {old_err:?}: nadir {nadir:?} + keystone {keystone:?}"
+        );
+        assert!(nadir[0].hypot(nadir[1]) > 0.2, "{nadir:?}");
+        eprintln!(
+            "levelled {fixed_err:.4} mm; straight-down {old_err:?}: nadir {nadir:?}, \
+             keystone {keystone:?}"
+        );
+    }
+
+    #[test]
+    fn the_flat_views_pose_gives_the_cameras_tilt() {
+        use crate::calibrate::target::{Target, TargetPattern};
+        let s = chapter();
+        let cam = CameraModel::at_zone(&s, s.zone(2).unwrap());
+        let target = Target::default_for(TargetPattern::Circles);
+        // The target lying flat under the camera, turned by 20 degrees, its points'
+        // exact images (OpenCV's pixels).
+        let (sn, cs) = 20f64.to_radians().sin_cos();
+        let points: Vec<[f64; 2]> = target
+            .points_mm()
+            .iter()
+            .map(|q| {
+                let w = [
+                    cam.position_mm[0] - 30.0 + cs * q[0] - sn * q[1],
+                    cam.position_mm[1] + 40.0 - (sn * q[0] + cs * q[1]),
+                    1.0,
+                ];
+                let px = cam.project(w).unwrap();
+                [px[0] - 0.5, px[1] - 0.5]
+            })
+            .collect();
+        let d = cam.distortion;
+        let estimate = crate::calibrate::CameraEstimate {
+            image_size_px: [cam.width_px, cam.height_px],
+            fx_px: cam.focal_px,
+            fy_px: cam.focal_px,
+            cx_px: cam.principal_point_px[0] - 0.5,
+            cy_px: cam.principal_point_px[1] - 0.5,
+            k: [d[0], d[1], d[2], d[3], 0.0],
+            std_errors: [0.0; 9],
+            rms_px: 0.0,
+            view_rms_px: vec![],
+            poses: vec![],
+            iterations: 0,
+        };
+        let t = crate::calibrate::zhang::flat_view_tilt_deg(&points, &target, &estimate).unwrap();
+        assert!(
+            (t[0] - 0.3).abs() < 1e-6 && (t[1] + 0.2).abs() < 1e-6,
+            "{t:?}"
+        );
+        assert!(
+            crate::calibrate::zhang::flat_view_tilt_deg(&points[..3], &target, &estimate).is_none()
+        );
     }
 
     #[test]

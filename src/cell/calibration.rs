@@ -51,6 +51,7 @@ pub fn zone_calibration(scene: &Scene, zone: usize) -> Result<Calibration, Scene
             cx_px: e.cx_px,
             cy_px: e.cy_px,
             distortion: e.distortion,
+            tilt_deg: e.tilt_deg,
         }),
         part_height_mm,
         polarity,

@@ -153,11 +153,15 @@ fn run_calibration(args: &CalibrationArgs) -> anyhow::Result<i32> {
     let mut renderer = crate::render::Renderer::new()?;
     let estimate = study::camera_estimate(&mut renderer, &scene, args.seed)
         .map_err(|e| InputError(e.into()))?;
+    // The tilt from a view of the target lying flat on the table, with the estimate: the
+    // calibrated rows level what they measure with it.
+    let tilt_deg = study::camera_tilt_deg(&mut renderer, &scene, &estimate, args.seed)
+        .map_err(|e| InputError(e.into()))?;
     drop(renderer);
-    let lens = KnownLens::of_estimate(&estimate);
+    let lens = KnownLens::of_estimate(&estimate).with_tilt(Some(tilt_deg));
     let camera_note = format!(
         "Zhang on {} rendered dot-grid views: fx {:.2}, fy {:.2}, cx {:.2}, cy {:.2} px, k1 {:.4}, \
-         k2 {:.4}, p1 {:.5}, p2 {:.5}; RMS {:.4} px",
+         k2 {:.4}, p1 {:.5}, p2 {:.5}; RMS {:.4} px; tilt from the flat target [{:.3}, {:.3}] deg",
         study::STUDY_VIEWS,
         estimate.fx_px,
         estimate.fy_px,
@@ -167,12 +171,18 @@ fn run_calibration(args: &CalibrationArgs) -> anyhow::Result<i32> {
         estimate.k[1],
         estimate.k[2],
         estimate.k[3],
-        estimate.rms_px
+        estimate.rms_px,
+        tilt_deg[0],
+        tilt_deg[1]
     );
     let mut planned: Vec<(CalibrationRow, crate::scene::Scene, String)> = Vec::new();
     for row in CalibrationRow::ALL {
         let base = if row.camera() {
-            crate::calibrate::scene_with_estimate(&scene, &estimate)
+            let mut s = crate::calibrate::scene_with_estimate(&scene, &estimate);
+            if let Some(c) = &mut s.recognizer.camera {
+                c.tilt_deg = Some(tilt_deg);
+            }
+            s
         } else {
             scene.clone()
         };

@@ -140,6 +140,33 @@ pub fn camera_estimate(
     crate::calibrate::calibrate(&points, &target, size, Default::default())
 }
 
+/// The camera's tilt from the zones' plane as the calibrated camera measures it: one
+/// rendered view of a dot grid ([`crate::calibrate::views::flat_target`]) lying flat on
+/// the table (the first zone on it; zone 1
+/// without one), detected, undistorted with `estimate`, its plane's pose
+/// (`zhang::flat_view_tilt_deg`). Degrees, `camera.tilt_deg`'s convention.
+pub fn camera_tilt_deg(
+    renderer: &mut crate::render::Renderer,
+    scene: &Scene,
+    estimate: &crate::calibrate::CameraEstimate,
+    seed: u64,
+) -> Result<[f64; 2], crate::calibrate::CalibrationError> {
+    use crate::calibrate::{detect, views, zhang};
+    let target = views::flat_target();
+    let zone = scene
+        .zones
+        .iter()
+        .position(|z| z.surface == crate::scene::Surface::Table)
+        .map_or(1, |i| i + 1);
+    let view = views::flat_view(renderer, scene, zone, &target, seed)?;
+    let points = detect::detect(&view.image, &target)?;
+    zhang::flat_view_tilt_deg(&points, &target, estimate).ok_or_else(|| {
+        crate::calibrate::CalibrationError::NoTilt {
+            why: "the detected points give no homography".into(),
+        }
+    })
+}
+
 /// Mean and largest of a list, or `None` when it is empty.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct MeanMax {
@@ -541,6 +568,36 @@ pub fn html(study: &CalibrationStudy, chart: &Figure) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_rendered_flat_view_measures_the_chapter_cameras_tilt() {
+        let scene =
+            Scene::from_toml_str(crate::scene::CHAPTER_CELL_TOML, "chapter-cell.toml").unwrap();
+        let cam = crate::render::camera::CameraModel::at_zone(&scene, scene.zone(2).unwrap());
+        let view = crate::calibrate::views::ViewCamera::of(&cam);
+        // The exact camera, so that what is measured is the flat view's own error (its
+        // detection on the rendered frame), apart from the estimate's.
+        let estimate = crate::calibrate::CameraEstimate {
+            image_size_px: view.image_size_px,
+            fx_px: view.fx_px,
+            fy_px: view.fy_px,
+            cx_px: view.cx_px,
+            cy_px: view.cy_px,
+            k: view.k,
+            std_errors: [0.0; 9],
+            rms_px: 0.0,
+            view_rms_px: vec![],
+            poses: vec![],
+            iterations: 0,
+        };
+        let mut renderer = crate::render::Renderer::new().unwrap();
+        let t = camera_tilt_deg(&mut renderer, &scene, &estimate, 1).unwrap();
+        // camera.tilt_deg = [0.3, -0.2].
+        assert!(
+            (t[0] - 0.3).abs() < 0.05 && (t[1] + 0.2).abs() < 0.05,
+            "{t:?}"
+        );
+    }
 
     #[test]
     fn the_cycles_alternate_chamfers_with_the_chapters_pieces() {

@@ -447,6 +447,12 @@ pub struct CalibratedCamera {
     /// The calibration's RMS reprojection error, px (for the record).
     #[serde(default)]
     pub rms_px: Option<f64>,
+    /// The camera's tilt from the zones' plane, degrees (about its x axis, then its y
+    /// axis, as `camera.tilt_deg`; range -5 to 5, `scene::ranges`): the pose of a view of
+    /// the target lying flat on the table (`calibrate::views::flat_view`). With it the
+    /// recognizer levels what it measures; absent, the camera is taken as straight down.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tilt_deg: Option<[f64; 2]>,
 }
 
 fn yes() -> bool {

@@ -357,6 +357,12 @@ pub const RANGES: &[Range] = &[
         100.0,
         "a calibration of a few hundredths of a pixel to one that failed",
     ),
+    r(
+        "recognizer.camera.tilt_deg",
+        -5.0,
+        5.0,
+        "as camera.tilt_deg: the tilt a view of the flat target measures",
+    ),
     // The calibration target (`twin calibrate target`).
     r(
         "target.rows",

@@ -35,6 +35,37 @@ pub struct Lens {
     pub cy_px: f64,
     /// `[k1, k2, p1, p2, k3]`.
     pub distortion: [f64; 5],
+    /// The camera's tilt from the zones' plane, degrees: about its x axis, then about its
+    /// (new) y axis, as `camera.tilt_deg` turns it; measured by a view of the target lying
+    /// flat on the table. With it each point is also levelled: moved to where a camera of
+    /// the same matrix at the same place, looking straight down, would see it, so that
+    /// the plane maps by a similarity and its principal point lies over the nadir. `None`:
+    /// taken as straight down.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tilt_deg: Option<[f64; 2]>,
+}
+
+/// The rotation of a camera turned by `about_x_deg` about its x axis, then by
+/// `about_y_deg` about its (new) y axis: camera coordinates from those of the camera
+/// looking straight down (rows), the scene's `camera.tilt_deg` convention.
+pub fn tilt_rotation(about_x_deg: f64, about_y_deg: f64) -> [[f64; 3]; 3] {
+    let (sx, cx) = about_x_deg.to_radians().sin_cos();
+    let (sy, cy) = about_y_deg.to_radians().sin_cos();
+    [
+        [cy, sy * sx, sy * cx],
+        [0.0, cx, -sx],
+        [-sy, cy * sx, cy * cx],
+    ]
+}
+
+/// The normalised point `(x, y)` of a camera tilted by `tilt_deg` as the camera at the
+/// same place looking straight down sees the same ray (the ray turned back by the tilt),
+/// or `None` for a ray parallel to the straight-down camera's image plane.
+pub fn level_normalised(tilt_deg: [f64; 2], x: f64, y: f64) -> Option<[f64; 2]> {
+    let r = tilt_rotation(tilt_deg[0], tilt_deg[1]);
+    // q_tilted = R q_level, so q_level = R^T q_tilted.
+    let q = [0, 1, 2].map(|j| r[0][j] * x + r[1][j] * y + r[2][j]);
+    (q[2] > 1e-9).then(|| [q[0] / q[2], q[1] / q[2]])
 }
 
 /// Fixed-point steps of the undistortion: OpenCV's `undistortPoints` takes 5 by default;
@@ -43,7 +74,8 @@ const UNDISTORT_STEPS: usize = 20;
 
 impl Lens {
     /// The point where the distortion-free camera sees what the lens shows at `p_px`
-    /// (the vision system's pixel coordinates, pixel centres at half pixels, in and out).
+    /// (the vision system's pixel coordinates, pixel centres at half pixels, in and out),
+    /// levelled by the tilt when it is known ([`Lens::tilt_deg`]).
     pub fn undistort_px(&self, p_px: [f64; 2]) -> [f64; 2] {
         let k = &self.distortion;
         let xd = (p_px[0] - 0.5 - self.cx_px) / self.fx_px;
@@ -59,6 +91,12 @@ impl Lens {
             }
             x = (xd - dx) / radial;
             y = (yd - dy) / radial;
+        }
+        if let Some(t) = self.tilt_deg {
+            match level_normalised(t, x, y) {
+                Some([lx, ly]) => (x, y) = (lx, ly),
+                None => return p_px,
+            }
         }
         let out = [
             self.cx_px + self.fx_px * x + 0.5,
@@ -115,6 +153,7 @@ mod tests {
             cx_px: 319.5,
             cy_px: 239.5,
             distortion: [-0.08, 0.05, 0.0003, -0.0002, 0.01],
+            tilt_deg: None,
         };
         for (x, y) in [(0.0, 0.0), (0.2, 0.15), (-0.2, 0.15), (0.1, -0.05)] {
             let k = lens.distortion;
