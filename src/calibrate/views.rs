@@ -168,7 +168,8 @@ pub fn render_views(
 /// 7 dots at 11 mm pitch, 143 x 110 mm of points (a plate of 187 x 154 mm, most of the
 /// view at the table). A tilt shows as the keystone across the grid, which grows with the
 /// square of its extent: over the 4 x 11 default's 60 x 85 mm a 0.3 degree tilt moves the
-/// dots by under 0.3 px, a few times the detection's bias.
+/// dots by under 0.3 px, a few times the detection's bias. Any grid that fills half the
+/// view or more does (printed to A4 or A3).
 pub fn flat_target() -> Target {
     Target {
         cols: 7,

@@ -117,8 +117,8 @@ impl KnownLens {
         undistort(&self.distortion, x, y)
     }
 
-    /// The pixel an undistorting pinhole of these intrinsics would have seen.
-    /// Levelled by the tilt when it is known, as the recognizer levels what it measures.
+    /// The pixel an undistorting pinhole of these intrinsics would have seen, levelled by
+    /// the tilt when it is known (as the recognizer levels what it measures).
     fn undistorted_px(&self, p_px: [f64; 2]) -> [f64; 2] {
         let [x, y] = self.normalised(p_px);
         let [x, y] = match self.tilt_deg {

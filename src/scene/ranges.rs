@@ -719,7 +719,8 @@ mod tests {
              dot_diameter_mm = 7.0\nmargin_mm = 18.0\nlight_albedo = 0.8\n\
              dark_albedo = 0.05\n[recognizer.camera]\nimage_size_px = [640, 480]\n\
              fx_px = 1600.0\nfy_px = 1600.0\ncx_px = 319.5\ncy_px = 239.5\n\
-             distortion = [-0.08, 0.05, 0.0003, -0.0002, 0.0]\nrms_px = 0.03\n",
+             distortion = [-0.08, 0.05, 0.0003, -0.0002, 0.0]\nrms_px = 0.03\n\
+             tilt_deg = [0.31, -0.19]\n",
         )
         .expect("the calibration sections parse")
     }

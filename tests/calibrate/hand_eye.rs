@@ -176,4 +176,10 @@ fn the_calibration_study_runs_four_rows_and_writes_its_report() {
     // 0.99 mm as it was, 0.45 mm calibrated (6 cycles, seed 1).
     assert!(mean(3) < 0.7 * mean(1), "{rows:?}");
     assert!(mean(4) < 0.7 * mean(1), "{rows:?}");
+    // Both calibrated, the camera's tilt from the flat view levels what the vision system
+    // measures: zone 2 no longer keeps the 0.6 mm of the correction about the principal
+    // point (6 cycles, seed 1: zone 2 0.23 mm, both zones 0.24 mm; 0.6 and 0.5 before).
+    let zone2 = |k: usize| rows[k][5].parse::<f64>().unwrap();
+    assert!(zone2(4) < 0.4, "{rows:?}");
+    assert!(mean(4) < 0.3, "{rows:?}");
 }
