@@ -6,6 +6,7 @@ mod hand_eye;
 mod opencv;
 mod rendered;
 mod scene;
+mod tilt;
 
 use std::sync::OnceLock;
 use twin::calibrate::target::{Target, TargetPattern};
