@@ -107,6 +107,11 @@ pub struct CameraArgs {
     /// Estimate k3 too (a wide-angle lens); fixed at 0 without it.
     #[arg(long)]
     pub k3: bool,
+    /// A frame of the same target lying flat on the table, for the camera's tilt from the
+    /// zones' plane (written as `tilt_deg`); without it the camera is taken as straight
+    /// down.
+    #[arg(long, value_name = "FRAME")]
+    pub flat: Option<PathBuf>,
     /// The camera section to write (TOML).
     #[arg(long, value_name = "CAMERA.toml")]
     pub out: PathBuf,
@@ -215,7 +220,42 @@ fn run_camera(args: &CameraArgs) -> anyhow::Result<i32> {
             outln!("  {name:>2} = {value:>14.6e} (fixed)");
         }
     }
-    write_atomic(&args.out, e.to_toml().as_bytes())
+    let mut toml = e.to_toml();
+    if let Some(path) = &args.flat {
+        let image = crate::calibrate::detect::read_frame(path).map_err(input)?;
+        if [image.width(), image.height()] != size {
+            return Err(input(CalibrationError::BadFrame {
+                path: path.clone(),
+                why: format!(
+                    "it is {} x {} px, the views {} x {} px",
+                    image.width(),
+                    image.height(),
+                    size[0],
+                    size[1]
+                ),
+            })
+            .into());
+        }
+        let points = detect_in_file(path, &target).map_err(input)?;
+        let t =
+            crate::calibrate::zhang::flat_view_tilt_deg(&points, &target, &e).ok_or_else(|| {
+                input(CalibrationError::NoTilt {
+                    why: format!("{}: its points give no homography", path.display()),
+                })
+            })?;
+        outln!(
+            "tilt from the flat view {}: [{:.4}, {:.4}] degrees",
+            path.display(),
+            t[0],
+            t[1]
+        );
+        toml.push_str(&format!(
+            "# The camera's tilt from the table, from the flat view (degrees, about x then y).\n\
+             tilt_deg = [{:?}, {:?}]\n",
+            t[0], t[1]
+        ));
+    }
+    write_atomic(&args.out, toml.as_bytes())
         .with_context(|| format!("cannot write {}", args.out.display()))?;
     outln!("wrote {}", args.out.display());
     Ok(0)

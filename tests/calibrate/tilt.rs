@@ -2,9 +2,10 @@
 //! it gives the recognizer, against OpenCV (`cv2.solvePnP` on the same detected points,
 //! `cv2.undistortPoints` with the tilt as its rectifying rotation), through the venv.
 
-use super::chapter_scene;
-use crate::util::{python_json, scratch};
+use super::{chapter_scene, views};
+use crate::util::{ok, python_json, scratch};
 use twin::calibrate::detect::detect;
+use twin::calibrate::target::TargetPattern;
 use twin::calibrate::views::{ViewCamera, flat_target, flat_view};
 use twin::calibrate::zhang::flat_view_tilt_deg;
 use twin::render::camera::CameraModel;
@@ -120,4 +121,47 @@ fn the_flat_views_tilt_and_the_levelling_agree_with_opencv() {
         assert!(d < 1e-5, "levelled {l:?} against OpenCV's {c:?}");
     }
     eprintln!("tilt: ours {ours:?}, OpenCV's solvePnP {:?}", cv.tilt);
+}
+
+#[test]
+fn calibrate_camera_writes_the_tilt_of_a_flat_frame() {
+    let (target, tilted) = views(TargetPattern::Circles);
+    let dir = scratch("calibrate-camera-flat");
+    let mut args: Vec<String> = vec!["calibrate".into(), "camera".into()];
+    for (i, v) in tilted.iter().enumerate() {
+        let path = dir.join(format!("view-{i:02}.png"));
+        v.image.save(&path).unwrap();
+        args.push(path.to_str().unwrap().into());
+    }
+    // The same target lying flat on the belt (zone 1, where the views were taken).
+    let scene = chapter_scene();
+    let mut renderer = twin::render::Renderer::new().unwrap();
+    let flat = flat_view(&mut renderer, &scene, 1, target, 3).unwrap();
+    let flat_path = dir.join("flat.png");
+    flat.image.save(&flat_path).unwrap();
+    let out_path = dir.join("camera.toml");
+    for a in [
+        "--pattern",
+        "circles",
+        "--flat",
+        flat_path.to_str().unwrap(),
+        "--out",
+        out_path.to_str().unwrap(),
+    ] {
+        args.push(a.into());
+    }
+    let argv: Vec<&str> = args.iter().map(String::as_str).collect();
+    let printed = ok(&argv);
+    assert!(printed.contains("tilt from the flat view"), "{printed}");
+    // The section, appended to the chapter's scene, gives the recognizer the tilt.
+    let section = std::fs::read_to_string(&out_path).unwrap();
+    let toml = format!("{}\n{section}", twin::scene::CHAPTER_CELL_TOML);
+    let s = twin::scene::Scene::from_toml_str(&toml, "chapter-cell.toml").unwrap();
+    let t = s.recognizer.camera.unwrap().tilt_deg.unwrap();
+    // The default 60 x 85 mm grid reads the keystone less well than flat_target's.
+    assert!(
+        (t[0] - 0.3).abs() < 0.1 && (t[1] + 0.2).abs() < 0.1,
+        "{t:?}\n{section}"
+    );
+    eprintln!("the CLI's tilt from the default grid: {t:?}");
 }
