@@ -40,6 +40,7 @@ impl CameraEstimate {
             cy_px: self.cy_px,
             distortion: self.k,
             rms_px: Some(self.rms_px),
+            tilt_deg: None,
         }
     }
 

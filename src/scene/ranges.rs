@@ -357,6 +357,12 @@ pub const RANGES: &[Range] = &[
         100.0,
         "a calibration of a few hundredths of a pixel to one that failed",
     ),
+    r(
+        "recognizer.camera.tilt_deg",
+        -5.0,
+        5.0,
+        "as camera.tilt_deg: the tilt a view of the flat target measures",
+    ),
     // The calibration target (`twin calibrate target`).
     r(
         "target.rows",
@@ -713,7 +719,8 @@ mod tests {
              dot_diameter_mm = 7.0\nmargin_mm = 18.0\nlight_albedo = 0.8\n\
              dark_albedo = 0.05\n[recognizer.camera]\nimage_size_px = [640, 480]\n\
              fx_px = 1600.0\nfy_px = 1600.0\ncx_px = 319.5\ncy_px = 239.5\n\
-             distortion = [-0.08, 0.05, 0.0003, -0.0002, 0.0]\nrms_px = 0.03\n",
+             distortion = [-0.08, 0.05, 0.0003, -0.0002, 0.0]\nrms_px = 0.03\n\
+             tilt_deg = [0.31, -0.19]\n",
         )
         .expect("the calibration sections parse")
     }

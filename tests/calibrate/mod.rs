@@ -7,6 +7,7 @@ mod opencv;
 mod pnp;
 mod rendered;
 mod scene;
+mod tilt;
 
 use std::sync::OnceLock;
 use twin::calibrate::target::{Target, TargetPattern};
