@@ -15,4 +15,12 @@ struct Globals {
     anisotropy: array<vec4<f32>, 10>,
     // x: the exposure (shutter) time, s; y: the focal length, px.
     motion: vec4<f32>,
+    // The frame's calibration target (its face is the material TargetPrint): the rows
+    // (xyz) of the homography from the pinhole image's pixel coordinates to the target
+    // plane's, mm.
+    print_h: array<vec4<f32>, 3>,
+    // x: pattern (0 none, 1 checker, 2 dot grid), y: pitch, mm, z: dot radius, mm.
+    print: vec4<f32>,
+    // x: points a row, y: rows of points, z: light albedo, w: dark albedo.
+    print_size: vec4<f32>,
 };

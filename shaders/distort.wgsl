@@ -2,10 +2,21 @@
 // the lens moves each point of it by Brown-Conrady's model (OpenCV's k1, k2, p1, p2 on
 // normalised coordinates, src/render/camera.rs `distort`). Each output pixel takes the
 // radiance where its centre came from: its normalised point undistorted by OpenCV's
-// fixed-point iteration (`undistort` there), read bilinearly. Beyond the frame's edge
-// (a barrel lens's corners look a few pixels past it) the edge pixel is repeated.
+// fixed-point iteration (`undistort` there). A bilinear read there would be a two-tap
+// filter whose spread and skew change with the fraction of a pixel it reads at; the
+// lens's shift is coherent over the frame, so that skew moves the edges and corners of a
+// whole ring of the frame alike (by up to 0.03 px on a checker's corner, which biased a
+// calibration's k1 and k2). So, for a lens blur of SIGMA 0.5-1.25 px (the cameras this
+// twin models), this pass applies the lens's point spread itself, at the exact point:
+// the pixels within REACH of it weighted by the Gaussian of SIGMA centred there, whose
+// moments do not depend on the fraction (to exp(-2 pi^2 SIGMA^2), 7e-3 at 0.5 px), and
+// the sensor pass blurs no further. For other blurs (SIGMA 0) it reads the radiance by
+// cubic Lagrange interpolation over the 4 x 4 nearest pixels, which reproduces cubics
+// (no spread and no skew at any fraction), and the sensor pass blurs. Beyond the frame's
+// edge (a barrel lens's corners look a few pixels past it) the edge pixel is repeated.
 // The renderer writes the lens's constants in place of the line `// DISTORTION`:
-// K (k1, k2, p1, p2), FOCAL (px) and CENTRE (the principal point, px).
+// K (k1, k2, p1, p2), FOCAL (px), CENTRE (the principal point, px), SIGMA (the lens blur
+// this pass applies, px, or 0) and REACH (its taps either side, at most 8).
 // The vertex stage `vs_main` is shaders/full_screen.wgsl, which the renderer prepends.
 
 @group(0) @binding(0) var radiance: texture_2d<f32>;
@@ -30,12 +41,53 @@ fn fs_main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
         u = (d - t) / radial;
     }
     // Texel centres lie at half pixels.
-    let s = CENTRE + FOCAL * u - vec2<f32>(0.5, 0.5);
-    let base = floor(s);
-    let f = s - base;
+    let src = CENTRE + FOCAL * u - vec2<f32>(0.5, 0.5);
+    let base = floor(src);
     let p = vec2<i32>(base);
     let last = vec2<i32>(textureDimensions(radiance)) - vec2<i32>(1, 1);
-    let top = mix(texel(p, last), texel(p + vec2<i32>(1, 0), last), f.x);
-    let bottom = mix(texel(p + vec2<i32>(0, 1), last), texel(p + vec2<i32>(1, 1), last), f.x);
-    return vec4<f32>(mix(top, bottom, f.y), 0.0, 0.0, 1.0);
+    var sum = 0.0;
+    if SIGMA > 0.0 {
+        let t = src - base;
+        // The 2 REACH pixels from floor(src) - REACH + 1 on, each axis.
+        var wx: array<f32, 16>;
+        var wy: array<f32, 16>;
+        var sx = 0.0;
+        var sy = 0.0;
+        for (var i = 0; i < 2 * REACH; i++) {
+            let o = f32(i - REACH + 1);
+            let ex = (o - t.x) / SIGMA;
+            let ey = (o - t.y) / SIGMA;
+            wx[i] = exp(-0.5 * ex * ex);
+            wy[i] = exp(-0.5 * ey * ey);
+            sx += wx[i];
+            sy += wy[i];
+        }
+        for (var j = 0; j < 2 * REACH; j++) {
+            var row = 0.0;
+            for (var i = 0; i < 2 * REACH; i++) {
+                row += wx[i] * texel(p + vec2<i32>(i - REACH + 1, j - REACH + 1), last);
+            }
+            sum += wy[j] * row;
+        }
+        sum /= sx * sy;
+    } else {
+        let w = lagrange(src.x - base.x);
+        let v = lagrange(src.y - base.y);
+        for (var j = 0; j < 4; j++) {
+            var row = 0.0;
+            for (var i = 0; i < 4; i++) {
+                row += w[i] * texel(p + vec2<i32>(i - 1, j - 1), last);
+            }
+            sum += v[j] * row;
+        }
+    }
+    return vec4<f32>(sum, 0.0, 0.0, 1.0);
+}
+
+// The cubic Lagrange weights of the pixels at -1, 0, 1, 2 for a read at fraction t.
+fn lagrange(t: f32) -> vec4<f32> {
+    let a = t + 1.0;
+    let b = t - 1.0;
+    let c = t - 2.0;
+    return vec4<f32>(-t * b * c / 6.0, a * b * c / 2.0, -a * t * c / 2.0, a * t * b / 6.0);
 }

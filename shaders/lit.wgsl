@@ -50,8 +50,173 @@ fn key_visibility(world: vec3<f32>, n: vec3<f32>) -> f32 {
     return select(lit, 1.0, outside);
 }
 
+// The printed face of the frame's calibration target (src/render/mesh.rs `TargetPrint`):
+// a sensor pixel integrates the light over its square, and four MSAA samples a pixel
+// would step a print's edge by a quarter pixel, which biases a checker's corners by up to
+// a tenth of a pixel. The print is therefore drawn as each pixel's exact dark share: the
+// target plane seen through one pixel is affine to within 1e-4 px (the homography's
+// curvature over a pixel), so the print's edges are straight lines across the pixel
+// square and its share on their sides has a closed form. The points then lie where the
+// renderer's camera projects them, to the detector's own precision.
+const PRINT_MATERIAL: u32 = 9u;
+
+// The share of the pixel square [-1/2, 1/2]^2 (offsets from its centre, px) where
+// g . x <= d: the second antiderivative of the step, differenced at the square's corners.
+fn half_plane_share(g: vec2<f32>, d: f32) -> f32 {
+    let a = abs(g.x);
+    let b = abs(g.y);
+    let s = 0.5 * (a + b);
+    if d >= s {
+        return 1.0;
+    }
+    if d <= -s {
+        return 0.0;
+    }
+    // A line along a pixel axis (and the 1e-3 rad round it, where the closed form
+    // cancels in f32): the share across the other axis.
+    if min(a, b) < 1e-3 * max(a, b) {
+        return clamp(0.5 + d / max(a, b), 0.0, 1.0);
+    }
+    let u = 0.5 * (a - b);
+    let q = vec4<f32>(max(d + s, 0.0), max(d + u, 0.0), max(d - u, 0.0), max(d - s, 0.0));
+    let r = (q.x * q.x - q.y * q.y - q.z * q.z + q.w * q.w) / (2.0 * a * b);
+    return clamp(r, 0.0, 1.0);
+}
+
+struct Polygon {
+    p: array<vec2<f32>, 8>,
+    n: u32,
+};
+
+// `poly` clipped to the side g . x <= d (Sutherland-Hodgman).
+fn clip_polygon(poly: Polygon, g: vec2<f32>, d: f32) -> Polygon {
+    var out: Polygon;
+    out.n = 0u;
+    var pts = poly.p;
+    for (var i = 0u; i < poly.n; i++) {
+        let a = pts[i];
+        let b = pts[(i + 1u) % poly.n];
+        let fa = dot(g, a) - d;
+        let fb = dot(g, b) - d;
+        if fa <= 0.0 {
+            out.p[out.n] = a;
+            out.n += 1u;
+        }
+        if (fa < 0.0 && fb > 0.0) || (fa > 0.0 && fb < 0.0) {
+            out.p[out.n] = a + (b - a) * (fa / (fa - fb));
+            out.n += 1u;
+        }
+    }
+    return out;
+}
+
+// The share of the pixel square where both g1 . x <= d1 and g2 . x <= d2 (a corner of the
+// print in the pixel): the square clipped by both lines, its area by the shoelace formula.
+fn wedge_share(g1: vec2<f32>, d1: f32, g2: vec2<f32>, d2: f32) -> f32 {
+    var square: Polygon;
+    square.p[0] = vec2<f32>(-0.5, -0.5);
+    square.p[1] = vec2<f32>(0.5, -0.5);
+    square.p[2] = vec2<f32>(0.5, 0.5);
+    square.p[3] = vec2<f32>(-0.5, 0.5);
+    square.n = 4u;
+    let c = clip_polygon(clip_polygon(square, g1, d1), g2, d2);
+    var pts = c.p;
+    var twice = 0.0;
+    for (var i = 0u; i < c.n; i++) {
+        let a = pts[i];
+        let b = pts[(i + 1u) % c.n];
+        twice += a.x * b.y - a.y * b.x;
+    }
+    return clamp(0.5 * abs(twice), 0.0, 1.0);
+}
+
+// Whether the checker's square (a, b) is dark (src/scene/target.rs `dark_squares_mm`:
+// squares 0..=cols by 0..=rows, those whose indices sum to an even number).
+fn square_dark(a: i32, b: i32) -> f32 {
+    let cols = i32(globals.print_size.x);
+    let rows = i32(globals.print_size.y);
+    let inside = a >= 0 && a <= cols && b >= 0 && b <= rows;
+    return select(0.0, 1.0, inside && (a + b) % 2 == 0);
+}
+
+// A checker's dark share of the pixel at target-plane point t (mm), whose offsets x (px)
+// move it by (ju . x, jv . x): the nearest line of each family and their four quadrants.
+fn checker_dark(t: vec2<f32>, ju: vec2<f32>, jv: vec2<f32>) -> f32 {
+    let p = globals.print.y;
+    let k = round(t / p);
+    let du = k.x * p - t.x;
+    let dv = k.y * p - t.y;
+    let su = half_plane_share(ju, du);
+    let sv = half_plane_share(jv, dv);
+    var both = su * sv;
+    if su > 0.0 && su < 1.0 && sv > 0.0 && sv < 1.0 {
+        both = wedge_share(ju, du, jv, dv);
+    }
+    // Square a spans ((a - 1) p, a p): the line k p has square k below it, k + 1 above.
+    let a = i32(k.x);
+    let b = i32(k.y);
+    return both * square_dark(a, b) + (su - both) * square_dark(a, b + 1)
+        + (sv - both) * square_dark(a + 1, b)
+        + (1.0 - su - sv + both) * square_dark(a + 1, b + 1);
+}
+
+// A dot grid's dark share of the pixel (as `checker_dark`): the nearest dot's edge, a
+// straight line across the pixel (a dot of 10 px radius bows by 0.01 px over one).
+fn dots_dark(t: vec2<f32>, ju: vec2<f32>, jv: vec2<f32>) -> f32 {
+    let p = globals.print.y;
+    let r = globals.print.z;
+    let cols = globals.print_size.x;
+    let rows = globals.print_size.y;
+    // OpenCV's asymmetric grid: ((2j + i mod 2) p, i p); the nearest dot of the nearest
+    // three rows.
+    let row = round(t.y / p);
+    var best = vec2<f32>(0.0, 0.0);
+    var best_d = 3.4e38;
+    for (var di = -1.0; di <= 1.0; di += 1.0) {
+        let i = clamp(row + di, 0.0, rows - 1.0);
+        let odd = i - 2.0 * floor(i / 2.0);
+        let j = clamp(round((t.x / p - odd) / 2.0), 0.0, cols - 1.0);
+        let c = vec2<f32>((2.0 * j + odd) * p, i * p);
+        let d = distance(t, c);
+        if d < best_d {
+            best_d = d;
+            best = c;
+        }
+    }
+    if best_d < 1e-6 * p {
+        return select(0.0, 1.0, r > 0.0);
+    }
+    let n = (t - best) / best_d;
+    // The distance from the dot's centre moves by g . x across the pixel.
+    let g = n.x * ju + n.y * jv;
+    return half_plane_share(g, r - best_d);
+}
+
+// The print's albedo over the pixel centred at `frag` (px): light and dark mixed by the
+// dark share (the radiance is linear in the albedo, and the light constant over a pixel).
+fn print_albedo(frag: vec2<f32>) -> f32 {
+    let h0 = globals.print_h[0].xyz;
+    let h1 = globals.print_h[1].xyz;
+    let h2 = globals.print_h[2].xyz;
+    let q = vec3<f32>(frag, 1.0);
+    let w = dot(h2, q);
+    let t = vec2<f32>(dot(h0, q), dot(h1, q)) / w;
+    let ju = (h0.xy - t.x * h2.xy) / w;
+    let jv = (h1.xy - t.y * h2.xy) / w;
+    var dark = 0.0;
+    if globals.print.x == 1.0 {
+        dark = checker_dark(t, ju, jv);
+    } else if globals.print.x == 2.0 {
+        dark = dots_dark(t, ju, jv);
+    }
+    return mix(globals.print_size.z, globals.print_size.w, dark);
+}
+
 fn shade(in: VsOut) -> f32 {
-    let m = globals.materials[in.material];
+    var m = globals.materials[in.material];
+    if in.material == PRINT_MATERIAL {
+        m.x = print_albedo(in.clip.xy);
+    }
     var n = normalize(in.normal);
     let v = normalize(globals.camera_pos.xyz - in.world);
     // Meshes are drawn double-sided: face the normal towards the viewer.

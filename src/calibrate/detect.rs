@@ -4,7 +4,7 @@
 //! - a checker's inner corners: saddle points of the smoothed image's Hessian, kept where
 //!   a ring round them reads dark-light-dark-light, refined by the gradient condition of
 //!   OpenCV's `cornerSubPix` (every gradient in a window orthogonal to the vector from
-//!   the corner);
+//!   the corner), on the pixel grid rather than on a resampled window;
 //! - a dot grid's centres: dark blobs below Otsu's threshold, as round as a tilted disc
 //!   and enclosed by the light plate, each at the centroid of its grey-weighted area
 //!   (the light level less the grey, over the blob and a 2 px rim).
@@ -747,7 +747,7 @@ fn first_square_is_dark(grey: &Grey, o: &[[f64; 2]], cols: usize) -> bool {
 
 /// OpenCV's `cornerSubPix` for each corner: the point q where every gradient g of the
 /// window is orthogonal to (p - q), by Gaussian-weighted least squares iterated to a
-/// thousandth of a pixel. The window's half side is 5 px (OpenCV's usual (5, 5)), less
+/// ten-thousandth of a pixel. The window's half side is 5 px (OpenCV's usual (5, 5)), less
 /// where the corners stand closer than 16 px.
 fn refine_corners(grey: &Grey, pts: &[[f64; 2]], target: &Target) -> Vec<[f64; 2]> {
     let c = target.cols as usize;
@@ -763,19 +763,34 @@ fn refine_corners(grey: &Grey, pts: &[[f64; 2]], target: &Target) -> Vec<[f64; 2
     pts.iter().map(|&p| corner_sub_pix(grey, p, half)).collect()
 }
 
-/// One corner's `cornerSubPix` with a window of half side `half` px.
+/// One corner's `cornerSubPix` with a Gaussian window of `half` px (OpenCV's weight
+/// exp(-d^2 / half^2)), on the pixel grid: the pixels round q, their gradients by central
+/// differences, each weighed by its distance from q. OpenCV reads a window centred on q
+/// by bilinear interpolation instead; that read is a two-tap filter whose skew changes
+/// with q's fraction of a pixel, and it pulls the corner by up to 0.025 px as a sine of
+/// that fraction (measured on rendered checkers). On the grid nothing is resampled; the
+/// weight, cut where it falls to exp(-4) and lowered by that much so that it is
+/// continuous, moves smoothly with q.
 fn corner_sub_pix(grey: &Grey, start: [f64; 2], half: i64) -> [f64; 2] {
     let mut q = start;
     let hf = half as f64;
+    let reach = 2 * half;
+    let cut = (-4.0f64).exp();
     for _ in 0..40 {
         let (mut a11, mut a12, mut a22, mut b1, mut b2) = (0.0, 0.0, 0.0, 0.0, 0.0);
-        for dy in -half..=half {
-            for dx in -half..=half {
-                let (x, y) = (q[0] + dx as f64, q[1] + dy as f64);
-                let gx = (grey.sample(x + 1.0, y) - grey.sample(x - 1.0, y)) / 2.0;
-                let gy = (grey.sample(x, y + 1.0) - grey.sample(x, y - 1.0)) / 2.0;
-                let wgt = (-((dx * dx + dy * dy) as f64) / (hf * hf)).exp();
+        let (cx, cy) = (q[0].round() as i64, q[1].round() as i64);
+        for y in (cy - reach).max(1)..=(cy + reach).min(grey.h as i64 - 2) {
+            for x in (cx - reach).max(1)..=(cx + reach).min(grey.w as i64 - 2) {
+                let (dx, dy) = (x as f64 - q[0], y as f64 - q[1]);
+                let wgt = (-(dx * dx + dy * dy) / (hf * hf)).exp() - cut;
+                if wgt <= 0.0 {
+                    continue;
+                }
+                let (xu, yu) = (x as usize, y as usize);
+                let gx = f64::from(grey.at(xu + 1, yu) - grey.at(xu - 1, yu)) / 2.0;
+                let gy = f64::from(grey.at(xu, yu + 1) - grey.at(xu, yu - 1)) / 2.0;
                 let (gxx, gxy, gyy) = (gx * gx * wgt, gx * gy * wgt, gy * gy * wgt);
+                let (x, y) = (x as f64, y as f64);
                 a11 += gxx;
                 a12 += gxy;
                 a22 += gyy;
@@ -794,7 +809,7 @@ fn corner_sub_pix(grey: &Grey, start: [f64; 2], half: i64) -> [f64; 2] {
         }
         let moved = (n[0] - q[0]).hypot(n[1] - q[1]);
         q = n;
-        if moved < 1e-3 {
+        if moved < 1e-4 {
             break;
         }
     }

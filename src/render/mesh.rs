@@ -27,8 +27,12 @@ pub enum Material {
     Led = 6,
     /// A calibration target's light print (its plate).
     TargetLight = 7,
-    /// A calibration target's dark print (squares or dots).
+    /// A calibration target's dark print (squares or dots), drawn as polygons: a second
+    /// target in one frame (the first is [`Material::TargetPrint`]).
     TargetDark = 8,
+    /// The printed face of a frame's first calibration target: the lit shader reads its
+    /// print from the frame's uniforms, each pixel's dark share exact over its square.
+    TargetPrint = 9,
 }
 
 /// Number of material slots.
@@ -331,36 +335,55 @@ fn block_mesh(
 /// exactly, and whose outline is within 0.05 % of the circle's radius.
 const DOT_SECTORS: u32 = 96;
 
-/// A calibration target: the plate's face (light) a hair behind the dark print, which lies
-/// in the target frame's plane z = 0 (its points' plane), and its edges.
-fn target_mesh(pose: &BodyPose, target: &Target, mesh: &mut Mesh) {
+/// The calibration target whose print the lit shader computes (the frame's uniforms hold
+/// one): the snapshot's first.
+pub fn printed_target(snapshot: &Snapshot) -> Option<(&Target, &BodyPose)> {
+    snapshot.bodies.iter().find_map(|b| match &b.kind {
+        BodyKind::Target { target } => Some((target, b)),
+        _ => None,
+    })
+}
+
+/// A calibration target: its printed face in the target frame's plane z = 0 (its points'
+/// plane) and its edges. The printed target's face is one quad whose print the lit shader
+/// computes (`printed`); another's is the plate (light) a hair behind the dark print's
+/// polygons, whose edges only the frame's MSAA samples smooth.
+fn target_mesh(pose: &BodyPose, target: &Target, printed: bool, mesh: &mut Mesh) {
     let w = |x: f64, y: f64, z: f64| transform(pose, Vec3::new(x as f32, y as f32, z as f32));
     let face = pose.rotation * Vec3::NEG_Z;
     // A hair behind the print, so that depth testing keeps the print in front (as the
     // LEDs lie a hair above their surface).
     const HAIR_MM: f64 = 0.05;
     let [x0, y0, x1, y1] = target.plate_mm();
+    let (face_z, face_material) = if printed {
+        (0.0, Material::TargetPrint)
+    } else {
+        (HAIR_MM, Material::TargetLight)
+    };
     mesh.fan(
         &[
-            w(x0, y0, HAIR_MM),
-            w(x1, y0, HAIR_MM),
-            w(x1, y1, HAIR_MM),
-            w(x0, y1, HAIR_MM),
+            w(x0, y0, face_z),
+            w(x1, y0, face_z),
+            w(x1, y1, face_z),
+            w(x0, y1, face_z),
         ],
         face,
-        Material::TargetLight,
+        face_material,
     );
     let t = PLATE_THICKNESS_MM;
     let corners = [[x0, y0], [x1, y0], [x1, y1], [x0, y1]];
     for i in 0..4 {
         let (a, b) = (corners[i], corners[(i + 1) % 4]);
         mesh.quad(
-            w(a[0], a[1], HAIR_MM),
-            w(b[0], b[1], HAIR_MM),
+            w(a[0], a[1], face_z),
+            w(b[0], b[1], face_z),
             w(b[0], b[1], t),
             w(a[0], a[1], t),
             Material::TargetLight,
         );
+    }
+    if printed {
+        return;
     }
     match target.pattern {
         TargetPattern::Checker => {
@@ -412,7 +435,11 @@ pub fn frame_mesh(
             v.velocity_x_mm_s = belt;
         }
     }
-    for body in &snapshot.bodies {
+    let printed = snapshot
+        .bodies
+        .iter()
+        .position(|b| matches!(b.kind, BodyKind::Target { .. }));
+    for (index, body) in snapshot.bodies.iter().enumerate() {
         let reach = match &body.kind {
             BodyKind::Peg { shape, length_mm } => shape.bounding_radius_mm() + length_mm,
             BodyKind::Block { .. } => {
@@ -433,7 +460,9 @@ pub fn frame_mesh(
         match &body.kind {
             BodyKind::Peg { shape, length_mm } => peg_mesh(body, shape, *length_mm, &mut mesh),
             BodyKind::Block { hole, chamfer } => block_mesh(scene, body, hole, *chamfer, &mut mesh),
-            BodyKind::Target { target } => target_mesh(body, target, &mut mesh),
+            BodyKind::Target { target } => {
+                target_mesh(body, target, printed == Some(index), &mut mesh)
+            }
         }
         // Motion across the belt (a settling peg's few mm/s) is left out: the motion pass
         // smears along the belt only.

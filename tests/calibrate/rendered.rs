@@ -46,15 +46,22 @@ fn detection_errors(pattern: TargetPattern) -> (f64, f64, Vec<Vec<[f64; 2]>>) {
     (sum / n as f64, max, all)
 }
 
-fn recovers_the_lens(pattern: TargetPattern) {
+/// What one target's views must give beyond the marks (focal length within 0.5 %,
+/// principal point within 1 px, k1 and k2 within 2 % or 2 standard errors, RMS under
+/// 0.1 px): the detection error's mean and largest, and the RMS, px.
+struct Bounds {
+    mean_px: f64,
+    max_px: f64,
+    rms_px: f64,
+}
+
+fn recovers_the_lens(pattern: TargetPattern, bounds: Bounds) {
     let (mean, max, found) = detection_errors(pattern);
     eprintln!(
         "{}: detection error mean {mean:.4} px, max {max:.4} px",
         pattern.name()
     );
-    // The renderer's four samples a pixel leave a print's edge stepped by up to an eighth
-    // of a pixel, which a corner's short edges do not average away.
-    assert!(mean < 0.1 && max < 0.35, "{mean} {max}");
+    assert!(mean < bounds.mean_px && max < bounds.max_px, "{mean} {max}");
     let (target, views) = views(pattern);
     let cam = views[0].truth.camera;
     let e = calibrate(
@@ -77,7 +84,11 @@ fn recovers_the_lens(pattern: TargetPattern) {
         );
     }
     eprintln!("{}: RMS {:.4} px", pattern.name(), e.rms_px);
-    assert!(e.rms_px < 0.1, "RMS {} px", e.rms_px);
+    assert!(
+        e.rms_px < 0.1 && e.rms_px < bounds.rms_px,
+        "RMS {} px",
+        e.rms_px
+    );
     for i in 0..2 {
         assert!(
             (got[i] / truth[i] - 1.0).abs() < 0.005,
@@ -106,19 +117,32 @@ fn recovers_the_lens(pattern: TargetPattern) {
     }
 }
 
-// Fails today: the checker's corners come out 0.09 px off the exact projections on
-// average (the dots' centres 0.04 px; OpenCV's cornerSubPix on the same frames is as
-// far off), and not as noise: k1 -0.065 and k2 -0.43 against -0.08 and 0.05, 2.5 and 3
-// standard errors away, the principal point 1.1 px off. Its cause in the rendered print
-// (the edges' steps at four samples a pixel, or the bloom round the white squares) is
-// not found yet.
+// Before the renderer drew the print as each pixel's exact share and the distortion pass
+// applied the lens's blur at the exact point (it read the pinhole image bilinearly), the
+// corners came out 0.086 px off on average and k2 was -0.43 for 0.05; measured: 0.026 px,
+// k2 0.066 +/- 0.044 (docs/calibration.md).
 #[test]
-#[ignore = "the rendered checker's corners are biased by about 0.09 px: k1, k2 and cx miss"]
 fn twenty_checker_views_recover_the_chapter_lens() {
-    recovers_the_lens(TargetPattern::Checker);
+    recovers_the_lens(
+        TargetPattern::Checker,
+        Bounds {
+            mean_px: 0.04,
+            max_px: 0.12,
+            rms_px: 0.04,
+        },
+    );
 }
 
+// A dot's centroid is not the image of its centre under perspective (by up to 0.08 px
+// here), but the offset follows the view's pose, so the fit takes it in: RMS 0.006 px.
 #[test]
 fn twenty_dot_grid_views_recover_the_chapter_lens() {
-    recovers_the_lens(TargetPattern::Circles);
+    recovers_the_lens(
+        TargetPattern::Circles,
+        Bounds {
+            mean_px: 0.05,
+            max_px: 0.12,
+            rms_px: 0.015,
+        },
+    );
 }

@@ -6,6 +6,34 @@ pub(super) const HALO_BLOCK_PX: u32 = 4;
 /// The widest kernel the generated shaders hold, taps each side of the centre.
 const MAX_KERNEL_RADIUS: usize = 16;
 
+/// The lens blurs, px, that the distortion pass applies itself as a Gaussian at each
+/// point it reads (`shaders/distort.wgsl`): from 0.5 px, where a sampled Gaussian's
+/// moments stop depending on the fraction of a pixel it is centred at (to 7e-3), to
+/// 1.25 px, whose 8 x 8 taps are what the pass holds. Outside them it interpolates by a
+/// cubic and the sensor pass blurs (a blur past 1.25 px smooths away what the cubic's
+/// fraction-dependent response leaves).
+const DISTORTION_BLUR_PX: [f64; 2] = [0.5, 1.25];
+
+/// The lens blur the distortion pass applies for a lens blur of `sigma_px` (0: none,
+/// the sensor pass's kernel blurs).
+pub(super) fn distortion_blur_px(sigma_px: f64) -> f64 {
+    if (DISTORTION_BLUR_PX[0]..=DISTORTION_BLUR_PX[1]).contains(&sigma_px) {
+        sigma_px
+    } else {
+        0.0
+    }
+}
+
+/// The taps either side of its point that the distortion pass's Gaussian of `sigma_px`
+/// reads (0 for the cubic's, which reaches 2).
+pub(super) fn distortion_reach_px(sigma_px: f64) -> u32 {
+    if sigma_px > 0.0 {
+        ((2.5 * sigma_px + 0.5).ceil() as u32).max(2)
+    } else {
+        2
+    }
+}
+
 /// The variance of the 1D kernel `w` (weights at offsets 0..=R), px^2.
 fn kernel_variance(w: &[f64]) -> f64 {
     let total = w[0] + 2.0 * w[1..].iter().sum::<f64>();

@@ -21,11 +21,11 @@ pub use windows::FrameWindow;
 use super::Lighting;
 use super::camera::CameraModel;
 use super::error::RenderError;
-use super::mesh::{Vertex, frame_mesh};
+use super::mesh::{Vertex, frame_mesh, printed_target};
 use crate::scene::Scene;
 use crate::scene::snapshot::Snapshot;
 use image::GrayImage;
-use kernels::{gaussian_kernel, halo_quarter_sigma};
+use kernels::{distortion_blur_px, distortion_reach_px, gaussian_kernel, halo_quarter_sigma};
 use pipelines::{Distortion, Kernels, Pipelines};
 use targets::{Targets, TargetsKey};
 use uniforms::{BloomUniform, Globals, SensorUniform, UniformBuffers};
@@ -49,10 +49,6 @@ const HALO_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R16Float;
 /// pixel by more than a hundredth of an edge's step (a peg at rest on the stopped belt
 /// still creeps by a few micrometres per second in the physics).
 const MIN_SMEAR_PX: f64 = 0.01;
-
-/// The mean variance that a bilinear read at a uniformly distributed fraction of a pixel
-/// adds along each axis: the mean of f(1 - f) over [0, 1], px^2.
-const BILINEAR_VARIANCE_PX2: f64 = 1.0 / 6.0;
 
 /// The radiance format for `samples` per pixel.
 fn radiance_format(samples: u32) -> wgpu::TextureFormat {
@@ -165,20 +161,23 @@ impl Renderer {
         let shadow_px = scene.lights.key.shadow_map_px;
         self.uniforms.write(
             &self.queue,
-            &Globals::new(scene, z, cam, lighting),
+            &Globals::new(scene, z, cam, lighting, printed_target(snapshot)),
             &SensorUniform::new(scene, cam, seed),
             &BloomUniform::new(scene, cam),
         );
         let s = &scene.sensor;
         let blooms = s.bloom_strength.0 > 0.0;
-        // The distortion's bilinear resampling spreads a point by a variance of f(1 - f)
-        // px^2 along each axis (f its fraction of a pixel), 1/6 on average over a frame;
-        // the lens's own Gaussian gives up that much, so that the frame's point spread
-        // stays the scene's lens_blur_px (a saturated LED would shrink by its rim else).
-        let lens_sigma = if cam.distorts() {
-            (s.lens_blur_px.0.powi(2) - BILINEAR_VARIANCE_PX2)
-                .max(0.0)
-                .sqrt()
+        // A distorting lens's blur is applied by the distortion pass where it can
+        // (`kernels::distortion_blur_px`), else by the sensor's kernel after the cubic
+        // resampling, which spreads no point: either way the frame's point spread is the
+        // scene's lens_blur_px.
+        let distortion_blur_px = if cam.distorts() {
+            distortion_blur_px(s.lens_blur_px.0)
+        } else {
+            0.0
+        };
+        let lens_sigma = if distortion_blur_px > 0.0 {
+            0.0
         } else {
             s.lens_blur_px.0
         };
@@ -199,6 +198,7 @@ impl Renderer {
         let moves = smear_px >= MIN_SMEAR_PX;
         let reach = PassReach {
             lens_radius_px: lens_kernel.len().saturating_sub(1) as u32,
+            distortion_reach_px: distortion_reach_px(distortion_blur_px),
             halo_radius_q: halo_kernel.len().saturating_sub(1) as u32,
             halo_block_px: kernels::HALO_BLOCK_PX,
             smear_px: if moves { smear_px } else { 0.0 },
@@ -215,7 +215,16 @@ impl Renderer {
         if distorts {
             let k = cam.distortion;
             let [cx, cy] = cam.principal_point_px;
-            self.ensure_distortion([k[0], k[1], k[2], k[3], cam.focal_px, cx, cy]);
+            self.ensure_distortion([
+                k[0],
+                k[1],
+                k[2],
+                k[3],
+                cam.focal_px,
+                cx,
+                cy,
+                distortion_blur_px,
+            ]);
         }
         let frame = passes::PassInputs {
             pipelines: &self.pipelines,
@@ -282,7 +291,7 @@ impl Renderer {
 
     /// Makes the distortion pass of `lens` unless that of the last distorting frame holds
     /// it already.
-    fn ensure_distortion(&mut self, lens: [f64; 7]) {
+    fn ensure_distortion(&mut self, lens: [f64; 8]) {
         if self.distortion.as_ref().is_none_or(|d| d.lens != lens) {
             self.distortion = Some(Distortion::new(&self.device, &self.pipelines, lens));
         }

@@ -343,14 +343,15 @@ impl Pipelines {
 
 /// The distortion pass holding its lens as constants, and the lens.
 pub(super) struct Distortion {
-    /// `[k1, k2, p1, p2, focal_px, cx_px, cy_px]`.
-    pub lens: [f64; 7],
+    /// `[k1, k2, p1, p2, focal_px, cx_px, cy_px, blur_sigma_px]`.
+    pub lens: [f64; 8],
     pub pipeline: wgpu::RenderPipeline,
 }
 
 impl Distortion {
-    /// The distortion pass of `lens` (`[k1, k2, p1, p2, focal_px, cx_px, cy_px]`).
-    pub(super) fn new(device: &wgpu::Device, pipelines: &Pipelines, lens: [f64; 7]) -> Distortion {
+    /// The distortion pass of `lens` (`[k1, k2, p1, p2, focal_px, cx_px, cy_px,
+    /// blur_sigma_px]`).
+    pub(super) fn new(device: &wgpu::Device, pipelines: &Pipelines, lens: [f64; 8]) -> Distortion {
         let module = shaders::module(device, "distort.wgsl", &shaders::distort_with(&lens));
         Distortion {
             lens,

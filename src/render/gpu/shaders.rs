@@ -46,19 +46,22 @@ pub(super) fn sensor_with_lens(lens: &[f64], filterable: bool) -> String {
     )
 }
 
-/// The distortion source holding the lens `[k1, k2, p1, p2, focal_px, cx_px, cy_px]` as
-/// constants.
-pub(super) fn distort_with(lens: &[f64; 7]) -> String {
+/// The distortion source holding the lens `[k1, k2, p1, p2, focal_px, cx_px, cy_px,
+/// blur_sigma_px]` as constants.
+pub(super) fn distort_with(lens: &[f64; 8]) -> String {
+    let sigma = lens[7];
+    let reach = super::kernels::distortion_reach_px(sigma);
     let consts = format!(
         "const K = vec4<f32>({:?}, {:?}, {:?}, {:?});\nconst FOCAL = {:?};\n\
-         const CENTRE = vec2<f32>({:?}, {:?});\n",
+         const CENTRE = vec2<f32>({:?}, {:?});\nconst SIGMA = {:?};\nconst REACH = {reach};\n",
         lens[0] as f32,
         lens[1] as f32,
         lens[2] as f32,
         lens[3] as f32,
         lens[4] as f32,
         lens[5] as f32,
-        lens[6] as f32
+        lens[6] as f32,
+        sigma as f32
     );
     DISTORT.replace("// DISTORTION\n", &consts)
 }

@@ -6,6 +6,7 @@
 use super::super::Lighting;
 use super::super::camera::CameraModel;
 use super::super::mesh::{MATERIAL_COUNT, Material};
+use crate::scene::snapshot::BodyPose;
 use crate::scene::target::{Target, TargetPattern};
 use crate::scene::{Scene, Zone};
 use glam::{Mat4, Vec3};
@@ -22,16 +23,22 @@ pub(super) struct Globals {
     materials: [[f32; 4]; MATERIAL_COUNT],
     anisotropy: [[f32; 4]; MATERIAL_COUNT],
     motion: [f32; 4],
+    print_h: [[f32; 4]; 3],
+    print: [f32; 4],
+    print_size: [f32; 4],
 }
 
 impl Globals {
-    /// The views of `cam` and of the key light over `zone`, the lights and the materials.
+    /// The views of `cam` and of the key light over `zone`, the lights, the materials and
+    /// the print of the frame's target (`printed`, [`crate::render::mesh::printed_target`]).
     pub(super) fn new(
         scene: &Scene,
         zone: &Zone,
         cam: &CameraModel,
         lighting: &Lighting,
+        printed: Option<(&Target, &BodyPose)>,
     ) -> Globals {
+        let (print_h, print, print_size) = print_uniforms(cam, printed);
         let l = lighting.key_direction.normalize();
         let shadow_px = scene.lights.key.shadow_map_px;
         let mut anisotropy = [[0.0f32; 4]; MATERIAL_COUNT];
@@ -60,8 +67,74 @@ impl Globals {
                 0.0,
                 0.0,
             ],
+            print_h,
+            print,
+            print_size,
         }
     }
+}
+
+/// The print of the frame's target as the lit shader reads it (`shaders/common.wgsl`):
+/// the homography taking the undistorted pinhole image's pixel coordinates (origin at the
+/// frame's top-left corner) to the target frame's plane z = 0 (mm), its rows; the pattern
+/// (0 none, 1 checker, 2 dot grid), pitch and dot radius; the points a row and rows, and
+/// the light and dark albedos. All zero without a target, or if the plane is seen edge-on.
+#[allow(clippy::type_complexity)]
+fn print_uniforms(
+    cam: &CameraModel,
+    printed: Option<(&Target, &BodyPose)>,
+) -> ([[f32; 4]; 3], [f32; 4], [f32; 4]) {
+    let none = ([[0.0; 4]; 3], [0.0; 4], [0.0; 4]);
+    let Some((target, body)) = printed else {
+        return none;
+    };
+    // What the mesh is made of: the body's f32 pose, taken exactly to f64.
+    let pos = body.position_mm.as_dvec3();
+    let rot = glam::DMat3::from_quat(body.rotation.as_dquat());
+    let v = cam.world_to_camera();
+    let r = glam::DMat3::from_cols_array_2d(&[
+        [v[0][0], v[1][0], v[2][0]],
+        [v[0][1], v[1][1], v[2][1]],
+        [v[0][2], v[1][2], v[2][2]],
+    ]);
+    let t = glam::DVec3::new(v[0][3], v[1][3], v[2][3]);
+    let [cx, cy] = cam.principal_point_px;
+    let k = glam::DMat3::from_cols_array_2d(&[
+        [cam.focal_px, 0.0, 0.0],
+        [0.0, cam.focal_px, 0.0],
+        [cx, cy, 1.0],
+    ]);
+    // Pixels (homogeneous) from the target plane's (x, y, 1).
+    let image_from_plane = k * glam::DMat3::from_cols(r * rot.x_axis, r * rot.y_axis, r * pos + t);
+    if image_from_plane.determinant().abs() < 1e-12 {
+        return none;
+    }
+    let h = image_from_plane.inverse();
+    // Scaled so that the rows' entries are near 1 in f32 whatever the units.
+    let scale = h.row(2).length();
+    let row = |i: usize| {
+        let r = h.row(i) / scale;
+        [r.x as f32, r.y as f32, r.z as f32, 0.0]
+    };
+    let pattern = match target.pattern {
+        TargetPattern::Checker => 1.0,
+        TargetPattern::Circles => 2.0,
+    };
+    (
+        [row(0), row(1), row(2)],
+        [
+            pattern,
+            target.pitch_mm as f32,
+            (target.dot_diameter() / 2.0) as f32,
+            0.0,
+        ],
+        [
+            target.cols as f32,
+            target.rows as f32,
+            target.light_albedo as f32,
+            target.dark_albedo as f32,
+        ],
+    )
 }
 
 /// The key light's orthographic view towards `l`, covering the camera's view of the
@@ -106,6 +179,8 @@ fn materials(scene: &Scene) -> [[f32; 4]; MATERIAL_COUNT] {
         // Matte print (laser toner on paper): no highlight to move the points.
         (Material::TargetLight, [target.light_albedo, 0.0, 1.0, 0.0]),
         (Material::TargetDark, [target.dark_albedo, 0.0, 1.0, 0.0]),
+        // The shader mixes its albedo from the print's (`print_uniforms`).
+        (Material::TargetPrint, [target.light_albedo, 0.0, 1.0, 0.0]),
     ];
     let mut materials = [[0.0f32; 4]; MATERIAL_COUNT];
     for (slot, v) in slots {
@@ -273,7 +348,7 @@ mod tests {
     #[test]
     fn the_uniforms_have_the_layout_of_the_wgsl_structs() {
         let globals = rust_layout!(Globals: view_proj, light_view_proj, light_dir, camera_pos,
-            lights, materials, anisotropy, motion);
+            lights, materials, anisotropy, motion, print_h, print, print_size);
         assert_eq!(wgsl_layout(shaders::LIT, "Globals"), globals);
         assert_eq!(wgsl_layout(shaders::SHADOW, "Globals"), globals);
         assert_eq!(

@@ -91,6 +91,8 @@ pub(super) struct WindowScissors {
 pub(super) struct PassReach {
     /// The lens kernel's radius (its taps reach one pixel further when read bilinearly).
     pub lens_radius_px: u32,
+    /// How far past the point it reads the distortion pass's taps reach, px.
+    pub distortion_reach_px: u32,
     /// The halo blur's radius, quarter-resolution px.
     pub halo_radius_q: u32,
     /// The side of the halo's blocks, px.
@@ -122,7 +124,7 @@ impl PassReach {
         // What the sensor and the halo read of the radiance, then what the distortion
         // and the smear read of theirs.
         let read = (self.lens_radius_px + 1).max(b * (halo_q + 1));
-        let shift = distortion_shift_px(cam, win, read) + 2;
+        let shift = distortion_shift_px(cam, win, read) + self.distortion_reach_px + 1;
         let smear = self.smear_px.ceil() as u32 + 2;
         WindowScissors {
             upstream: win.grown(read + shift + smear + 2, size),
