@@ -107,10 +107,8 @@ pub struct TargetView {
 pub fn scene_with_target(scene: &Scene, target: &Target) -> Scene {
     let mut s = scene.clone();
     s.target = Some(*target);
-    // A sensor's pixel integrates the light over its area; one sample a pixel (the
-    // cell's frames, whose edges the vision system reads at pixel level) would leave
-    // the print's edges aliased, a tenth of a pixel on a corner. Four samples a pixel
-    // are the renderer's pixel aperture.
+    // The renderer draws the print as each pixel's exact share (shaders/lit.wgsl); four
+    // samples a pixel smooth the rest, the plate's outline against the surface.
     s.camera.msaa = 4;
     // The exposure locked so that the light print reads under full scale (a clipped
     // white spreads into the bloom's halo), as docs/calibration.md tells a user to.

@@ -1,11 +1,13 @@
 //! Headless rendering of camera frames (wgpu, no window or surface) and their ground truth.
 //!
 //! A frame is: a shadow-map depth pass from the key light, a lit pass (diffuse + specular,
-//! emissive LEDs) into a linear radiance target; when something moves during the
-//! exposure, a motion pass smearing the belt and what rides it along image x
-//! (`shaders/motion.wgsl`); the bloom of the light over full scale, spread at a quarter
-//! of the resolution (`shaders/bloom.wgsl`); then the sensor pass: the lens's point
-//! spread (`shaders/lens.wgsl`), then the camera sensor model (exposure, gain,
+//! emissive LEDs; a calibration target's print as each pixel's exact share) into a linear
+//! radiance target; when something moves during the exposure, a motion pass smearing the
+//! belt and what rides it along image x (`shaders/motion.wgsl`); when the lens distorts,
+//! the distortion pass (`shaders/distort.wgsl`, with the lens's blur where it can); the
+//! bloom of the light over full scale, spread at a quarter of the resolution
+//! (`shaders/bloom.wgsl`); then the sensor pass: the lens's point spread
+//! (`shaders/lens.wgsl`, unless the distortion pass applied it), then the camera sensor model (exposure, gain,
 //! vignetting, the halo, gamma, noise, saturation, 8-bit quantisation) on the GPU, then a
 //! readback to an 8-bit greyscale image. Random terms (light variation, noise) all derive
 //! from the frame's seed; the velocities that smear come from the snapshot.
