@@ -20,6 +20,11 @@
 // The vertex stage `vs_main` is shaders/full_screen.wgsl, which the renderer prepends.
 
 @group(0) @binding(0) var radiance: texture_2d<f32>;
+// Bilinear, clamped to the edge (the sensor pass's): where PAIRS, each read weighs two
+// neighbouring taps of the Gaussian along each axis, nine reads for its 6 x 6 taps (a
+// texel read costs lavapipe about as much as the arithmetic of a pixel). Its fraction
+// is kept to 1/256 (lavapipe's sub-texel precision), a tap pair's centre to 0.002 px.
+@group(0) @binding(3) var linear_sampler: sampler;
 
 // DISTORTION
 
@@ -62,12 +67,29 @@ fn fs_main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
             sx += wx[i];
             sy += wy[i];
         }
-        for (var j = 0; j < 2 * REACH; j++) {
-            var row = 0.0;
-            for (var i = 0; i < 2 * REACH; i++) {
-                row += wx[i] * texel(p + vec2<i32>(i - REACH + 1, j - REACH + 1), last);
+        if PAIRS {
+            let size = vec2<f32>(textureDimensions(radiance));
+            for (var j = 0; j < REACH; j++) {
+                let wy2 = wy[2 * j] + wy[2 * j + 1];
+                // The pair's texel centres lie at half pixels.
+                let y = base.y + f32(2 * j - REACH + 1) + wy[2 * j + 1] / wy2 + 0.5;
+                var row = 0.0;
+                for (var i = 0; i < REACH; i++) {
+                    let wx2 = wx[2 * i] + wx[2 * i + 1];
+                    let x = base.x + f32(2 * i - REACH + 1) + wx[2 * i + 1] / wx2 + 0.5;
+                    let uv = vec2<f32>(x, y) / size;
+                    row += wx2 * textureSampleLevel(radiance, linear_sampler, uv, 0.0).x;
+                }
+                sum += wy2 * row;
             }
-            sum += wy[j] * row;
+        } else {
+            for (var j = 0; j < 2 * REACH; j++) {
+                var row = 0.0;
+                for (var i = 0; i < 2 * REACH; i++) {
+                    row += wx[i] * texel(p + vec2<i32>(i - REACH + 1, j - REACH + 1), last);
+                }
+                sum += wy[j] * row;
+            }
         }
         sum /= sx * sy;
     } else {

@@ -6,6 +6,7 @@ use super::views;
 use twin::calibrate::detect::detect;
 use twin::calibrate::target::TargetPattern;
 use twin::calibrate::zhang::{CalibrationOptions, INTRINSIC_NAMES, calibrate};
+use twin::render::camera::undistort;
 
 /// The detected points against the exact ones: (mean, largest) distance, px, over every
 /// point of every view (the detector's order checked to be the target's, up to the
@@ -145,4 +146,43 @@ fn twenty_dot_grid_views_recover_the_chapter_lens() {
             rms_px: 0.015,
         },
     );
+}
+
+// The distortion pass's resampling once moved each corner by a sine of the fraction of a
+// pixel it shifted it by (+0.023 px at an eighth to three eighths, -0.027 px at five to
+// seven eighths, each axis), coherently over a ring of the frame. Now no eighth with 40
+// corners or more is off by over 0.01 px on average.
+#[test]
+fn checker_corners_do_not_follow_the_distortion_shifts_fraction() {
+    let (target, views) = views(TargetPattern::Checker);
+    let cam = views[0].truth.camera;
+    let mut bins = [[(0.0f64, 0usize); 8]; 2];
+    for v in views {
+        let found = detect(&v.image, target).unwrap();
+        for (got, want) in found.iter().zip(&v.truth.points_px) {
+            let [u, w] = undistort(
+                &[cam.k[0], cam.k[1], cam.k[2], cam.k[3]],
+                (want[0] - cam.cx_px) / cam.fx_px,
+                (want[1] - cam.cy_px) / cam.fy_px,
+            );
+            let source = [cam.cx_px + cam.fx_px * u, cam.cy_px + cam.fy_px * w];
+            for a in 0..2 {
+                let shift = source[a] - want[a];
+                let bin = ((shift - shift.floor()) * 8.0) as usize % 8;
+                bins[a][bin].0 += got[a] - want[a];
+                bins[a][bin].1 += 1;
+            }
+        }
+    }
+    for (a, axis) in bins.iter().enumerate() {
+        for (b, (sum, n)) in axis.iter().enumerate() {
+            if *n >= 40 {
+                let mean = sum / *n as f64;
+                assert!(
+                    mean.abs() < 0.01,
+                    "axis {a}, shift fraction {b}/8: {mean:+.4} px over {n} corners"
+                );
+            }
+        }
+    }
 }

@@ -293,7 +293,8 @@ impl Renderer {
     /// it already.
     fn ensure_distortion(&mut self, lens: [f64; 8]) {
         if self.distortion.as_ref().is_none_or(|d| d.lens != lens) {
-            self.distortion = Some(Distortion::new(&self.device, &self.pipelines, lens));
+            let d = Distortion::new(&self.device, &self.pipelines, lens, self.filterable);
+            self.distortion = Some(d);
         }
     }
 

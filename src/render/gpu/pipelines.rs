@@ -351,14 +351,22 @@ pub(super) struct Distortion {
 impl Distortion {
     /// The distortion pass of `lens` (`[k1, k2, p1, p2, focal_px, cx_px, cy_px,
     /// blur_sigma_px]`).
-    pub(super) fn new(device: &wgpu::Device, pipelines: &Pipelines, lens: [f64; 8]) -> Distortion {
-        let module = shaders::module(device, "distort.wgsl", &shaders::distort_with(&lens));
+    /// It binds as the sensor pass does (the radiance, and a bilinear sampler for its
+    /// Gaussian's pairs of taps where the radiance is `filterable`).
+    pub(super) fn new(
+        device: &wgpu::Device,
+        pipelines: &Pipelines,
+        lens: [f64; 8],
+        filterable: bool,
+    ) -> Distortion {
+        let src = shaders::distort_with(&lens, filterable);
+        let module = shaders::module(device, "distort.wgsl", &src);
         Distortion {
             lens,
             pipeline: full_screen_pipeline(
                 device,
                 "distort",
-                &pipelines.post_pipeline_layout,
+                &pipelines.sensor_pipeline_layout,
                 &module,
                 "fs_main",
                 MOVED_FORMAT,

@@ -47,13 +47,15 @@ pub(super) fn sensor_with_lens(lens: &[f64], filterable: bool) -> String {
 }
 
 /// The distortion source holding the lens `[k1, k2, p1, p2, focal_px, cx_px, cy_px,
-/// blur_sigma_px]` as constants.
-pub(super) fn distort_with(lens: &[f64; 8]) -> String {
+/// blur_sigma_px]` as constants, its Gaussian's taps read in bilinear pairs where the
+/// radiance is `filterable`.
+pub(super) fn distort_with(lens: &[f64; 8], filterable: bool) -> String {
     let sigma = lens[7];
     let reach = super::kernels::distortion_reach_px(sigma);
     let consts = format!(
         "const K = vec4<f32>({:?}, {:?}, {:?}, {:?});\nconst FOCAL = {:?};\n\
-         const CENTRE = vec2<f32>({:?}, {:?});\nconst SIGMA = {:?};\nconst REACH = {reach};\n",
+         const CENTRE = vec2<f32>({:?}, {:?});\nconst SIGMA = {:?};\nconst REACH = {reach};\n\
+         const PAIRS = {filterable};\n",
         lens[0] as f32,
         lens[1] as f32,
         lens[2] as f32,

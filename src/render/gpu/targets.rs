@@ -191,9 +191,15 @@ impl Targets {
             full_screen_bind(device, label, layout, &uniforms.bloom, textures, sampler)
         };
         let motion_bind = post_bind("motion", &radiance_view);
+        // The distortion binds as the sensor does (a bilinear sampler); it reads no halo.
+        let distort_bind = |label, source| {
+            let (layout, sampler) = (&pipelines.sensor_layout, &pipelines.samplers.linear);
+            let textures = [source, &halo_views[0]];
+            full_screen_bind(device, label, layout, &uniforms.sensor, textures, sampler)
+        };
         let distort_binds = [
-            post_bind("distort", &radiance_view),
-            post_bind("distort (moved)", &moved_view),
+            distort_bind("distort", &radiance_view),
+            distort_bind("distort (moved)", &moved_view),
         ];
         let down_binds = [
             post_bind("bloom down", &radiance_view),
