@@ -2,25 +2,39 @@
 // the lens moves each point of it by Brown-Conrady's model (OpenCV's k1, k2, p1, p2 on
 // normalised coordinates, src/render/camera.rs `distort`). Each output pixel takes the
 // radiance where its centre came from: its normalised point undistorted by OpenCV's
-// fixed-point iteration (`undistort` there), read bilinearly. Beyond the frame's edge
-// (a barrel lens's corners look a few pixels past it) the edge pixel is repeated.
-// Where each pixel came from depends on the lens alone, so `fs_map` draws it once per
-// lens and frame size into a map that `fs_main` reads every frame: the iteration costs
-// more than the rest of the pass on lavapipe.
+// fixed-point iteration (`undistort` there). A bilinear read there would be a two-tap
+// filter whose spread and skew change with the fraction of a pixel it reads at; the
+// lens's shift is coherent over the frame, so that skew moves the edges and corners of a
+// whole ring of the frame alike (by up to 0.03 px on a checker's corner, which biased a
+// calibration's k1 and k2). So, for a lens blur of SIGMA 0.5-1.25 px (the cameras this
+// twin models), this pass applies the lens's point spread itself, at the exact point:
+// the pixels within REACH of it weighted by the Gaussian of SIGMA centred there, whose
+// moments do not depend on the fraction (to exp(-2 pi^2 SIGMA^2), 7e-3 at 0.5 px), and
+// the sensor pass blurs no further. For other blurs (SIGMA 0) it reads the radiance by
+// cubic Lagrange interpolation over the 4 x 4 nearest pixels, which reproduces cubics
+// (no spread and no skew at any fraction), and the sensor pass blurs. Beyond the frame's
+// edge (a barrel lens's corners look a few pixels past it) the edge pixel is repeated.
 // The renderer writes the lens's constants in place of the line `// DISTORTION`:
-// K (k1, k2, p1, p2), FOCAL (px) and CENTRE (the principal point, px).
+// K (k1, k2, p1, p2), FOCAL (px), CENTRE (the principal point, px), SIGMA (the lens blur
+// this pass applies, px, or 0) and REACH (its taps either side, at most 8).
 // The vertex stage `vs_main` is shaders/full_screen.wgsl, which the renderer prepends.
 
 @group(0) @binding(0) var radiance: texture_2d<f32>;
-// The map `fs_map` drew: where each pixel's radiance came from, px.
-@group(0) @binding(2) var came_from: texture_2d<f32>;
+// Bilinear, clamped to the edge (the sensor pass's): where PAIRS, each read weighs two
+// neighbouring taps of the Gaussian along each axis, nine reads for its 6 x 6 taps (a
+// texel read costs lavapipe about as much as the arithmetic of a pixel). Its fraction
+// is kept to 1/256 (lavapipe's sub-texel precision), a tap pair's centre to 0.002 px.
+@group(0) @binding(3) var linear_sampler: sampler;
 
 // DISTORTION
 
-// Where the radiance of the pixel whose centre is `frag` came from, in texel
-// coordinates (texel centres at whole numbers).
-fn source_of(frag: vec2<f32>) -> vec2<f32> {
-    let d = (frag - CENTRE) / FOCAL;
+fn texel(p: vec2<i32>, last: vec2<i32>) -> f32 {
+    return textureLoad(radiance, clamp(p, vec2<i32>(0, 0), last), 0).x;
+}
+
+@fragment
+fn fs_main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
+    let d = (frag.xy - CENTRE) / FOCAL;
     var u = d;
     for (var i = 0; i < 10; i++) {
         let r2 = dot(u, u);
@@ -32,26 +46,70 @@ fn source_of(frag: vec2<f32>) -> vec2<f32> {
         u = (d - t) / radial;
     }
     // Texel centres lie at half pixels.
-    return CENTRE + FOCAL * u - vec2<f32>(0.5, 0.5);
-}
-
-@fragment
-fn fs_map(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
-    return vec4<f32>(source_of(frag.xy), 0.0, 1.0);
-}
-
-fn texel(p: vec2<i32>, last: vec2<i32>) -> f32 {
-    return textureLoad(radiance, clamp(p, vec2<i32>(0, 0), last), 0).x;
-}
-
-@fragment
-fn fs_main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
-    let s = textureLoad(came_from, vec2<i32>(frag.xy), 0).xy;
-    let base = floor(s);
-    let f = s - base;
+    let src = CENTRE + FOCAL * u - vec2<f32>(0.5, 0.5);
+    let base = floor(src);
     let p = vec2<i32>(base);
     let last = vec2<i32>(textureDimensions(radiance)) - vec2<i32>(1, 1);
-    let top = mix(texel(p, last), texel(p + vec2<i32>(1, 0), last), f.x);
-    let bottom = mix(texel(p + vec2<i32>(0, 1), last), texel(p + vec2<i32>(1, 1), last), f.x);
-    return vec4<f32>(mix(top, bottom, f.y), 0.0, 0.0, 1.0);
+    var sum = 0.0;
+    if SIGMA > 0.0 {
+        let t = src - base;
+        // The 2 REACH pixels from floor(src) - REACH + 1 on, each axis.
+        var wx: array<f32, 16>;
+        var wy: array<f32, 16>;
+        var sx = 0.0;
+        var sy = 0.0;
+        for (var i = 0; i < 2 * REACH; i++) {
+            let o = f32(i - REACH + 1);
+            let ex = (o - t.x) / SIGMA;
+            let ey = (o - t.y) / SIGMA;
+            wx[i] = exp(-0.5 * ex * ex);
+            wy[i] = exp(-0.5 * ey * ey);
+            sx += wx[i];
+            sy += wy[i];
+        }
+        if PAIRS {
+            let size = vec2<f32>(textureDimensions(radiance));
+            for (var j = 0; j < REACH; j++) {
+                let wy2 = wy[2 * j] + wy[2 * j + 1];
+                // The pair's texel centres lie at half pixels.
+                let y = base.y + f32(2 * j - REACH + 1) + wy[2 * j + 1] / wy2 + 0.5;
+                var row = 0.0;
+                for (var i = 0; i < REACH; i++) {
+                    let wx2 = wx[2 * i] + wx[2 * i + 1];
+                    let x = base.x + f32(2 * i - REACH + 1) + wx[2 * i + 1] / wx2 + 0.5;
+                    let uv = vec2<f32>(x, y) / size;
+                    row += wx2 * textureSampleLevel(radiance, linear_sampler, uv, 0.0).x;
+                }
+                sum += wy2 * row;
+            }
+        } else {
+            for (var j = 0; j < 2 * REACH; j++) {
+                var row = 0.0;
+                for (var i = 0; i < 2 * REACH; i++) {
+                    row += wx[i] * texel(p + vec2<i32>(i - REACH + 1, j - REACH + 1), last);
+                }
+                sum += wy[j] * row;
+            }
+        }
+        sum /= sx * sy;
+    } else {
+        let w = lagrange(src.x - base.x);
+        let v = lagrange(src.y - base.y);
+        for (var j = 0; j < 4; j++) {
+            var row = 0.0;
+            for (var i = 0; i < 4; i++) {
+                row += w[i] * texel(p + vec2<i32>(i - 1, j - 1), last);
+            }
+            sum += v[j] * row;
+        }
+    }
+    return vec4<f32>(sum, 0.0, 0.0, 1.0);
+}
+
+// The cubic Lagrange weights of the pixels at -1, 0, 1, 2 for a read at fraction t.
+fn lagrange(t: f32) -> vec4<f32> {
+    let a = t + 1.0;
+    let b = t - 1.0;
+    let c = t - 2.0;
+    return vec4<f32>(-t * b * c / 6.0, a * b * c / 2.0, -a * t * c / 2.0, a * t * b / 6.0);
 }
