@@ -212,11 +212,9 @@ fn print_albedo(frag: vec2<f32>) -> f32 {
     return mix(globals.print_size.z, globals.print_size.w, dark);
 }
 
-fn shade(in: VsOut) -> f32 {
-    var m = globals.materials[in.material];
-    if in.material == PRINT_MATERIAL {
-        m.x = print_albedo(in.clip.xy);
-    }
+// The radiance of a surface of diffuse albedo `albedo` (its material's, or the print's).
+fn shade(in: VsOut, albedo: f32) -> f32 {
+    let m = globals.materials[in.material];
     var n = normalize(in.normal);
     let v = normalize(globals.camera_pos.xyz - in.world);
     // Meshes are drawn double-sided: face the normal towards the viewer.
@@ -241,12 +239,23 @@ fn shade(in: VsOut) -> f32 {
     let aniso = pow(max(1.0 - th * th, 0.0), m.z);
     let a = globals.anisotropy[in.material].x;
     let spec = select(0.0, mix(iso, aniso, a), ndl > 0.0);
-    return m.x * (globals.lights.y + key * ndl) + m.y * key * spec + m.w;
+    return albedo * (globals.lights.y + key * ndl) + m.y * key * spec + m.w;
 }
 
+// Every surface but the printed target's face. The print is its own entry point
+// (`fs_print`, drawn by its own pipeline): lavapipe runs both sides of a branch, so a
+// test for the print's material here made every pixel of every frame pay for the
+// print's clipping (three times the frame's cost).
 @fragment
 fn fs_main(in: VsOut) -> @location(0) vec4<f32> {
-    let radiance = shade(in);
+    let radiance = shade(in, globals.materials[in.material].x);
+    return vec4<f32>(radiance, radiance, radiance, 1.0);
+}
+
+// The printed face of the frame's calibration target (material TargetPrint).
+@fragment
+fn fs_print(in: VsOut) -> @location(0) vec4<f32> {
+    let radiance = shade(in, print_albedo(in.clip.xy));
     return vec4<f32>(radiance, radiance, radiance, 1.0);
 }
 
@@ -257,7 +266,16 @@ struct Moving {
 
 @fragment
 fn fs_moving(in: VsOut) -> Moving {
-    let radiance = shade(in);
+    return moving(in, shade(in, globals.materials[in.material].x));
+}
+
+@fragment
+fn fs_print_moving(in: VsOut) -> Moving {
+    return moving(in, shade(in, print_albedo(in.clip.xy)));
+}
+
+// The radiance and the smear of a moving frame's pixel.
+fn moving(in: VsOut, radiance: f32) -> Moving {
     // The camera looks straight down, so a point at height z moving along world +x moves
     // along image +x at focal / (camera height - z) px per mm.
     let smear_px = in.velocity_x * globals.motion.x * globals.motion.y

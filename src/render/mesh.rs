@@ -67,6 +67,9 @@ pub struct Mesh {
     /// before it only receive them, and leaving them out of the shadow pass saves
     /// rasterising the whole shadow map (the dominant cost on a CPU rasteriser).
     pub shadow_start: usize,
+    /// The vertices of the printed target's face (`Material::TargetPrint`), which the lit
+    /// pass draws with their own pipeline.
+    pub print: Option<std::ops::Range<usize>>,
 }
 
 impl Mesh {
@@ -360,6 +363,7 @@ fn target_mesh(pose: &BodyPose, target: &Target, printed: bool, mesh: &mut Mesh)
     } else {
         (HAIR_MM, Material::TargetLight)
     };
+    let face_start = mesh.vertices.len();
     mesh.fan(
         &[
             w(x0, y0, face_z),
@@ -370,6 +374,9 @@ fn target_mesh(pose: &BodyPose, target: &Target, printed: bool, mesh: &mut Mesh)
         face,
         face_material,
     );
+    if printed {
+        mesh.print = Some(face_start..mesh.vertices.len());
+    }
     let t = PLATE_THICKNESS_MM;
     let corners = [[x0, y0], [x1, y0], [x1, y1], [x0, y1]];
     for i in 0..4 {

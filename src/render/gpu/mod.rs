@@ -211,6 +211,9 @@ impl Renderer {
 
         self.ensure_kernels(lens_kernel, halo_kernel);
         self.ensure_targets((w, h, samples, shadow_px));
+        if mesh.print.is_some() {
+            self.ensure_print_pipelines(samples);
+        }
         let distorts = cam.distorts();
         if distorts {
             let k = cam.distortion;
@@ -238,6 +241,18 @@ impl Renderer {
                 .ok_or_else(|| RenderError::device("the render targets", "not made"))?,
             vertices: &vertices,
             casters: (mesh.shadow_start as u32).min(count)..count,
+            print: match (
+                &mesh.print,
+                self.targets
+                    .as_ref()
+                    .and_then(|t| t.print_pipelines.as_ref()),
+            ) {
+                (Some(face), Some(pipelines)) => Some((
+                    (face.start as u32).min(count)..(face.end as u32).min(count),
+                    pipelines,
+                )),
+                _ => None,
+            },
             moves,
             blooms,
             distortion: self
@@ -295,6 +310,18 @@ impl Renderer {
         if self.distortion.as_ref().is_none_or(|d| d.lens != lens) {
             let d = Distortion::new(&self.device, &self.pipelines, lens, self.filterable);
             self.distortion = Some(d);
+        }
+    }
+
+    /// Makes the lit pipelines of the printed target's face for `samples` per pixel
+    /// unless the targets hold them already.
+    fn ensure_print_pipelines(&mut self, samples: u32) {
+        if let Some(t) = self.targets.as_mut()
+            && t.print_pipelines.is_none()
+        {
+            let (device, pipelines) = (&self.device, &self.pipelines);
+            t.print_pipelines =
+                Some([false, true].map(|moving| pipelines.lit(device, samples, moving, true)));
         }
     }
 

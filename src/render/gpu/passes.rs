@@ -17,6 +17,8 @@ pub(super) struct PassInputs<'a> {
     pub vertices: &'a wgpu::Buffer,
     /// The vertices that cast shadows (the bodies); those before them only receive them.
     pub casters: Range<u32>,
+    /// The printed target's face (among the casters) and the lit pipelines that draw it.
+    pub print: Option<(Range<u32>, &'a [wgpu::RenderPipeline; 2])>,
     /// Whether anything smears during the exposure (the motion pass and its target).
     pub moves: bool,
     /// Whether any light goes over full scale into a halo (the bloom passes).
@@ -155,9 +157,14 @@ fn lit(enc: &mut wgpu::CommandEncoder, frame: &PassInputs) {
     let depth = cleared_depth(&t.depth_view, wgpu::StoreOp::Discard);
     let moves = usize::from(frame.moves);
     let mut pass = begin(enc, "lit", &targets[..1 + moves], depth);
-    pass.set_pipeline(&t.lit_pipelines[moves]);
     pass.set_bind_group(0, &t.lit_bind, &[]);
     pass.set_vertex_buffer(0, frame.vertices.slice(..));
+    let casters = frame.casters.clone();
+    // The casters but the print's face, which its own pipeline draws.
+    let (before, after) = match &frame.print {
+        Some((face, _)) => (casters.start..face.start, face.end..casters.end),
+        None => (casters.clone(), casters.end..casters.end),
+    };
     // Nearest first (bodies, then the scenery), so that early depth tests spare the
     // shading of hidden surfaces.
     in_windows(
@@ -165,8 +172,14 @@ fn lit(enc: &mut wgpu::CommandEncoder, frame: &PassInputs) {
         frame,
         |w| w.upstream,
         |pass| {
-            pass.draw(frame.casters.clone(), 0..1);
-            pass.draw(0..frame.casters.start, 0..1);
+            pass.set_pipeline(&t.lit_pipelines[moves]);
+            pass.draw(before.clone(), 0..1);
+            pass.draw(after.clone(), 0..1);
+            pass.draw(0..casters.start, 0..1);
+            if let Some((face, pipelines)) = &frame.print {
+                pass.set_pipeline(&pipelines[moves]);
+                pass.draw(face.clone(), 0..1);
+            }
         },
     );
 }

@@ -312,12 +312,14 @@ impl Pipelines {
         }
     }
 
-    /// The lit pipeline for `samples` per pixel; `moving` adds the smear target.
+    /// The lit pipeline for `samples` per pixel; `moving` adds the smear target, `print`
+    /// draws the printed target's face.
     pub(super) fn lit(
         &self,
         device: &wgpu::Device,
         samples: u32,
         moving: bool,
+        print: bool,
     ) -> wgpu::RenderPipeline {
         let format = Some(radiance_format(samples).into());
         let formats = [format.clone(), format];
@@ -333,7 +335,12 @@ impl Pipelines {
                 depth_bias: Some(Default::default()),
                 samples,
                 fragment: Some((
-                    if moving { "fs_moving" } else { "fs_main" },
+                    match (moving, print) {
+                        (false, false) => "fs_main",
+                        (true, false) => "fs_moving",
+                        (false, true) => "fs_print",
+                        (true, true) => "fs_print_moving",
+                    },
                     &formats[..1 + usize::from(moving)],
                 )),
             },

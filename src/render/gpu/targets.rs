@@ -50,6 +50,8 @@ pub(super) struct Targets {
     pub sensor_binds: [[wgpu::BindGroup; 2]; 3],
     /// The lit pipeline, without and with the smear target.
     pub lit_pipelines: [wgpu::RenderPipeline; 2],
+    /// The printed target's face's, made for the first frame that shows one.
+    pub print_pipelines: Option<[wgpu::RenderPipeline; 2]>,
 }
 
 fn texture(
@@ -214,7 +216,8 @@ impl Targets {
                 full_screen_bind(device, "sensor", layout, uniform, textures, sampler)
             })
         });
-        let lit_pipelines = [false, true].map(|moving| pipelines.lit(device, samples, moving));
+        let lit_pipelines =
+            [false, true].map(|moving| pipelines.lit(device, samples, moving, false));
         Targets {
             key,
             shadow_view,
@@ -236,6 +239,7 @@ impl Targets {
             blur_bind,
             sensor_binds,
             lit_pipelines,
+            print_pipelines: None,
         }
     }
 }
