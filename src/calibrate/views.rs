@@ -128,6 +128,23 @@ pub fn scene_target(scene: &Scene, pattern: super::target::TargetPattern) -> Tar
         .unwrap_or_else(|| Target::default_for(pattern))
 }
 
+/// `scene` with `target` in it (checked), the camera of its zone `zone` (1-based) and
+/// that zone's surface height, mm.
+fn target_in_zone(
+    scene: &Scene,
+    zone: usize,
+    target: &Target,
+) -> Result<(Scene, CameraModel, f64), CalibrationError> {
+    target.check().map_err(CalibrationError::BadTarget)?;
+    let z = scene
+        .zone(zone)
+        .map_err(|e| CalibrationError::Render(e.to_string()))?;
+    let with = scene_with_target(scene, target);
+    let cam = CameraModel::at_zone(&with, z);
+    let surface_mm = with.surface_z_mm(z);
+    Ok((with, cam, surface_mm))
+}
+
 /// Renders `n` views of `target` in zone `zone` (1-based) of `scene`, its poses and
 /// lights drawn from `seed`.
 pub fn render_views(
@@ -138,13 +155,7 @@ pub fn render_views(
     n: usize,
     seed: u64,
 ) -> Result<Vec<TargetView>, CalibrationError> {
-    target.check().map_err(CalibrationError::BadTarget)?;
-    let z = scene
-        .zone(zone)
-        .map_err(|e| CalibrationError::Render(e.to_string()))?;
-    let scene = scene_with_target(scene, target);
-    let cam = CameraModel::at_zone(&scene, z);
-    let surface_mm = scene.surface_z_mm(z);
+    let (scene, cam, surface_mm) = target_in_zone(scene, zone, target)?;
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x7461_7267_6574_0001);
     let mut out = Vec::with_capacity(n);
     for view in 0..n {
@@ -190,12 +201,7 @@ pub fn flat_view(
     target: &Target,
     seed: u64,
 ) -> Result<TargetView, CalibrationError> {
-    target.check().map_err(CalibrationError::BadTarget)?;
-    let z = scene
-        .zone(zone)
-        .map_err(|e| CalibrationError::Render(e.to_string()))?;
-    let scene = scene_with_target(scene, target);
-    let cam = CameraModel::at_zone(&scene, z);
+    let (scene, cam, surface_mm) = target_in_zone(scene, zone, target)?;
     // The target's axes those of the camera looking straight down (x along the world's
     // x, y along its -y, z down): the plate's back, its thickness below the print, on the
     // surface.
@@ -205,7 +211,7 @@ pub fn flat_view(
     let centre_w = glam::DVec3::new(
         cam.position_mm[0],
         cam.position_mm[1],
-        scene.surface_z_mm(z) + PLATE_THICKNESS_MM,
+        surface_mm + PLATE_THICKNESS_MM,
     );
     let pos_w = centre_w - r_wt * centre_t;
     let rot = DQuat::from_mat3(&r_wt).normalize();
