@@ -1,5 +1,6 @@
 //! The hand-eye calibration: AX = XB against OpenCV's `calibrateHandEye` on the same pose
-//! pairs, the touch-up against its truth, the calibration file read back by a scene, and
+//! pairs, the touch-up against its truth and its point fit against SciPy's
+//! `align_vectors`, the calibration file read back by a scene, and
 //! `twin study calibration` end to end.
 
 use super::chapter_scene;
@@ -95,7 +96,9 @@ fn the_touch_up_of_15_poses_lands_within_its_bounds_of_the_truth() {
         let truth = truth_in_robot_frame(&scene, n, c.tool_offset_mm, 15).unwrap();
         let (d, a) = frame_distance(&c.frame, &truth);
         eprintln!("zone {n}: {d:.3} mm, {a:.4} deg from the truth");
-        assert!(d < 0.3 && a.abs() < 0.05, "zone {n}: {d} mm, {a} deg");
+        // The pass mark asked of it: 0.2 mm and 0.05 degrees (measured 0.198 mm, 0.029
+        // degrees in zone 1; 0.148 mm, 0.010 degrees in zone 2).
+        assert!(d < 0.2 && a.abs() < 0.05, "zone {n}: {d} mm, {a} deg");
     }
 }
 
@@ -182,4 +185,62 @@ fn the_calibration_study_runs_four_rows_and_writes_its_report() {
     let zone2 = |k: usize| rows[k][5].parse::<f64>().unwrap();
     assert!(zone2(4) < 0.4, "{rows:?}");
     assert!(mean(4) < 0.3, "{rows:?}");
+}
+
+#[test]
+fn the_touch_up_point_fit_agrees_with_scipy_align_vectors() {
+    // Five points (two LEDs, three marks, as a zone's touch-up has them) turned by 0.6
+    // degrees and shifted, their touched places off by up to 0.1 mm: the least-squares
+    // rotation of SciPy's `Rotation.align_vectors` on the centred sets, and the
+    // translation between the centroids, against `fit_rigid`.
+    let from: [[f64; 3]; 5] = [
+        [-40.0, 0.0, 0.0],
+        [40.0, 0.0, 0.0],
+        [-90.0, -65.0, 0.0],
+        [90.0, -65.0, 0.0],
+        [-90.0, 65.0, 2.0],
+    ];
+    let truth = RigidPose::from_rotvec([0.002, -0.003, 0.0105], [310.5, -402.25, 12.0]);
+    let nudge = [
+        [0.05, -0.02, 0.01],
+        [-0.03, 0.04, -0.02],
+        [0.1, 0.0, 0.03],
+        [-0.02, -0.08, 0.0],
+        [0.0, 0.06, -0.04],
+    ];
+    let to: Vec<[f64; 3]> = from
+        .iter()
+        .zip(nudge)
+        .map(|(p, d)| {
+            let q = truth.rotation * nalgebra::Vector3::from(*p) + truth.translation_mm;
+            [q[0] + d[0], q[1] + d[1], q[2] + d[2]]
+        })
+        .collect();
+    let ours = twin::calibrate::point_fit::fit_rigid(&from, &to).unwrap();
+    let script = r#"
+import json, sys
+import numpy as np
+from scipy.spatial.transform import Rotation
+a = np.array(json.loads(sys.argv[1])); b = np.array(json.loads(sys.argv[2]))
+ca, cb = a.mean(axis=0), b.mean(axis=0)
+r, _ = Rotation.align_vectors(b - cb, a - ca)
+R = r.as_matrix()
+print(json.dumps({"r": R.tolist(), "t": (cb - R @ ca).tolist()}))
+"#;
+    let (fa, tb) = (
+        serde_json::to_string(&from).unwrap(),
+        serde_json::to_string(&to).unwrap(),
+    );
+    let sp: serde_json::Value = util::python_json(script, &[fa.as_ref(), tb.as_ref()]);
+    let mut theirs = RigidPose::identity();
+    for i in 0..3 {
+        theirs.translation_mm[i] = sp["t"][i].as_f64().unwrap();
+        for j in 0..3 {
+            theirs.rotation[(i, j)] = sp["r"][i][j].as_f64().unwrap();
+        }
+    }
+    let d = (ours.pose.translation_mm - theirs.translation_mm).norm();
+    let a = ours.pose.angle_to_deg(&theirs);
+    eprintln!("fit_rigid against SciPy: {d:.2e} mm, {a:.2e} deg");
+    assert!(d < 1e-6 && a < 1e-6, "{d} mm, {a} deg");
 }
