@@ -25,6 +25,10 @@
 // texel read costs lavapipe about as much as the arithmetic of a pixel). Its fraction
 // is kept to 1/256 (lavapipe's sub-texel precision), a tap pair's centre to 0.002 px.
 @group(0) @binding(3) var linear_sampler: sampler;
+// Where each pixel's radiance came from (texel coordinates), which `fs_map` draws once
+// per lens and frame size: the undistortion's iteration costs lavapipe more than a
+// texel read, and depends on the lens alone.
+@group(0) @binding(2) var came_from: texture_2d<f32>;
 
 // DISTORTION
 
@@ -32,9 +36,10 @@ fn texel(p: vec2<i32>, last: vec2<i32>) -> f32 {
     return textureLoad(radiance, clamp(p, vec2<i32>(0, 0), last), 0).x;
 }
 
-@fragment
-fn fs_main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
-    let d = (frag.xy - CENTRE) / FOCAL;
+// Where the radiance of the pixel whose centre is `frag` came from, in texel
+// coordinates (texel centres at whole numbers).
+fn source_of(frag: vec2<f32>) -> vec2<f32> {
+    let d = (frag - CENTRE) / FOCAL;
     var u = d;
     for (var i = 0; i < 10; i++) {
         let r2 = dot(u, u);
@@ -46,7 +51,17 @@ fn fs_main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
         u = (d - t) / radial;
     }
     // Texel centres lie at half pixels.
-    let src = CENTRE + FOCAL * u - vec2<f32>(0.5, 0.5);
+    return CENTRE + FOCAL * u - vec2<f32>(0.5, 0.5);
+}
+
+@fragment
+fn fs_map(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
+    return vec4<f32>(source_of(frag.xy), 0.0, 1.0);
+}
+
+@fragment
+fn fs_main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
+    let src = textureLoad(came_from, vec2<i32>(frag.xy), 0).xy;
     let base = floor(src);
     let p = vec2<i32>(base);
     let last = vec2<i32>(textureDimensions(radiance)) - vec2<i32>(1, 1);

@@ -45,6 +45,8 @@ const MOVED_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
 /// The bloom halo at a quarter of the resolution: 16-bit floats, which every adapter
 /// filters (the sensor pass reads it bilinearly).
 const HALO_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R16Float;
+/// The distortion's map: where each pixel's radiance came from, px (x, y).
+const DISTORTION_MAP_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg32Float;
 /// The shortest smear the motion pass draws, px: one a hundredth of a pixel long changes no
 /// pixel by more than a hundredth of an edge's step (a peg at rest on the stopped belt
 /// still creeps by a few micrometres per second in the physics).
@@ -75,6 +77,8 @@ pub struct Renderer {
     kernels: Option<Kernels>,
     distortion: Option<Distortion>,
     targets: Option<Targets>,
+    /// The lens and the targets whose distortion map the targets hold, once drawn.
+    map_drawn_for: Option<([f64; 8], TargetsKey)>,
 }
 
 impl Renderer {
@@ -104,6 +108,7 @@ impl Renderer {
             kernels: None,
             distortion: None,
             targets: None,
+            map_drawn_for: None,
         })
     }
 
@@ -215,10 +220,11 @@ impl Renderer {
             self.ensure_print_pipelines(samples);
         }
         let distorts = cam.distorts();
+        let mut draw_map = false;
         if distorts {
             let k = cam.distortion;
             let [cx, cy] = cam.principal_point_px;
-            self.ensure_distortion([
+            let lens = [
                 k[0],
                 k[1],
                 k[2],
@@ -227,7 +233,11 @@ impl Renderer {
                 cx,
                 cy,
                 distortion_blur_px,
-            ]);
+            ];
+            self.ensure_distortion(lens);
+            let drawn_for = Some((lens, (w, h, samples, shadow_px)));
+            draw_map = self.map_drawn_for != drawn_for;
+            self.map_drawn_for = drawn_for;
         }
         let frame = passes::PassInputs {
             pipelines: &self.pipelines,
@@ -255,11 +265,12 @@ impl Renderer {
             },
             moves,
             blooms,
-            distortion: self
-                .distortion
-                .as_ref()
-                .filter(|_| distorts)
-                .map(|d| &d.pipeline),
+            distortion: self.distortion.as_ref().filter(|_| distorts).map(|d| {
+                passes::DistortionPasses {
+                    pass: &d.pipeline,
+                    map: draw_map.then_some(&d.map_pipeline),
+                }
+            }),
             size: (w, h),
             windows: scissors.as_deref(),
         };
@@ -330,6 +341,8 @@ impl Renderer {
         if self.targets.as_ref().is_none_or(|t| t.key != key) {
             let targets = Targets::new(&self.device, &self.uniforms, &self.pipelines, key);
             self.targets = Some(targets);
+            // New targets hold no distortion map yet.
+            self.map_drawn_for = None;
         }
     }
 }

@@ -23,12 +23,19 @@ pub(super) struct PassInputs<'a> {
     pub moves: bool,
     /// Whether any light goes over full scale into a halo (the bloom passes).
     pub blooms: bool,
-    /// The distortion pass, when the lens distorts.
-    pub distortion: Option<&'a wgpu::RenderPipeline>,
+    /// The distortion's passes, when the lens distorts.
+    pub distortion: Option<DistortionPasses<'a>>,
     /// The frame's size, px.
     pub size: (u32, u32),
     /// The windows to draw, with their scissors in each pass; `None` for the whole frame.
     pub windows: Option<&'a [WindowScissors]>,
+}
+
+/// The distortion pass, and the pass that draws its map first where the targets do not
+/// hold this lens's map yet.
+pub(super) struct DistortionPasses<'a> {
+    pub pass: &'a wgpu::RenderPipeline,
+    pub map: Option<&'a wgpu::RenderPipeline>,
 }
 
 /// Which of a window's scissors a pass draws in.
@@ -66,9 +73,19 @@ pub(super) fn encode(enc: &mut wgpu::CommandEncoder, frame: &PassInputs) {
     if frame.moves {
         motion(enc, frame);
     }
-    if let Some(pipeline) = frame.distortion {
+    if let Some(distortion) = &frame.distortion {
+        if let Some(map) = distortion.map {
+            // The whole map, whatever the windows: later frames read all of it.
+            let target = [cleared_colour(None, &t.distortion_map_view)];
+            let mut pass = begin(enc, "distortion map", &target, None);
+            pass.set_pipeline(map);
+            pass.set_bind_group(0, &t.distortion_map_bind, &[]);
+            pass.draw(0..3, 0..1);
+        }
         let (view, bind) = (&t.distorted_view, &t.distort_binds[src]);
-        full_screen(enc, frame, "distort", view, pipeline, bind, |w| w.upstream);
+        full_screen(enc, frame, "distort", view, distortion.pass, bind, |w| {
+            w.upstream
+        });
         src = 2;
     }
     if frame.blooms {

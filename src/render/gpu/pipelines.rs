@@ -6,7 +6,9 @@
 use super::super::mesh::Vertex;
 use super::shaders;
 use super::uniforms::UniformBuffers;
-use super::{DEPTH_FORMAT, HALO_FORMAT, MOVED_FORMAT, OUTPUT_FORMAT, radiance_format};
+use super::{
+    DEPTH_FORMAT, DISTORTION_MAP_FORMAT, HALO_FORMAT, MOVED_FORMAT, OUTPUT_FORMAT, radiance_format,
+};
 
 /// The pipelines and layouts made once, and what the per-size bind groups are made from.
 pub(super) struct Pipelines {
@@ -17,6 +19,10 @@ pub(super) struct Pipelines {
     lit_module: wgpu::ShaderModule,
     pub sensor_layout: wgpu::BindGroupLayout,
     sensor_pipeline_layout: wgpu::PipelineLayout,
+    /// The distortion pass's: the radiance, the sensor's uniform, the map of where each
+    /// pixel came from (an unfilterable texture) and the bilinear sampler.
+    pub distort_layout: wgpu::BindGroupLayout,
+    distort_pipeline_layout: wgpu::PipelineLayout,
     pub post_layout: wgpu::BindGroupLayout,
     post_pipeline_layout: wgpu::PipelineLayout,
     pub motion: wgpu::RenderPipeline,
@@ -273,6 +279,7 @@ impl Pipelines {
         });
         use wgpu::SamplerBindingType::{Filtering, NonFiltering};
         let sensor_layout = full_screen_layout(device, "sensor", [filterable, true], Filtering);
+        let distort_layout = full_screen_layout(device, "distort", [filterable, false], Filtering);
         // The motion and bloom passes: the texture they read, the bloom's uniform and a
         // nearest sampler (which the motion pass does not use) and the smear (which only
         // it reads).
@@ -304,6 +311,8 @@ impl Pipelines {
             lit_module: shaders::module(device, "lit.wgsl", shaders::LIT),
             sensor_pipeline_layout: pipeline_layout(device, "sensor", &sensor_layout),
             sensor_layout,
+            distort_pipeline_layout: pipeline_layout(device, "distort", &distort_layout),
+            distort_layout,
             motion: post("motion", &motion_module, "fs_main", MOVED_FORMAT),
             down: post("bloom down", &bloom_module, "fs_down", HALO_FORMAT),
             post_pipeline_layout,
@@ -353,13 +362,15 @@ pub(super) struct Distortion {
     /// `[k1, k2, p1, p2, focal_px, cx_px, cy_px, blur_sigma_px]`.
     pub lens: [f64; 8],
     pub pipeline: wgpu::RenderPipeline,
+    /// Draws where each pixel's radiance came from (`fs_map`), once per lens and size.
+    pub map_pipeline: wgpu::RenderPipeline,
 }
 
 impl Distortion {
     /// The distortion pass of `lens` (`[k1, k2, p1, p2, focal_px, cx_px, cy_px,
     /// blur_sigma_px]`).
-    /// It binds as the sensor pass does (the radiance, and a bilinear sampler for its
-    /// Gaussian's pairs of taps where the radiance is `filterable`).
+    /// It binds the radiance, the map of where each pixel came from, and a bilinear
+    /// sampler for its Gaussian's pairs of taps where the radiance is `filterable`.
     pub(super) fn new(
         device: &wgpu::Device,
         pipelines: &Pipelines,
@@ -368,15 +379,24 @@ impl Distortion {
     ) -> Distortion {
         let src = shaders::distort_with(&lens, filterable);
         let module = shaders::module(device, "distort.wgsl", &src);
+        let layout = &pipelines.distort_pipeline_layout;
         Distortion {
             lens,
             pipeline: full_screen_pipeline(
                 device,
                 "distort",
-                &pipelines.sensor_pipeline_layout,
+                layout,
                 &module,
                 "fs_main",
                 MOVED_FORMAT,
+            ),
+            map_pipeline: full_screen_pipeline(
+                device,
+                "distortion map",
+                layout,
+                &module,
+                "fs_map",
+                DISTORTION_MAP_FORMAT,
             ),
         }
     }

@@ -7,7 +7,10 @@ use super::pipelines::Pipelines;
 use super::radiance_format;
 use super::readback::Readback;
 use super::uniforms::UniformBuffers;
-use super::{DEPTH_FORMAT, HALO_FORMAT, MOVED_FORMAT, OUTPUT_FORMAT, RADIANCE_MSAA_FORMAT};
+use super::{
+    DEPTH_FORMAT, DISTORTION_MAP_FORMAT, HALO_FORMAT, MOVED_FORMAT, OUTPUT_FORMAT,
+    RADIANCE_MSAA_FORMAT,
+};
 use wgpu::TextureUsages as U;
 
 /// A target only drawn into (or resolved from, or copied from): no pass samples it.
@@ -31,6 +34,8 @@ pub(super) struct Targets {
     pub moved_view: wgpu::TextureView,
     /// The radiance after the lens's distortion.
     pub distorted_view: wgpu::TextureView,
+    /// Where the distortion takes each pixel's radiance from, px (drawn once per lens).
+    pub distortion_map_view: wgpu::TextureView,
     /// The halo at a quarter of the resolution: blurred (read by the sensor), block means.
     pub halo_views: [wgpu::TextureView; 2],
     pub depth_view: wgpu::TextureView,
@@ -41,6 +46,8 @@ pub(super) struct Targets {
     pub motion_bind: wgpu::BindGroup,
     /// The distortion pass, reading the lit radiance or the motion pass's output.
     pub distort_binds: [wgpu::BindGroup; 2],
+    /// The map's pass, which reads neither the map nor the radiance.
+    pub distortion_map_bind: wgpu::BindGroup,
     /// The bloom's first pass, reading the lit radiance, the motion pass's output or the
     /// distortion's.
     pub down_binds: [wgpu::BindGroup; 3],
@@ -193,16 +200,19 @@ impl Targets {
             full_screen_bind(device, label, layout, &uniforms.bloom, textures, sampler)
         };
         let motion_bind = post_bind("motion", &radiance_view);
-        // The distortion binds as the sensor does (a bilinear sampler); it reads no halo.
-        let distort_bind = |label, source| {
-            let (layout, sampler) = (&pipelines.sensor_layout, &pipelines.samplers.linear);
-            let textures = [source, &halo_views[0]];
+        // The distortion reads the radiance bilinearly and the map of where each pixel
+        // came from; the map's own pass reads nothing (the smear stands in for the map).
+        let distortion_map_view =
+            intermediate(device, "distortion map", size, DISTORTION_MAP_FORMAT);
+        let distort_bind = |label, textures| {
+            let (layout, sampler) = (&pipelines.distort_layout, &pipelines.samplers.linear);
             full_screen_bind(device, label, layout, &uniforms.sensor, textures, sampler)
         };
         let distort_binds = [
-            distort_bind("distort", &radiance_view),
-            distort_bind("distort (moved)", &moved_view),
+            distort_bind("distort", [&radiance_view, &distortion_map_view]),
+            distort_bind("distort (moved)", [&moved_view, &distortion_map_view]),
         ];
+        let distortion_map_bind = distort_bind("distortion map", [&radiance_view, &smear_view]);
         let down_binds = [
             post_bind("bloom down", &radiance_view),
             post_bind("bloom down (moved)", &moved_view),
@@ -227,6 +237,7 @@ impl Targets {
             radiance_view,
             moved_view,
             distorted_view,
+            distortion_map_view,
             halo_views,
             depth_view,
             output_view: view(&output),
@@ -235,6 +246,7 @@ impl Targets {
             lit_bind,
             motion_bind,
             distort_binds,
+            distortion_map_bind,
             down_binds,
             blur_bind,
             sensor_binds,
