@@ -22,7 +22,7 @@ use crate::render::Renderer;
 use crate::render::truth::{GroundTruth, PartKind, PartTruth};
 use crate::robot::accuracy::{PoseError, RealArm};
 use crate::robot::{self, InsertRequest, pick};
-use crate::scene::{GripperKind, RegistrationMethod, Scene, Zone};
+use crate::scene::{GripperKind, HoleAngle, RegistrationMethod, Scene, Zone};
 use crate::shape::Class;
 use crate::vision::{Classifier, Recognition};
 use glam::{Quat, Vec3};
@@ -600,7 +600,20 @@ impl CellRunner {
             block.centre_xy_mm[0].0 + c[0],
             block.centre_xy_mm[1].0 + c[1],
         ];
-        let hole_yaw = hole.phi_deg.map_or(0.0, |phi| map2.yaw_deg(phi));
+        let hole_yaw = match scene.recognizer.hole_angle {
+            HoleAngle::Vision => hole.phi_deg.map_or(0.0, |phi| map2.yaw_deg(phi)),
+            // The fixture locates the block with dowel pins (H7/g6, some 0.02 mm over
+            // about 40 mm: a few hundredths of a degree), far inside what the hole's
+            // 0.1 mm clearance notices, so its yaw is the drawn one.
+            // A study's injected angle error still turns the hole the controller is given.
+            HoleAngle::Fixture => {
+                yaw_b
+                    + wrap_deg(
+                        map2.yaw_deg(spec.vision_angle_deg) - map2.yaw_deg(0.0),
+                        360.0,
+                    )
+            }
+        };
         // The gripper turns the peg from its grasp to the hole by the least turn the
         // class's symmetry allows.
         let place_yaw = match spec.piece.symmetry_deg() {

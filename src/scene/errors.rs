@@ -3,7 +3,8 @@
 //! (`docs/error-sources.md` gives each value's origin).
 
 use super::{
-    CellTiming, Finite, Gripper, RecognizerMethod, Registration, RobotErrors, Scene, VisionSystem,
+    CellTiming, Finite, Gripper, HoleAngle, RecognizerMethod, Registration, RobotErrors, Scene,
+    VisionSystem,
 };
 
 /// One source of the real cell's errors and times, as the scene models it.
@@ -23,7 +24,8 @@ pub enum ErrorSource {
     Arm,
     /// The parallel jaws that move the peg as they close (`gripper.model`).
     Grasp,
-    /// The chapter's own recognition algorithms (`recognizer.method`).
+    /// The chapter's own recognition algorithms (`recognizer.method`), and its zone 2's
+    /// hole angle taken from the fixture rather than measured (`recognizer.hole_angle`).
     Method,
     /// The controller's step and the machines' speeds (`timing`).
     Timing,
@@ -67,7 +69,8 @@ impl ErrorSource {
             }
             ErrorSource::Grasp => "parallel jaws that centre and turn the peg as they close",
             ErrorSource::Method => {
-                "the chapter's integer-pixel centroid and longest-chord orientation"
+                "the chapter's integer-pixel centroid and longest-chord orientation; \
+                 the hole's angle from its fixture"
             }
             ErrorSource::Timing => "the controller's serial step, the arm's speed override",
         }
@@ -102,7 +105,10 @@ impl ErrorSource {
             }
             ErrorSource::Arm => scene.robot = RobotErrors::default(),
             ErrorSource::Grasp => scene.gripper = Gripper::default(),
-            ErrorSource::Method => scene.recognizer.method = RecognizerMethod::default(),
+            ErrorSource::Method => {
+                scene.recognizer.method = RecognizerMethod::default();
+                scene.recognizer.hole_angle = HoleAngle::default();
+            }
             ErrorSource::Timing => scene.timing = CellTiming::default(),
         }
     }

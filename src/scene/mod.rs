@@ -407,6 +407,20 @@ pub enum RecognizerMethod {
     Chapter,
 }
 
+/// Where the controller takes a female block's turn from when it turns the peg to the
+/// hole.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum HoleAngle {
+    /// The angle vision measured in zone 2.
+    #[default]
+    Vision,
+    /// The block's yaw as its fixture holds it (`blocks[].yaw_deg`): the chapter's zone 2,
+    /// where "the location of the female component was fixed, hence the angle", and only
+    /// the hole's place is measured.
+    Fixture,
+}
+
 /// What the cell's vision system computes and knows.
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -425,6 +439,9 @@ pub struct VisionSystem {
     /// unknown to the vision system (the chapter's cell).
     #[serde(default)]
     pub camera: Option<CalibratedCamera>,
+    /// Where the hole's turn comes from: vision, or the blocks' fixture.
+    #[serde(default)]
+    pub hole_angle: HoleAngle,
 }
 
 /// A calibrated camera in OpenCV's model (`[recognizer.camera]`, as `twin calibrate
@@ -465,6 +482,7 @@ impl Default for VisionSystem {
             method: RecognizerMethod::Refined,
             camera_model: true,
             camera: None,
+            hole_angle: HoleAngle::Vision,
         }
     }
 }

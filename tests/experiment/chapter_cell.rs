@@ -9,7 +9,7 @@ use twin::cell::eye::Eye;
 use twin::experiment::{CycleRecord, plan, run_batch};
 use twin::robot::{self, InsertRequest};
 use twin::scene::errors::ErrorSource;
-use twin::scene::{CHAPTER_CELL_TOML, Finite, NonNegative, Positive, Scene};
+use twin::scene::{CHAPTER_CELL_TOML, Finite, HoleAngle, NonNegative, Positive, Scene};
 use twin::shape::Class;
 
 fn chapter() -> Scene {
@@ -17,9 +17,12 @@ fn chapter() -> Scene {
 }
 
 fn batch(scene: &Scene, cycles: usize) -> Vec<CycleRecord> {
+    run(scene, &plan::chapter(cycles, 1))
+}
+
+fn run(scene: &Scene, specs: &[plan::CycleSpec]) -> Vec<CycleRecord> {
     let classifier = Arc::new(twin::network::cell_classifier().unwrap());
-    let specs = plan::chapter(cycles, 1);
-    run_batch(scene, &Eye::BuiltIn(classifier), &specs, 2, |_| Ok(())).unwrap()
+    run_batch(scene, &Eye::BuiltIn(classifier), specs, 2, |_| Ok(())).unwrap()
 }
 
 #[test]
@@ -72,6 +75,44 @@ fn a_registration_error_shifts_zone_2_by_itself() {
             "cycle {}: {d:?}",
             x.cycle
         );
+    }
+}
+
+#[test]
+fn the_fixture_turns_the_radiused_squares_hole_that_the_chord_sees_two_degrees_off() {
+    // The chapter's longest chord reads the radiused square's hole some 2 degrees off (its
+    // centroid lies off the sharp diagonal), beyond what a chamferless hole's 0.1 mm
+    // clearance lets a 25 mm square enter turned. The chapter's zone 2 took the angle from
+    // the block's fixture: the peg then arrives turned only by the grasp and the arm, and
+    // goes in. Cycles 13-15 of the chapter's protocol: the chamferless radiused square.
+    let specs = plan::chapter(15, 1)[12..].to_vec();
+    assert!(
+        specs
+            .iter()
+            .all(|s| s.piece == Class::RadiusedSquare && !s.chamfer)
+    );
+    let fixture = chapter();
+    assert_eq!(fixture.recognizer.hole_angle, HoleAngle::Fixture);
+    let mut measured = fixture.clone();
+    measured.recognizer.hole_angle = HoleAngle::Vision;
+    let (a, b) = (run(&fixture, &specs), run(&measured, &specs));
+    for (f, v) in a.iter().zip(&b) {
+        let seen = v.zone2.as_ref().unwrap().error_deg.unwrap();
+        assert!(
+            seen.abs() > 1.0,
+            "cycle {}: the chord's error {seen}",
+            f.cycle
+        );
+        let (turn_f, turn_v) = (f.insert_angle_deg.unwrap(), v.insert_angle_deg.unwrap());
+        assert!(turn_f.abs() < 0.2, "cycle {}: turned {turn_f} deg", f.cycle);
+        // Measured, the hole's angle turns the peg by vision's error (the zone frame's +Y
+        // is the world's -y), to within the arm's error at the two handovers.
+        assert!(
+            (turn_v - turn_f + seen).abs() < 0.1,
+            "cycle {}: {turn_v} against {turn_f} - {seen}",
+            f.cycle
+        );
+        assert!(f.inserted, "cycle {}: {:?}", f.cycle, f.failure);
     }
 }
 
