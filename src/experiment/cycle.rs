@@ -604,8 +604,8 @@ impl CellRunner {
             HoleAngle::Vision => hole.phi_deg.map_or(0.0, |phi| map2.yaw_deg(phi)),
             // The fixture locates the block with dowel pins (H7/g6, some 0.02 mm over
             // about 40 mm: a few hundredths of a degree), far inside what the hole's
-            // 0.1 mm clearance notices, so its yaw is the drawn one.
-            // A study's injected angle error still turns the hole the controller is given.
+            // 0.1 mm clearance notices, so its yaw is the drawn one; a study's injected
+            // angle error still turns the hole the controller is given.
             HoleAngle::Fixture => {
                 yaw_b
                     + wrap_deg(
