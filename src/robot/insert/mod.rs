@@ -92,6 +92,18 @@ pub const TIME_CAP_S: f64 = 20.0;
 pub const HANDOVER_HEIGHT_MM: f64 = 2.0;
 /// Lateral step per cycle while centring a dipped peg, mm.
 const CENTRE_STEP_MM: f64 = 0.02;
+/// How far the centring may command the peg before it gives up, mm: a peg caught at the
+/// hole's edge lies within the capture radius of the believed centre, and so may the hole,
+/// so the hole can be up to twice that away; the wrist lets the command lead the peg by
+/// the edge's friction over its lateral stiffness (about 1 mm measured), inside that.
+const CENTRE_TRAVEL_MM: f64 = 2.0 * CAPTURE_RADIUS_MM;
+/// Drop of the peg tip, below the face it searches on, that stops the search and starts
+/// the centring, mm. A square peg caught across one axis of a chamferless hole (within
+/// the half-clearance of it, resting on the one strip of the face beyond) tilts into the
+/// hole by the search press's moment over the wrist's bending stiffness: about 1 degree,
+/// its tip 0.14-0.17 mm down (measured); sliding on the face the tip stays within
+/// 0.001 mm.
+const DIP_MM: f64 = 0.1;
 /// Axial press while centring, N: light, so that the wrist springs keep the peg upright.
 const CENTRE_FORCE_N: f64 = 2.0;
 /// Depth past which a centred peg counts as entered, mm.

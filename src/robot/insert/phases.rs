@@ -97,7 +97,7 @@ impl Controller {
             self.depth_log.clear();
             return Ok(0.0);
         }
-        if depth > base_depth_mm + 0.3 {
+        if depth > base_depth_mm + DIP_MM && base_depth_mm < 0.3 {
             // The side that dropped is where the peg's top leans (wrist deflection).
             let lean = self.hole_rot.inverse()
                 * (self.cell.peg_pose().rotation * Vec3::Z - next.rotation * Vec3::Z);
@@ -156,7 +156,7 @@ impl Controller {
             self.depth_log.clear();
             return Ok(0.0);
         }
-        if moved_mm > CAPTURE_RADIUS_MM {
+        if moved_mm > CENTRE_TRAVEL_MM {
             return Err(format!(
                 "lost the hole: the peg dipped into its edge but did not drop in \
                  after {moved_mm:.1} mm of centring"
