@@ -90,3 +90,44 @@ fn square_inserts_from_the_corners_of_the_error_range() {
 fn radiused_square_inserts_from_the_corners_of_the_error_range() {
     grid(Class::RadiusedSquare);
 }
+
+#[test]
+fn the_spiral_no_longer_leaves_a_square_peg_that_tilted_into_one_axis_of_the_hole() {
+    // The cause: a square peg off on both axes of its chamferless hole rests on an L of
+    // the block's top and cannot dip; where the spiral carries it across one of the
+    // hole's axes (within the half-clearance of it), it rests on one strip only and tilts
+    // into the hole, its tip some 0.15 mm down, short of the 0.3 mm the search waited
+    // for: the spiral ran on and the peg came back up onto the face. Now the first dip
+    // starts the centring along that axis, and the peg stays down until it is in.
+    let scene = Scene::default();
+    let half_clearance = scene.block_geometry.clearance_mm.0 / 2.0;
+    for offset_mm in [[1.0, -1.6], [1.5, 1.0]] {
+        let req = InsertRequest {
+            shape: Class::Square,
+            chamfer: false,
+            offset_mm,
+            angle_deg: 0.0,
+            tilt_deg: 0.0,
+            seed: 1,
+        };
+        let r = robot::insert(&scene, &req).expect("the request is valid");
+        assert!(r.success, "{offset_mm:?}: {:?}", r.reason);
+        // The first dip after the peg has reached the face (its first 0.3 s: the tare
+        // and the descent), and where the peg's tip stood then against the hole's axes.
+        let z: Vec<f64> = r.trace.iter().map(|t| t.pos_mm[2]).collect();
+        let start = r.trace.iter().position(|t| t.t_s > 0.3).unwrap();
+        let first = (start..z.len())
+            .find(|&i| z[i] < -0.1)
+            .expect("the peg dips");
+        let [x, y, _] = r.trace[first].pos_mm;
+        assert!(
+            x.abs().min(y.abs()) < half_clearance + 0.05,
+            "{offset_mm:?}: dipped at ({x:.3}, {y:.3}) mm, off both axes"
+        );
+        let back = (first..z.len()).find(|&i| z[i] > -0.05);
+        assert_eq!(
+            back, None,
+            "{offset_mm:?}: dipped at row {first}, back on the face at row {back:?}"
+        );
+    }
+}
