@@ -17,10 +17,12 @@
 //!   depth. Above the straight hole (on the top face of a chamferless block, or with the
 //!   peg's face resting on the edge where the chamfer meets the wall, where no lateral
 //!   force is left to follow) it runs a spiral search (0.3 mm pitch, 3 N press) out to
-//!   [`CAPTURE_RADIUS_MM`]; when the peg dips into the hole's edge it moves towards the
-//!   side that dropped, lightly, until the peg drops in upright. If [`MAX_SEARCHES`]
-//!   searches do not get the peg past the mouth it gives up: "no hole found" on the top
-//!   face, "refused" at the mouth (a radiused square turned by 90 degrees stops there).
+//!   [`CAPTURE_RADIUS_MM`]; when the peg dips into the hole's edge (its tip 0.1 mm down:
+//!   a square peg caught across one of the hole's axes tilts in by about a degree) it
+//!   moves towards the side that dropped, lightly, until the peg drops in upright. If
+//!   [`MAX_SEARCHES`] searches do not get the peg past the mouth it gives up: "no hole
+//!   found" on the top face, "refused" at the mouth (a radiused square turned by 90
+//!   degrees stops there).
 //!   Deeper in the hole a stall is a jam: it backs off 1 mm while turning the peg
 //!   upright (from the wrist's measured deflection) and retries, at most [`MAX_JAMS`]
 //!   times;
@@ -35,10 +37,12 @@
 //! Capture range, as tested (`tests/robot/insert.rs`, and seeds 1, 2, 3, 11 by hand):
 //! chamfered holes from the corners of a +-2 mm square of lateral error (2.8 mm radial),
 //! upright or tilted by 1 degree; chamferless holes from 1 mm along an axis with 1 degree
-//! of tilt and from (1, 1) mm upright. Not covered: a turn (yaw) error of 1 degree or
-//! more in a chamferless hole (a 25 mm square turned by 1 degree is 25.4 mm wide, more
-//! than the 25.1 mm hole, and the controller does not turn it before it has entered),
-//! and yaw plus tilt plus 2 mm together on the chamfered radiused square (refused).
+//! of tilt and from (1, 1) mm upright; squares in chamferless holes also from (1, -1.6)
+//! and (1.5, 1) mm, where the spiral crosses one of the hole's axes first. Not covered: a
+//! turn (yaw) error of 1 degree or more in a chamferless hole (a 25 mm square turned by 1
+//! degree is 25.4 mm wide, more than the 25.1 mm hole, and the controller does not turn
+//! it before it has entered), and yaw plus tilt plus 2 mm together on the chamfered
+//! radiused square (refused).
 
 mod episode;
 mod phases;
