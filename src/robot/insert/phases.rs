@@ -91,13 +91,15 @@ impl Controller {
         base_depth_mm: f64,
     ) -> std::result::Result<f64, String> {
         let depth = r.depth;
-        if depth > base_depth_mm + 0.3 && base_depth_mm >= 0.3 {
+        // A search that started below the block top is at the chamfer's lower edge.
+        let at_mouth = base_depth_mm >= 0.3;
+        if at_mouth && depth > base_depth_mm + 0.3 {
             // Slipped past the edge at the bottom of the chamfer: the walls guide it.
             self.phase = Phase::Insert;
             self.depth_log.clear();
             return Ok(0.0);
         }
-        if depth > base_depth_mm + DIP_MM && base_depth_mm < 0.3 {
+        if !at_mouth && depth > base_depth_mm + DIP_MM {
             // The side that dropped is where the peg's top leans (wrist deflection).
             let lean = self.hole_rot.inverse()
                 * (self.cell.peg_pose().rotation * Vec3::Z - next.rotation * Vec3::Z);
@@ -111,7 +113,6 @@ impl Controller {
         }
         // At the mouth the chamfer has already brought the peg within a fraction of a
         // mm; a light press keeps its edge from digging in.
-        let at_mouth = base_depth_mm >= 0.3;
         let (radius, press) = if at_mouth {
             (MOUTH_SEARCH_RADIUS_MM, SEARCH_FORCE_N)
         } else {
