@@ -183,7 +183,7 @@ pub struct CycleRecord {
     pub insert_angle_deg: Option<f64>,
     /// Largest sensed contact force magnitude per axis during the insertion, N.
     pub peak_force_n: Option<[f64; 3]>,
-    /// Whether the insertion had to search (spiral) for the hole.
+    /// Whether the insertion had to search (wobble or spiral) for the hole.
     pub searched: Option<bool>,
     /// Motion steps in -Z of the insertion.
     pub insert_steps: Option<usize>,

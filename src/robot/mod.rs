@@ -93,7 +93,7 @@ pub struct InsertReport {
     pub final_lateral_error_mm: f64,
     /// Jams recovered from.
     pub jams: usize,
-    /// Whether a spiral search ran.
+    /// Whether a search (the wobble or the spiral) ran.
     pub searched: bool,
     /// Fastest joint speed of the arm during the insertion as a fraction of its limit.
     pub peak_joint_speed_ratio: f64,

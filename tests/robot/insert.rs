@@ -131,3 +131,44 @@ fn the_spiral_no_longer_leaves_a_square_peg_that_tilted_into_one_axis_of_the_hol
         );
     }
 }
+
+#[test]
+fn the_wobble_finds_a_round_pegs_chamferless_hole_that_the_upright_spiral_crept_over() {
+    // The cause: an upright round peg over its chamferless hole rests on the half ring of
+    // the top face beyond the hole, whose chord passes within a fraction of a millimetre
+    // of the peg's axis, so the search press hardly tilts it: it dips only within about
+    // 0.2 mm of the hole's axis, and the 0.3 mm-pitch spiral crept 8-10 s (simulated)
+    // over a 1.5 mm error. Tilted by the wobble, its lowest point drops over the hole's
+    // edge on an arc of directions centred on the hole: the peg moves towards the hole
+    // (against the drawn geometry: the hole's axis is the trace's origin) and is in
+    // within 5 s from every direction of a 1.5 mm error.
+    let scene = Scene::default();
+    for k in 0..8 {
+        let a = f64::from(k) * std::f64::consts::FRAC_PI_4;
+        let offset_mm = [1.5 * a.cos(), 1.5 * a.sin()];
+        let req = InsertRequest {
+            shape: Class::Circle,
+            chamfer: false,
+            offset_mm,
+            angle_deg: 0.0,
+            tilt_deg: 0.0,
+            seed: 1,
+        };
+        let r = robot::insert(&scene, &req).expect("the request is valid");
+        assert!(r.success, "{offset_mm:?}: {:?}", r.reason);
+        assert!(r.ta_s < 5.0, "{offset_mm:?}: TA {:.2} s", r.ta_s);
+        // Where the tip first moved 0.5 mm from where it touched down: towards the axis.
+        let [x0, y0, _] = r.trace[0].pos_mm;
+        let moved = r
+            .trace
+            .iter()
+            .find(|t| (t.pos_mm[0] - x0).hypot(t.pos_mm[1] - y0) > 0.5)
+            .expect("the peg moves towards the hole");
+        let (dx, dy) = (moved.pos_mm[0] - x0, moved.pos_mm[1] - y0);
+        let cos = -(dx * x0 + dy * y0) / (dx.hypot(dy) * x0.hypot(y0));
+        assert!(
+            cos > 30f64.to_radians().cos(),
+            "{offset_mm:?}: moved ({dx:.2}, {dy:.2}) mm, more than 30 deg off the hole"
+        );
+    }
+}

@@ -52,8 +52,12 @@ fn a_radiused_square_turned_by_90_degrees_is_refused_not_forced() {
         let what = format!("chamfer {chamfer}");
         assert!(!r.success, "{what}: inserted a peg that does not fit");
         let reason = r.reason.clone().unwrap_or_default();
+        // Chamferless, the wobble's lowest corner dips into the hole's edge, and the peg
+        // then does not drop in: "lost the hole", as honest a refusal.
         assert!(
-            reason.contains("refused") || reason.contains("no hole found"),
+            reason.contains("refused")
+                || reason.contains("no hole found")
+                || reason.contains("did not drop in"),
             "{what}: {reason}"
         );
         // It never got past the chamfer into the straight hole.

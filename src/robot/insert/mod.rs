@@ -16,10 +16,19 @@
 //! - detects a stall (no depth gained for 0.3 s while pressing) and classifies it by
 //!   depth. Above the straight hole (on the top face of a chamferless block, or with the
 //!   peg's face resting on the edge where the chamfer meets the wall, where no lateral
-//!   force is left to follow) it runs a spiral search (0.3 mm pitch, 3 N press) out to
-//!   [`CAPTURE_RADIUS_MM`]; when the peg dips into the hole's edge (its tip 0.1 mm down:
-//!   a square peg caught across one of the hole's axes tilts in by about a degree) it
-//!   moves towards the side that dropped, lightly, until the peg drops in upright. If
+//!   force is left to follow) it searches. On a chamferless hole's top face it first
+//!   wobbles: it tilts the peg about its tip by 1.7 degrees (`WOBBLE_TILT_RAD`) and turns the tilt's
+//!   direction round, 3 N press; where the peg's lowest point (from the wrist's
+//!   deflection and the peg's outline) drops 0.1 mm it is over the hole, and the middle
+//!   of the arc of directions over which it stays down is the way to the hole: the peg
+//!   moves that way leaning into it until its whole face is below the block top, then
+//!   comes upright (an upright round peg rests on a half ring whose chord passes near its
+//!   axis and dips only within about 0.2 mm of the hole's). If that leads past the hole
+//!   it goes back over where it began, upright, and spirals (0.3 mm pitch, 3 N press) out
+//!   to [`CAPTURE_RADIUS_MM`], as it does at a chamfer's lower edge; when the peg dips
+//!   into the hole's edge (its tip 0.1 mm down: a square peg caught across one of the
+//!   hole's axes tilts in by about a degree) it moves towards the side that dropped,
+//!   lightly, until the peg drops in upright. If
 //!   [`MAX_SEARCHES`] searches do not get the peg past the mouth it gives up: "no hole
 //!   found" on the top face, "refused" at the mouth (a radiused square turned by 90
 //!   degrees stops there).
@@ -108,6 +117,24 @@ const CENTRE_TRAVEL_MM: f64 = 2.0 * CAPTURE_RADIUS_MM;
 /// its tip 0.14-0.17 mm down (measured); sliding on the face the tip stays within
 /// 0.001 mm.
 const DIP_MM: f64 = 0.1;
+/// Tilt of the peg while it wobbles on a chamferless hole's face, rad (1.7 degrees).
+/// Chosen by measurement (`twin insert`, the three shapes from 1-2.5 mm, upright and
+/// tilted by 1 degree in the grasp; not fitted to Table 1): on the face the wrist yields
+/// some 0.7 degree of it to the search press, and the rest lowers a round peg's far side
+/// 0.2-0.3 mm once it is over the hole, well past the 0.1 mm dip; at 2 degrees a peg
+/// dropping in struck the edge 0.07 mm deep for a step, past the 0.05 mm the contacts
+/// are held to.
+const WOBBLE_TILT_RAD: f64 = 0.030;
+/// Turn of the wobble's tilt direction per control cycle, rad (10 degrees: a turn in 36
+/// cycles, 3.7 s of the chapter cell's TA).
+const WOBBLE_TURN_RAD: f64 = 0.1745;
+/// Depth below the block top of the highest point of the peg's bottom face past which a
+/// wobbled peg counts as in the hole, mm (the face sinks under 0.01 mm into the top face).
+const INSIDE_MM: f64 = 0.1;
+/// Lateral step per cycle while going back to where a wobble began, mm.
+const RETURN_STEP_MM: f32 = 0.1;
+/// Revolutions of the wobble before the controller falls back on the spiral.
+const WOBBLE_TURNS: f64 = 2.0;
 /// Axial press while centring, N: light, so that the wrist springs keep the peg upright.
 const CENTRE_FORCE_N: f64 = 2.0;
 /// Depth past which a centred peg counts as entered, mm.
@@ -145,11 +172,32 @@ enum Phase {
         theta: f64,
         base_depth_mm: f64,
     },
+    /// Wobble on a chamferless hole's top face: the peg tilted by `tilt_rad` towards
+    /// `phi_rad` (hole frame) about its tip, the direction turning, from the orientation
+    /// `upright`; started at `base_depth_mm`. Past [`WOBBLE_TURNS`] it comes upright again
+    /// and spirals.
+    Wobble {
+        upright: Quat,
+        phi_rad: f64,
+        tilt_rad: f64,
+        base_depth_mm: f64,
+        entered_rad: Option<f64>,
+        was_dipped: bool,
+    },
     /// The peg dipped into the hole's edge during the search, tilted towards the hole:
-    /// move along `dir` (hole frame) with a light press until it drops in upright.
-    Centre { dir: [f64; 2], moved_mm: f64 },
+    /// move along `dir` (hole frame) with a light press until it drops in, then (from a
+    /// wobble) turn it back to `upright`, until it is in and upright.
+    Centre {
+        dir: [f64; 2],
+        moved_mm: f64,
+        upright: Option<Quat>,
+    },
     /// Backing off by `left_mm` more, then inserting again.
     Retract { left_mm: f64 },
+    /// After a wobble whose direction led past the hole: back off by `left_mm` more,
+    /// turn back to `upright` and go back over where the wobble began, then insert (and
+    /// spiral) again.
+    Return { upright: Quat, left_mm: f64 },
 }
 
 fn quat_to_transform(q: Quat, p: Vec3) -> Transform {
@@ -225,6 +273,10 @@ struct Controller {
     depth_log: Vec<f64>,
     jams: usize,
     searches: usize,
+    /// Where the wobble began (world x, y, mm), once it has.
+    wobbled_from: Option<[f64; 2]>,
+    /// The peg's bottom outline in its own frame (x, y), mm.
+    outline_mm: Vec<[f64; 2]>,
     t_s: f64,
     /// Control cycles run; each waits [`Self::wait_s`] beyond its motion.
     cycles: usize,
@@ -356,6 +408,8 @@ impl Controller {
             depth_log: Vec::new(),
             jams: 0,
             searches: 0,
+            wobbled_from: None,
+            outline_mm: peg_shape.outline_mm(8),
             t_s: 0.0,
             cycles: 0,
             wait_s: scene.timing.step_wait_s(),
@@ -454,8 +508,28 @@ impl Controller {
                 theta,
                 base_depth_mm,
             } => self.search_step(r, next, centre, theta, base_depth_mm),
-            Phase::Centre { dir, moved_mm } => self.centre_step(r, next, dir, moved_mm),
+            Phase::Wobble {
+                upright,
+                phi_rad,
+                tilt_rad,
+                base_depth_mm,
+                entered_rad,
+                was_dipped,
+            } => self.wobble_step(
+                r,
+                next,
+                upright,
+                [phi_rad, tilt_rad],
+                base_depth_mm,
+                (entered_rad, was_dipped),
+            ),
+            Phase::Centre {
+                dir,
+                moved_mm,
+                upright,
+            } => self.centre_step(r, next, dir, moved_mm, upright),
             Phase::Retract { left_mm } => Ok(self.retract_step(next, left_mm)),
+            Phase::Return { upright, left_mm } => Ok(self.return_step(next, upright, left_mm)),
         }
     }
 
@@ -534,7 +608,7 @@ impl Controller {
             final_depth_mm: depth,
             final_lateral_error_mm: lateral,
             jams: self.jams,
-            searched: self.searches > 0,
+            searched: self.searches > 0 || self.wobbled_from.is_some(),
             peak_joint_speed_ratio: self.stats.peak_joint_speed_ratio,
             trace: self.trace,
         }

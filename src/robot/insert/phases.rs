@@ -56,15 +56,30 @@ impl Controller {
             if depth < self.mouth_depth {
                 // On the top face, or with the face resting on the edge where the chamfer
                 // meets the wall (no lateral force left to follow): search.
-                self.searches += 1;
-                if self.searches > MAX_SEARCHES {
-                    return Err(stall_reason(depth, fz, r.f_lat));
-                }
                 let p = next.translation;
-                self.phase = Phase::Search {
-                    centre: [f64::from(p.x), f64::from(p.y)],
-                    theta: 0.0,
-                    base_depth_mm: depth.max(0.0),
+                let wobble = self.wobbled_from.is_none() && self.hole.chamfer_width_mm == 0.0;
+                if !wobble {
+                    self.searches += 1;
+                    if self.searches > MAX_SEARCHES {
+                        return Err(stall_reason(depth, fz, r.f_lat));
+                    }
+                }
+                self.phase = if wobble {
+                    self.wobbled_from = Some([f64::from(p.x), f64::from(p.y)]);
+                    Phase::Wobble {
+                        upright: next.rotation,
+                        phi_rad: 0.0,
+                        tilt_rad: 0.0,
+                        base_depth_mm: depth.max(0.0),
+                        entered_rad: None,
+                        was_dipped: true,
+                    }
+                } else {
+                    Phase::Search {
+                        centre: [f64::from(p.x), f64::from(p.y)],
+                        theta: 0.0,
+                        base_depth_mm: depth.max(0.0),
+                    }
                 };
             } else {
                 self.jams += 1;
@@ -107,6 +122,7 @@ impl Controller {
             self.phase = Phase::Centre {
                 dir: [f64::from(lean.x) / l, f64::from(lean.y) / l],
                 moved_mm: 0.0,
+                upright: None,
             };
             self.depth_log.clear();
             return Ok(0.0);
@@ -142,19 +158,143 @@ impl Controller {
         Ok(press_step(r.fz, press - 0.3, press + 0.7, 0.05))
     }
 
-    /// One lateral step along `dir` with a light press, until the peg is in and upright.
+    /// One step of the wobble: tilt the peg about its tip towards a direction that turns,
+    /// pressing lightly, until its lowest point dips into the hole (then centre along
+    /// that direction); after [`WOBBLE_TURNS`] without a dip, bring it upright and spiral.
+    pub(super) fn wobble_step(
+        &mut self,
+        r: &Reading,
+        next: &mut Pose,
+        upright: Quat,
+        [phi_rad, tilt_rad]: [f64; 2],
+        base_depth_mm: f64,
+        (entered_rad, was_dipped): (Option<f64>, bool),
+    ) -> std::result::Result<f64, String> {
+        let returning = phi_rad > WOBBLE_TURNS * std::f64::consts::TAU;
+        let low = self.lowest_depth_mm();
+        let full_tilt = tilt_rad >= WOBBLE_TILT_RAD;
+        let dipped = full_tilt && low > base_depth_mm + DIP_MM;
+        // The lowest point dips over the hole's edge on an arc of directions centred on
+        // the hole's: its middle is the way to go. Where the tilt started inside that arc
+        // its beginning is unknown, so the arc counts from the next entry into it.
+        let entered_rad = match entered_rad {
+            None if full_tilt && dipped && !was_dipped && !returning => Some(phi_rad),
+            e => e,
+        };
+        let was_dipped = if full_tilt { dipped } else { true };
+        if let Some(e) = entered_rad
+            && (!dipped || phi_rad - e >= std::f64::consts::PI)
+        {
+            let dir = 0.5 * (e + phi_rad - WOBBLE_TURN_RAD);
+            self.phase = Phase::Centre {
+                dir: [dir.cos(), dir.sin()],
+                moved_mm: 0.0,
+                upright: Some(upright),
+            };
+            self.depth_log.clear();
+            return Ok(0.0);
+        }
+        let (phi_rad, tilt_rad) = if returning {
+            (phi_rad, (tilt_rad - ANGULAR_MAX_RAD).max(0.0))
+        } else if tilt_rad < WOBBLE_TILT_RAD {
+            (phi_rad, (tilt_rad + ANGULAR_MAX_RAD).min(WOBBLE_TILT_RAD))
+        } else {
+            (phi_rad + WOBBLE_TURN_RAD, tilt_rad)
+        };
+        next.rotation = tilted(self.hole_rot, upright, phi_rad, tilt_rad);
+        if returning && tilt_rad == 0.0 {
+            let p = next.translation;
+            self.phase = Phase::Search {
+                centre: [f64::from(p.x), f64::from(p.y)],
+                theta: 0.0,
+                base_depth_mm,
+            };
+            return Ok(0.0);
+        }
+        self.phase = Phase::Wobble {
+            upright,
+            phi_rad,
+            tilt_rad,
+            base_depth_mm,
+            entered_rad,
+            was_dipped,
+        };
+        Ok(press_step(
+            r.fz,
+            CENTRE_FORCE_N - 0.5,
+            CENTRE_FORCE_N + 1.0,
+            0.03,
+        ))
+    }
+
+    /// How far the lowest point of the peg's bottom outline lies below the block top, mm
+    /// (from the wrist's deflection, as the tip's depth).
+    fn lowest_depth_mm(&self) -> f64 {
+        self.outline_depths_mm().fold(f64::MIN, f64::max)
+    }
+
+    /// How far the highest point of the peg's bottom outline lies below the block top, mm.
+    fn highest_depth_mm(&self) -> f64 {
+        self.outline_depths_mm().fold(f64::MAX, f64::min)
+    }
+
+    /// The depths below the block top of the peg's bottom outline's points, mm.
+    fn outline_depths_mm(&self) -> impl Iterator<Item = f64> + '_ {
+        let pose = self.cell.peg_pose();
+        let z = -(self.length / 2.0) as f32;
+        self.outline_mm.iter().map(move |p| {
+            let w = pose.transform_point(Vec3::new(p[0] as f32, p[1] as f32, z));
+            -f64::from(self.hole.to_local(w).z)
+        })
+    }
+
+    /// One lateral step along `dir` with a light press, until the peg is in and upright;
+    /// a peg tilted by the wobble is turned back to `upright` once it has dropped in.
     pub(super) fn centre_step(
         &mut self,
         r: &Reading,
         next: &mut Pose,
         dir: [f64; 2],
         moved_mm: f64,
+        upright: Option<Quat>,
     ) -> std::result::Result<f64, String> {
         let axis = self.cell.peg_pose().rotation * Vec3::Z;
         let tilt = f64::from(axis.z).clamp(-1.0, 1.0).acos();
-        if r.depth > CENTRED_DEPTH_MM && tilt < CENTRED_TILT_RAD {
+        if let Some(up) = upright.filter(|_| self.highest_depth_mm() > INSIDE_MM) {
+            // The whole face is below the block top: the peg is in the hole. Yield to the
+            // wall the centring pressed it against, and bring it upright.
+            comply(next, r.f_lat, Vec3::ZERO, self.hole_rot);
+            let left = turn_towards(next, up);
+            self.phase = if left > 1e-5 {
+                Phase::Centre {
+                    dir,
+                    moved_mm,
+                    upright: Some(up),
+                }
+            } else {
+                // Upright as the gripper holds it: the insertion's compliance does the rest.
+                self.depth_log.clear();
+                Phase::Insert
+            };
+            return Ok(press_step(
+                r.fz,
+                CENTRE_FORCE_N - 0.5,
+                CENTRE_FORCE_N + 1.0,
+                0.03,
+            ));
+        }
+        if upright.is_none() && r.depth > CENTRED_DEPTH_MM && tilt < CENTRED_TILT_RAD {
             self.phase = Phase::Insert;
             self.depth_log.clear();
+            return Ok(0.0);
+        }
+        if moved_mm > CENTRE_TRAVEL_MM && upright.is_some() {
+            // The wobble's direction led past the hole: back off upright to where the
+            // wobble began, and spiral from there.
+            self.phase = Phase::Return {
+                upright: upright.unwrap_or(next.rotation),
+                left_mm: 1.0,
+            };
             return Ok(0.0);
         }
         if moved_mm > CENTRE_TRAVEL_MM {
@@ -163,12 +303,20 @@ impl Controller {
                  after {moved_mm:.1} mm of centring"
             ));
         }
+        if let Some(up) = upright {
+            // Lean the peg's lowest point the way it moves.
+            turn_towards(
+                next,
+                tilted(self.hole_rot, up, dir[1].atan2(dir[0]), WOBBLE_TILT_RAD),
+            );
+        }
         let d = CENTRE_STEP_MM;
         next.translation +=
             self.hole_rot * Vec3::new((dir[0] * d) as f32, (dir[1] * d) as f32, 0.0);
         self.phase = Phase::Centre {
             dir,
             moved_mm: moved_mm + d,
+            upright,
         };
         Ok(press_step(
             r.fz,
@@ -176,6 +324,36 @@ impl Controller {
             CENTRE_FORCE_N + 1.0,
             0.03,
         ))
+    }
+
+    /// One step of going back, upright and `left_mm` up, to where the wobble began; gives
+    /// the step down (negative).
+    pub(super) fn return_step(&mut self, next: &mut Pose, upright: Quat, left_mm: f64) -> f64 {
+        let up = 0.1f64.min(left_mm);
+        let turn_left = turn_towards(next, upright);
+        let o = self
+            .wobbled_from
+            .unwrap_or([f64::from(next.translation.x), f64::from(next.translation.y)]);
+        let d = Vec3::new(
+            (o[0] - f64::from(next.translation.x)) as f32,
+            (o[1] - f64::from(next.translation.y)) as f32,
+            0.0,
+        );
+        let l = d.length();
+        let s = l.min(RETURN_STEP_MM);
+        if l > 0.0 {
+            next.translation += d * (s / l);
+        }
+        self.phase = if left_mm - up <= 1e-9 && l - s <= 1e-6 && turn_left <= 1e-5 {
+            self.depth_log.clear();
+            Phase::Insert
+        } else {
+            Phase::Return {
+                upright,
+                left_mm: left_mm - up,
+            }
+        };
+        -up
     }
 
     /// One step of backing off from a jam; gives the step down (negative).
@@ -199,6 +377,23 @@ impl Controller {
         };
         -up
     }
+}
+
+/// The orientation `upright` tilted by `tilt_rad` about the peg's tip so that its side
+/// towards `phi_rad` (hole frame, from the hole's x axis) goes down.
+fn tilted(hole_rot: Quat, upright: Quat, phi_rad: f64, tilt_rad: f64) -> Quat {
+    let axis = hole_rot * Vec3::new(-phi_rad.sin() as f32, phi_rad.cos() as f32, 0.0);
+    (Quat::from_axis_angle(axis, tilt_rad as f32) * upright).normalize()
+}
+
+/// Turns `next` towards `target` by at most [`ANGULAR_MAX_RAD`]; gives the turn left, rad.
+fn turn_towards(next: &mut Pose, target: Quat) -> f32 {
+    let (ax, angle) = (target * next.rotation.inverse()).to_axis_angle();
+    let turn = angle.min(ANGULAR_MAX_RAD as f32);
+    if turn > 0.0 {
+        next.rotation = (Quat::from_axis_angle(ax, turn) * next.rotation).normalize();
+    }
+    angle - turn
 }
 
 /// Holds an axial force between `low` and `high`: a step of `step` mm down below it, up
