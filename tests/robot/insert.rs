@@ -62,6 +62,18 @@ fn check(class: Class, chamfer: bool, offset_mm: [f64; 2], tilt_deg: f64) -> Str
     )
 }
 
+/// An upright `class` peg, held straight, `offset_mm` off its chamferless hole (seed 1).
+fn chamferless(class: Class, offset_mm: [f64; 2]) -> InsertRequest {
+    InsertRequest {
+        shape: class,
+        chamfer: false,
+        offset_mm,
+        angle_deg: 0.0,
+        tilt_deg: 0.0,
+        seed: 1,
+    }
+}
+
 fn grid(class: Class) {
     let cases: [(bool, [f64; 2], f64); 6] = [
         (true, [2.0, 2.0], 0.0),
@@ -102,15 +114,8 @@ fn the_spiral_no_longer_leaves_a_square_peg_that_tilted_into_one_axis_of_the_hol
     let scene = Scene::default();
     let half_clearance = scene.block_geometry.clearance_mm.0 / 2.0;
     for offset_mm in [[1.0, -1.6], [1.5, 1.0]] {
-        let req = InsertRequest {
-            shape: Class::Square,
-            chamfer: false,
-            offset_mm,
-            angle_deg: 0.0,
-            tilt_deg: 0.0,
-            seed: 1,
-        };
-        let r = robot::insert(&scene, &req).expect("the request is valid");
+        let r = robot::insert(&scene, &chamferless(Class::Square, offset_mm))
+            .expect("the request is valid");
         assert!(r.success, "{offset_mm:?}: {:?}", r.reason);
         // The first dip after the peg has reached the face (its first 0.3 s: the tare
         // and the descent), and where the peg's tip stood then against the hole's axes.
@@ -146,15 +151,8 @@ fn the_wobble_finds_a_round_pegs_chamferless_hole_that_the_upright_spiral_crept_
     for k in 0..8 {
         let a = f64::from(k) * std::f64::consts::FRAC_PI_4;
         let offset_mm = [1.5 * a.cos(), 1.5 * a.sin()];
-        let req = InsertRequest {
-            shape: Class::Circle,
-            chamfer: false,
-            offset_mm,
-            angle_deg: 0.0,
-            tilt_deg: 0.0,
-            seed: 1,
-        };
-        let r = robot::insert(&scene, &req).expect("the request is valid");
+        let r = robot::insert(&scene, &chamferless(Class::Circle, offset_mm))
+            .expect("the request is valid");
         assert!(r.success, "{offset_mm:?}: {:?}", r.reason);
         assert!(r.ta_s < 5.0, "{offset_mm:?}: TA {:.2} s", r.ta_s);
         // Where the tip first moved 0.5 mm from where it touched down: towards the axis.
