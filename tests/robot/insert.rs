@@ -170,3 +170,22 @@ fn the_wobble_finds_a_round_pegs_chamferless_hole_that_the_upright_spiral_crept_
         );
     }
 }
+
+#[test]
+fn a_square_peg_off_mostly_along_one_axis_no_longer_sticks_to_the_wall_it_meets_first() {
+    // The cause: a square's wobble tells only the quadrant of the hole (its lowest corner
+    // dips alike for any direction within it), so the peg centres along the diagonal;
+    // off by 0.34 mm along one axis and 1.45 mm along the other, it met the first wall
+    // after half a millimetre, and the diagonal command pressed it on into that wall
+    // until friction held it there: it fell back on the spiral (8.9 s simulated here, 76 s
+    // on the chapter cell's clock). Now a wall that pushes back stops that axis alone.
+    let scene = Scene::default();
+    for class in [Class::Square, Class::RadiusedSquare] {
+        for offset_mm in [[0.339, 1.45], [0.2, 1.8], [-1.6, 0.3]] {
+            let r = robot::insert(&scene, &chamferless(class, offset_mm))
+                .expect("the request is valid");
+            assert!(r.success, "{class} {offset_mm:?}: {:?}", r.reason);
+            assert!(r.ta_s < 5.0, "{class} {offset_mm:?}: TA {:.2} s", r.ta_s);
+        }
+    }
+}

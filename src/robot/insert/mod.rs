@@ -67,6 +67,7 @@ use super::error::{During, Result, RobotError};
 use super::sensor::{ForceSensor, Wrench};
 use super::{InsertReport, InsertRequest, TraceRow};
 use crate::scene::Scene;
+use crate::shape::Class;
 use glam::{Quat, Vec3};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -131,6 +132,9 @@ const WOBBLE_TURN_RAD: f64 = 0.1745;
 /// Depth below the block top of the highest point of the peg's bottom face past which a
 /// wobbled peg counts as in the hole, mm (the face sinks under 0.01 mm into the top face).
 const INSIDE_MM: f64 = 0.1;
+/// Lateral force against the centring's move along one of the hole's axes that says a
+/// wall of the hole stops it there, N (the centring's drag on the face stays under 0.7 N).
+const WALL_FORCE_N: f64 = 1.0;
 /// Lateral step per cycle while going back to where a wobble began, mm.
 const RETURN_STEP_MM: f32 = 0.1;
 /// Revolutions of the wobble before the controller falls back on the spiral.
@@ -275,6 +279,8 @@ struct Controller {
     searches: usize,
     /// Where the wobble began (world x, y, mm), once it has.
     wobbled_from: Option<[f64; 2]>,
+    /// Whether the peg has corners (a square or a radiused square), not round.
+    peg_cornered: bool,
     /// The peg's bottom outline in its own frame (x, y), mm.
     outline_mm: Vec<[f64; 2]>,
     t_s: f64,
@@ -410,6 +416,7 @@ impl Controller {
             searches: 0,
             wobbled_from: None,
             outline_mm: peg_shape.outline_mm(8),
+            peg_cornered: peg_shape.class != Class::Circle,
             t_s: 0.0,
             cycles: 0,
             wait_s: scene.timing.step_wait_s(),

@@ -303,7 +303,21 @@ impl Controller {
                  after {moved_mm:.1} mm of centring"
             ));
         }
+        let mut dir = dir;
         if let Some(up) = upright {
+            // A square's wobble tells only the quadrant of the hole (its lowest corner
+            // dips alike for any direction within it), so the peg moves along the
+            // diagonal until a wall of the hole stops one axis; it then goes on along the
+            // other alone, since pressing on into the wall only lets friction hold it.
+            if self.peg_cornered {
+                for i in 0..2 {
+                    if dir[i] * r.f_lat[i] < 0.0 && r.f_lat[i].abs() > WALL_FORCE_N {
+                        dir[i] = 0.0;
+                        let other = &mut dir[1 - i];
+                        *other = other.signum();
+                    }
+                }
+            }
             // Lean the peg's lowest point the way it moves.
             turn_towards(
                 next,
