@@ -22,7 +22,8 @@
 //!   deflection and the peg's outline) drops 0.1 mm it is over the hole, and the middle
 //!   of the arc of directions over which it stays down is the way to the hole: the peg
 //!   moves that way leaning into it until its whole face is below the block top, then
-//!   comes upright (an upright round peg rests on a half ring whose chord passes near its
+//!   comes upright (a square's wobble tells only the quadrant, so it moves along the
+//!   diagonal, and along one axis alone once a wall of the hole stops the other) (an upright round peg rests on a half ring whose chord passes near its
 //!   axis and dips only within about 0.2 mm of the hole's). If that leads past the hole
 //!   it goes back over where it began, upright, and spirals (0.3 mm pitch, 3 N press) out
 //!   to [`CAPTURE_RADIUS_MM`], as it does at a chamfer's lower edge; when the peg dips
