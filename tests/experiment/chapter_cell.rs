@@ -1,7 +1,8 @@
 //! The chapter's cell (scenes/chapter-cell.toml): the same bytes whatever `--jobs`, and
 //! each error source doing what it claims against an answer worked out apart from the
 //! cell: a registration error shifts zone 2 by itself, the controller's step makes TA, the
-//! override stretches the arm's moves in time.
+//! override stretches the arm's moves in time; and its chamferless insertions take about
+//! the chapter's time.
 
 use crate::util::{self, scratch};
 use std::sync::Arc;
@@ -162,5 +163,21 @@ fn the_override_stretches_the_arms_moves_in_time() {
             (tb - expected).abs() < 1e-12,
             "{name}: {tb} against {expected}"
         );
+    }
+}
+
+#[test]
+fn the_chamferless_insertions_take_about_the_chapters_time() {
+    // The cause: an upright peg on a chamferless hole's top face dips only near the hole's
+    // axis (a round one within about 0.2 mm), so the spiral crept over the 1-2 mm the
+    // chapter cell's pegs arrive off: TA 58-98 s in cycles 13-18 against the chapter's
+    // 28-38 s. The wobble tilts the peg until its lowest point drops over the hole and
+    // goes that way. Cycles 10-18 of the chapter's protocol: the chamferless holes.
+    let specs = plan::chapter(18, 1)[9..].to_vec();
+    assert!(specs.iter().all(|s| !s.chamfer));
+    for r in run(&chapter(), &specs) {
+        assert!(r.inserted, "cycle {}: {:?}", r.cycle, r.failure);
+        let ta = r.ta_s.unwrap();
+        assert!(ta < 45.0, "cycle {}: TA {ta:.1} s", r.cycle);
     }
 }
