@@ -260,6 +260,9 @@ impl Episode {
         check_request(&req)?;
         let mut c = Controller::new(scene, &req)?;
         c.step_mm *= spec.pace;
+        // The agent moves in x, y, z and yaw: the scripted baseline it is measured
+        // against cannot tilt either, so it searches by the spiral alone.
+        c.wobbles = false;
         let origin = c.cmd;
         // The controller's tare, in free air: its own decisions, no motion.
         let last = loop {

@@ -278,6 +278,8 @@ struct Controller {
     depth_log: Vec<f64>,
     jams: usize,
     searches: usize,
+    /// Whether it may wobble the peg (the episode's agent and its baseline cannot tilt).
+    wobbles: bool,
     /// Where the wobble began (world x, y, mm), once it has.
     wobbled_from: Option<[f64; 2]>,
     /// Whether the peg has corners (a square or a radiused square), not round.
@@ -415,6 +417,7 @@ impl Controller {
             depth_log: Vec::new(),
             jams: 0,
             searches: 0,
+            wobbles: true,
             wobbled_from: None,
             outline_mm: peg_shape.outline_mm(8),
             peg_cornered: peg_shape.class != Class::Circle,

@@ -57,7 +57,9 @@ impl Controller {
                 // On the top face, or with the face resting on the edge where the chamfer
                 // meets the wall (no lateral force left to follow): search.
                 let p = next.translation;
-                let wobble = self.wobbled_from.is_none() && self.hole.chamfer_width_mm == 0.0;
+                let wobble = self.wobbles
+                    && self.wobbled_from.is_none()
+                    && self.hole.chamfer_width_mm == 0.0;
                 if !wobble {
                     self.searches += 1;
                     if self.searches > MAX_SEARCHES {
