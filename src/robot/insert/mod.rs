@@ -17,19 +17,20 @@
 //!   depth. Above the straight hole (on the top face of a chamferless block, or with the
 //!   peg's face resting on the edge where the chamfer meets the wall, where no lateral
 //!   force is left to follow) it searches. On a chamferless hole's top face it first
-//!   wobbles: it tilts the peg about its tip by 1.7 degrees (`WOBBLE_TILT_RAD`) and turns the tilt's
-//!   direction round, 3 N press; where the peg's lowest point (from the wrist's
-//!   deflection and the peg's outline) drops 0.1 mm it is over the hole, and the middle
-//!   of the arc of directions over which it stays down is the way to the hole: the peg
-//!   moves that way leaning into it until its whole face is below the block top, then
-//!   comes upright (a square's wobble tells only the quadrant, so it moves along the
-//!   diagonal, and along one axis alone once a wall of the hole stops the other) (an upright round peg rests on a half ring whose chord passes near its
-//!   axis and dips only within about 0.2 mm of the hole's). If that leads past the hole
-//!   it goes back over where it began, upright, and spirals (0.3 mm pitch, 3 N press) out
-//!   to [`CAPTURE_RADIUS_MM`], as it does at a chamfer's lower edge; when the peg dips
-//!   into the hole's edge (its tip 0.1 mm down: a square peg caught across one of the
-//!   hole's axes tilts in by about a degree) it moves towards the side that dropped,
-//!   lightly, until the peg drops in upright. If
+//!   wobbles: it tilts the peg about its tip by 1.7 degrees (`WOBBLE_TILT_RAD`) and turns
+//!   the tilt's direction round, 2 N press (an upright round peg rests on a half ring
+//!   whose chord passes near its axis, and dips only within about 0.2 mm of the hole's).
+//!   Where the peg's lowest point (from the wrist's deflection and the peg's outline)
+//!   drops 0.1 mm it is over the hole, and the middle of the arc of directions over which
+//!   it stays down is the way to the hole: the peg moves that way leaning into it until
+//!   its whole face is below the block top, then comes upright. A square's wobble tells
+//!   only the quadrant, so it moves along the diagonal, and along one axis alone once a
+//!   wall of the hole stops the other. If that leads past the hole it goes back over
+//!   where it began, upright, and spirals (0.3 mm pitch, 3 N press) out to
+//!   [`CAPTURE_RADIUS_MM`], as it does at a chamfer's lower edge; when the peg dips into
+//!   the hole's edge (its tip 0.1 mm down: a square peg caught across one of the hole's
+//!   axes tilts in by about a degree) it moves towards the side that dropped, lightly,
+//!   until the peg drops in upright. If
 //!   [`MAX_SEARCHES`] searches do not get the peg past the mouth it gives up: "no hole
 //!   found" on the top face, "refused" at the mouth (a radiused square turned by 90
 //!   degrees stops there).

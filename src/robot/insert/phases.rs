@@ -221,12 +221,7 @@ impl Controller {
             entered_rad,
             was_dipped,
         };
-        Ok(press_step(
-            r.fz,
-            CENTRE_FORCE_N - 0.5,
-            CENTRE_FORCE_N + 1.0,
-            0.03,
-        ))
+        Ok(light_press(r.fz))
     }
 
     /// How far the lowest point of the peg's bottom outline lies below the block top, mm
@@ -278,23 +273,18 @@ impl Controller {
                 self.depth_log.clear();
                 Phase::Insert
             };
-            return Ok(press_step(
-                r.fz,
-                CENTRE_FORCE_N - 0.5,
-                CENTRE_FORCE_N + 1.0,
-                0.03,
-            ));
+            return Ok(light_press(r.fz));
         }
         if upright.is_none() && r.depth > CENTRED_DEPTH_MM && tilt < CENTRED_TILT_RAD {
             self.phase = Phase::Insert;
             self.depth_log.clear();
             return Ok(0.0);
         }
-        if moved_mm > CENTRE_TRAVEL_MM && upright.is_some() {
+        if let Some(up) = upright.filter(|_| moved_mm > CENTRE_TRAVEL_MM) {
             // The wobble's direction led past the hole: back off upright to where the
             // wobble began, and spiral from there.
             self.phase = Phase::Return {
-                upright: upright.unwrap_or(next.rotation),
+                upright: up,
                 left_mm: 1.0,
             };
             return Ok(0.0);
@@ -334,12 +324,7 @@ impl Controller {
             moved_mm: moved_mm + d,
             upright,
         };
-        Ok(press_step(
-            r.fz,
-            CENTRE_FORCE_N - 0.5,
-            CENTRE_FORCE_N + 1.0,
-            0.03,
-        ))
+        Ok(light_press(r.fz))
     }
 
     /// One step of going back, upright and `left_mm` up, to where the wobble began; gives
@@ -410,6 +395,11 @@ fn turn_towards(next: &mut Pose, target: Quat) -> f32 {
         next.rotation = (Quat::from_axis_angle(ax, turn) * next.rotation).normalize();
     }
     angle - turn
+}
+
+/// The light press of the wobble and the centring ([`CENTRE_FORCE_N`]): the step down.
+fn light_press(fz: f64) -> f64 {
+    press_step(fz, CENTRE_FORCE_N - 0.5, CENTRE_FORCE_N + 1.0, 0.03)
 }
 
 /// Holds an axial force between `low` and `high`: a step of `step` mm down below it, up
