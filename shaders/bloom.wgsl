@@ -14,7 +14,7 @@
 // bloom_radius_px^2 (hence its least value, 2 px). At full resolution a halo of 3 px
 // needs some 40 taps a pixel; here it costs about one. The renderer writes the blur's
 // taps as constants in place of the line `// BLOOM TAPS` (one `sum += w_i w_j * tap(d)`
-// per offset d of the kernel's square, the kernel that of lens.wgsl).
+// per offset d of the kernel's square, the kernel that of the lens, `kernels::gaussian_kernel`).
 // The vertex stage `vs_main` is shaders/full_screen.wgsl, which the renderer prepends.
 
 struct Bloom {

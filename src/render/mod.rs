@@ -6,10 +6,10 @@
 //! belt and what rides it along image x (`shaders/motion.wgsl`); when the lens distorts,
 //! the distortion pass (`shaders/distort.wgsl`, with the lens's blur where it can); the
 //! bloom of the light over full scale, spread at a quarter of the resolution
-//! (`shaders/bloom.wgsl`); then the sensor pass: the lens's point spread
-//! (`shaders/lens.wgsl`, unless the distortion pass applied it), then the camera sensor model (exposure, gain,
-//! vignetting, the halo, gamma, noise, saturation, 8-bit quantisation) on the GPU, then a
-//! readback to an 8-bit greyscale image. Random terms (light variation, noise) all derive
+//! (`shaders/bloom.wgsl`); then the sensor's compute pass (`shaders/sensor.wgsl`, a tile of
+//! 4 x 4 pixels an invocation): the lens's point spread (unless the distortion pass applied
+//! it), then the camera sensor model (exposure, gain, vignetting, the halo, gamma, noise,
+//! saturation, 8-bit quantisation), then a readback to an 8-bit greyscale image. Random terms (light variation, noise) all derive
 //! from the frame's seed; the velocities that smear come from the snapshot.
 
 #![warn(missing_docs)]

@@ -161,7 +161,7 @@ fn the_lens_blur_matches_imageproc() {
             mean < 0.2 && worst < 9.0,
             "sigma {sigma}: {mean:.3} grey levels off imageproc's Gaussian on average, {worst} at worst"
         );
-        // The kernel lens.wgsl documents, through imageproc's separable filter: the same
+        // The kernel sensor.wgsl documents, through imageproc's separable filter: the same
         // up to the 8-bit rounding of both frames.
         let w: Vec<f32> = if sigma <= 0.75 {
             let a = sigma * sigma / 2.0;

@@ -89,32 +89,96 @@ pub(super) fn halo_quarter_sigma(radius_px: f64) -> f64 {
     ((radius_px * radius_px - box_var - tent_var).max(0.0) / (b * b)).sqrt()
 }
 
-/// WGSL for the lens's 2D taps (`// LENS TAPS` in `shaders/lens.wgsl`): bilinear reads
-/// for a three-tap kernel when the radiance is `filterable`, else one read per offset.
-pub(super) fn lens_taps_wgsl(w: &[f64], filterable: bool) -> String {
-    let r = w.len() as i64 - 1;
-    if r == 1 && filterable {
-        let t = 2.0 * w[1];
-        return [(-t, -t), (t, -t), (-t, t), (t, t)]
-            .iter()
-            .map(|(dx, dy)| {
-                format!(
-                    "    sum += 0.25 * lens_bilinear((vec2<f32>(p) + vec2<f32>({:e}, {:e})) * inv);\n",
-                    0.5 + dx,
-                    0.5 + dy
-                )
-            })
-            .collect();
-    }
+/// The side of the sensor pass's tiles, px: the halo's block, so that the halo's
+/// bilinear read back has the same fractions in every tile (`shaders/sensor.wgsl`).
+pub(super) const TILE_PX: u32 = HALO_BLOCK_PX;
+
+/// WGSL for one tile of the sensor pass (`// TILE` in `shaders/sensor.wgsl`): the tile's
+/// radiance and its margin read once, blurred along x and then y by the lens's 1D
+/// kernel `w` (weights at offsets 0..=R), the halo's nine texels round the tile's block
+/// read back bilinearly at each pixel, each pixel's response, and the rows stored.
+pub(super) fn sensor_tile_wgsl(w: &[f64]) -> String {
+    let r = w.len().max(1) as i64 - 1;
+    let t = TILE_PX as i64;
+    let n = t + 2 * r;
     let mut out = String::new();
-    for j in -r..=r {
-        let mut row = Vec::new();
-        for i in -r..=r {
-            let wi = w[i.unsigned_abs() as usize];
-            row.push(format!("{wi:e} * lens_tap(p, last, {i}, {j})"));
+    let mut line = |s: String| {
+        out.push_str("    ");
+        out.push_str(&s);
+        out.push('\n');
+    };
+    // The sum of `name(k)` over the kernel's offsets k, weighted.
+    let weighted = |name: &dyn Fn(i64) -> String| -> String {
+        let mut terms = vec![format!("{:e} * {}", w[0], name(0))];
+        for k in 1..=r {
+            terms.push(format!(
+                "{:e} * ({} + {})",
+                w[k as usize],
+                name(-k),
+                name(k)
+            ));
         }
-        let wj = w[j.unsigned_abs() as usize];
-        out.push_str(&format!("    sum += {wj:e} * ({});\n", row.join(" + ")));
+        terms.join(" + ")
+    };
+    for j in 0..n {
+        for i in 0..n {
+            line(format!(
+                "let t{j}_{i} = rad(o + vec2<i32>({}, {}));",
+                i - r,
+                j - r
+            ));
+        }
+    }
+    for j in 0..n {
+        for c in 0..t {
+            let sum = weighted(&|k| format!("t{j}_{}", c + r + k));
+            line(format!("let h{j}_{c} = {sum};"));
+        }
+    }
+    for y in 0..t {
+        for c in 0..t {
+            let sum = weighted(&|k| format!("h{}_{c}", y + r + k));
+            line(format!("let e{y}_{c} = {sum};"));
+        }
+    }
+    // Pixel c of a tile at block X lies at X + (c + 0.5) / 4 - 0.5 in halo texels: between
+    // texels X - 1 + i0 and X + i0 at the fraction f.
+    let at = |c: i64| {
+        let u = (c as f64 + 0.5) / t as f64 - 0.5 + 1.0;
+        (u.floor() as i64, u - u.floor())
+    };
+    for j in 0..3 {
+        for i in 0..3 {
+            line(format!(
+                "let g{j}_{i} = halo_texel(ho + vec2<i32>({}, {}));",
+                i - 1,
+                j - 1
+            ));
+        }
+    }
+    for j in 0..3 {
+        for c in 0..t {
+            let (i0, f) = at(c);
+            line(format!(
+                "let gx{j}_{c} = mix(g{j}_{i0}, g{j}_{}, {f:e});",
+                i0 + 1
+            ));
+        }
+    }
+    for y in 0..t {
+        let (j0, f) = at(y);
+        let mut word = Vec::new();
+        for c in 0..t {
+            line(format!(
+                "let s{y}_{c} = mix(gx{j0}_{c}, gx{}_{c}, {f:e});",
+                j0 + 1
+            ));
+            line(format!(
+                "let q{y}_{c} = respond(o + vec2<i32>({c}, {y}), e{y}_{c}, s{y}_{c}, whole);"
+            ));
+            word.push(format!("(q{y}_{c} << {}u)", 8 * c));
+        }
+        line(format!("store_row(o, {y}, {});", word.join(" | ")));
     }
     out
 }

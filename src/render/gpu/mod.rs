@@ -42,8 +42,7 @@ const RADIANCE_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
 const RADIANCE_MSAA_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R16Float;
 /// The radiance after the motion pass.
 const MOVED_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
-/// The bloom halo at a quarter of the resolution: 16-bit floats, which every adapter
-/// filters (the sensor pass reads it bilinearly).
+/// The bloom halo at a quarter of the resolution: 16-bit floats.
 const HALO_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R16Float;
 /// The distortion's map: where each pixel's radiance came from, px (x, y).
 const DISTORTION_MAP_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg32Float;
@@ -61,7 +60,6 @@ fn radiance_format(samples: u32) -> wgpu::TextureFormat {
     }
 }
 const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
-const OUTPUT_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R8Unorm;
 
 /// A headless renderer: one wgpu device, its pipelines and targets, reused per frame.
 pub struct Renderer {
@@ -164,12 +162,6 @@ impl Renderer {
         let (w, h) = (cam.width_px, cam.height_px);
         let samples = if self.msaa_ok { scene.camera.msaa } else { 1 };
         let shadow_px = scene.lights.key.shadow_map_px;
-        self.uniforms.write(
-            &self.queue,
-            &Globals::new(scene, z, cam, lighting, printed_target(snapshot)),
-            &SensorUniform::new(scene, cam, seed),
-            &BloomUniform::new(scene, cam),
-        );
         let s = &scene.sensor;
         let blooms = s.bloom_strength.0 > 0.0;
         // A distorting lens's blur is applied by the distortion pass where it can
@@ -214,8 +206,27 @@ impl Renderer {
                 .collect()
         });
 
+        let rects = windows::sensor_rects(scissors.as_deref(), (w, h));
+        if rects.len() > uniforms::MAX_WINDOWS {
+            return Err(RenderError::device(
+                "the frame's windows",
+                format!(
+                    "{} asked for, at most {}",
+                    rects.len(),
+                    uniforms::MAX_WINDOWS
+                ),
+            ));
+        }
         self.ensure_kernels(lens_kernel, halo_kernel);
         self.ensure_targets((w, h, samples, shadow_px));
+        let row_words = self.targets.as_ref().map_or(0, |t| t.readback.row_words());
+        self.uniforms.write(
+            &self.queue,
+            &Globals::new(scene, z, cam, lighting, printed_target(snapshot)),
+            &SensorUniform::new(scene, cam, seed).for_output(row_words, rects.len() as u32, h),
+            &BloomUniform::new(scene, cam),
+            &rects,
+        );
         if mesh.print.is_some() {
             self.ensure_print_pipelines(samples);
         }
@@ -310,7 +321,7 @@ impl Renderer {
             .as_ref()
             .is_some_and(|k| k.lens == lens && k.halo == halo);
         if !same {
-            let kernels = Kernels::new(&self.device, &self.pipelines, self.filterable, lens, halo);
+            let kernels = Kernels::new(&self.device, &self.pipelines, lens, halo);
             self.kernels = Some(kernels);
         }
     }

@@ -1,12 +1,13 @@
 //! The passes of one frame, recorded in order: the shadow map, the lit radiance, then
 //! the full-screen passes (the motion smear, the lens's distortion, the bloom's two
-//! quarter-resolution passes, the sensor), then the copy of the output for the readback.
-//! A frame drawn in windows draws each pass but the shadow map once per window, in its
-//! scissor (`super::windows`).
+//! quarter-resolution passes), the sensor's compute pass, then the copy of its output for
+//! the readback. A frame drawn in windows draws each pass but the shadow map once per
+//! window, in its scissor (`super::windows`), and the sensor each window's tiles.
 
+use super::kernels::TILE_PX;
 use super::pipelines::{Kernels, Pipelines};
 use super::targets::Targets;
-use super::windows::{Rect, WindowScissors};
+use super::windows::{Rect, WindowScissors, sensor_rects};
 use std::ops::Range;
 
 /// What the passes of one frame draw with.
@@ -98,8 +99,7 @@ pub(super) fn encode(enc: &mut wgpu::CommandEncoder, frame: &PassInputs) {
     // The halo the sensor reads: blurred, or the block means themselves.
     let halo_read = usize::from(k.halo.len() == 1);
     sensor(enc, frame, src, halo_read);
-    let (w, h) = frame.size;
-    t.readback.copy(enc, &t.output, w, h);
+    t.readback.copy(enc);
 }
 
 /// A depth attachment cleared to the far plane; `store` for one a later pass samples.
@@ -264,17 +264,30 @@ fn bloom_blur(enc: &mut wgpu::CommandEncoder, frame: &PassInputs) {
 }
 
 /// The lens blur and the sensor's response to the radiance `src` and the halo
-/// `halo_read` (blurred, or the block means), into the 8-bit output.
+/// `halo_read` (blurred, or the block means), into the 8-bit output: one invocation a
+/// tile, 8 x 8 tiles a workgroup, the dispatch's z a window.
 fn sensor(enc: &mut wgpu::CommandEncoder, frame: &PassInputs, src: usize, halo_read: usize) {
     let t = frame.targets;
-    let bind = &t.sensor_binds[src][halo_read];
-    full_screen(
-        enc,
-        frame,
-        "sensor",
-        &t.output_view,
-        &frame.kernels.sensor,
-        bind,
-        |w| w.output,
-    );
+    let rects = sensor_rects(frame.windows, frame.size);
+    if frame.windows.is_some() {
+        // Black outside the windows.
+        enc.clear_buffer(&t.readback.grey, 0, None);
+    }
+    let Some(groups) = rects
+        .iter()
+        .map(|&[x0, y0, x1, y1]| {
+            let tiles = |a: u32, b: u32| (b - (a & !(TILE_PX - 1))).div_ceil(TILE_PX);
+            [tiles(x0, x1).div_ceil(8), tiles(y0, y1).div_ceil(8)]
+        })
+        .reduce(|a, b| [a[0].max(b[0]), a[1].max(b[1])])
+    else {
+        return;
+    };
+    let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+        label: Some("sensor"),
+        timestamp_writes: None,
+    });
+    pass.set_pipeline(&frame.kernels.sensor);
+    pass.set_bind_group(0, &t.sensor_binds[src][halo_read], &[]);
+    pass.dispatch_workgroups(groups[0], groups[1], rects.len() as u32);
 }

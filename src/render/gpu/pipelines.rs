@@ -1,14 +1,13 @@
-//! The pipelines: the shadow pass, the lit pass and the full-screen post passes (motion,
-//! bloom, sensor), with their bind group layouts and samplers. Those that hold the
+//! The pipelines: the shadow pass, the lit pass, the full-screen post passes (motion,
+//! distortion, bloom) and the sensor's compute pass, with their bind group layouts and
+//! samplers. Those that hold the
 //! scene's kernels ([`Kernels`]) or depend on the frame's MSAA (the lit pass) are made
 //! when a frame first needs them; the rest once, with the device.
 
 use super::super::mesh::Vertex;
 use super::shaders;
 use super::uniforms::UniformBuffers;
-use super::{
-    DEPTH_FORMAT, DISTORTION_MAP_FORMAT, HALO_FORMAT, MOVED_FORMAT, OUTPUT_FORMAT, radiance_format,
-};
+use super::{DEPTH_FORMAT, DISTORTION_MAP_FORMAT, HALO_FORMAT, MOVED_FORMAT, radiance_format};
 
 /// The pipelines and layouts made once, and what the per-size bind groups are made from.
 pub(super) struct Pipelines {
@@ -17,6 +16,8 @@ pub(super) struct Pipelines {
     pub lit_layout: wgpu::BindGroupLayout,
     lit_pipeline_layout: wgpu::PipelineLayout,
     lit_module: wgpu::ShaderModule,
+    /// The sensor pass's: the radiance, its uniform, the halo, the windows and the
+    /// output buffer.
     pub sensor_layout: wgpu::BindGroupLayout,
     sensor_pipeline_layout: wgpu::PipelineLayout,
     /// The distortion pass's: the radiance, the sensor's uniform, the map of where each
@@ -35,7 +36,7 @@ pub(super) struct Pipelines {
 pub(super) struct Samplers {
     /// The shadow map's 2x2 percentage-closer comparison.
     pub compare: wgpu::Sampler,
-    /// Bilinear: the halo, and the lens's taps where the radiance filters.
+    /// Bilinear: the distortion's taps where the radiance filters.
     pub linear: wgpu::Sampler,
     /// The bloom's gathers.
     pub nearest: wgpu::Sampler,
@@ -45,7 +46,7 @@ pub(super) struct Samplers {
 pub(super) struct Kernels {
     pub lens: Vec<f64>,
     pub halo: Vec<f64>,
-    pub sensor: wgpu::RenderPipeline,
+    pub sensor: wgpu::ComputePipeline,
     pub blur: wgpu::RenderPipeline,
 }
 
@@ -212,6 +213,34 @@ fn full_screen_layout(
     })
 }
 
+/// The sensor pass's layout: the radiance and the halo (read texel by texel), the
+/// sensor's uniform, the windows and the output.
+fn sensor_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
+    let entry = |binding, ty| wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty,
+        count: None,
+    };
+    let texture = texture_type(wgpu::TextureSampleType::Float { filterable: false });
+    let buffer = |ty| wgpu::BindingType::Buffer {
+        ty,
+        has_dynamic_offset: false,
+        min_binding_size: None,
+    };
+    use wgpu::BufferBindingType::{Storage, Uniform};
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("sensor"),
+        entries: &[
+            entry(0, texture),
+            entry(1, buffer(Uniform)),
+            entry(2, texture),
+            entry(3, buffer(Storage { read_only: true })),
+            entry(4, buffer(Storage { read_only: false })),
+        ],
+    })
+}
+
 fn pipeline_layout(
     device: &wgpu::Device,
     label: &str,
@@ -254,7 +283,7 @@ impl Samplers {
 }
 
 impl Pipelines {
-    /// The fixed pipelines; `filterable` says whether the sensor pass may read the
+    /// The fixed pipelines; `filterable` says whether the distortion pass may read the
     /// 32-bit radiance bilinearly.
     pub(super) fn new(
         device: &wgpu::Device,
@@ -278,7 +307,7 @@ impl Pipelines {
             ],
         });
         use wgpu::SamplerBindingType::{Filtering, NonFiltering};
-        let sensor_layout = full_screen_layout(device, "sensor", [filterable, true], Filtering);
+        let sensor_layout = sensor_layout(device);
         let distort_layout = full_screen_layout(device, "distort", [filterable, false], Filtering);
         // The motion and bloom passes: the texture they read, the bloom's uniform and a
         // nearest sampler (which the motion pass does not use) and the smear (which only
@@ -404,29 +433,25 @@ impl Distortion {
 
 impl Kernels {
     /// The sensor and the bloom blur holding `lens` and `halo` (1D kernels, weights at
-    /// offsets 0..=R); the lens reads bilinearly where the radiance is `filterable`.
+    /// offsets 0..=R).
     pub(super) fn new(
         device: &wgpu::Device,
         pipelines: &Pipelines,
-        filterable: bool,
         lens: Vec<f64>,
         halo: Vec<f64>,
     ) -> Kernels {
-        let sensor_module = shaders::module(
-            device,
-            "sensor.wgsl + lens.wgsl",
-            &shaders::sensor_with_lens(&lens, filterable),
-        );
+        let sensor_module =
+            shaders::module(device, "sensor.wgsl", &shaders::sensor_with_lens(&lens));
         let bloom_module = shaders::module(device, "bloom.wgsl", &shaders::bloom_with_taps(&halo));
         Kernels {
-            sensor: full_screen_pipeline(
-                device,
-                "sensor",
-                &pipelines.sensor_pipeline_layout,
-                &sensor_module,
-                "fs_main",
-                OUTPUT_FORMAT,
-            ),
+            sensor: device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some("sensor"),
+                layout: Some(&pipelines.sensor_pipeline_layout),
+                module: &sensor_module,
+                entry_point: Some("cs_main"),
+                compilation_options: Default::default(),
+                cache: None,
+            }),
             blur: full_screen_pipeline(
                 device,
                 "bloom blur",

@@ -1,59 +1,47 @@
-//! The copy of the sensor's 8-bit output to the host, as a greyscale image.
+//! The sensor's 8-bit output and its copy to the host, as a greyscale image.
 
 use super::super::error::RenderError;
 use super::Result;
 use image::GrayImage;
 
-/// A buffer the output is copied into, its rows padded to the copy alignment.
+/// The buffer the sensor pass writes the frame into and the one it is copied into to be
+/// mapped (a storage buffer cannot be), rows padded to whole words.
 pub(super) struct Readback {
+    /// What the sensor pass writes, four pixels a word.
+    pub grey: wgpu::Buffer,
     buffer: wgpu::Buffer,
-    /// Bytes per row in the buffer: the frame's width, rounded up to the alignment.
+    /// Bytes per row in the buffers: the frame's width, rounded up to whole words.
     padded_row: u32,
 }
 
 impl Readback {
     /// A buffer for frames of `w` x `h` px.
     pub(super) fn new(device: &wgpu::Device, w: u32, h: u32) -> Readback {
-        let padded_row =
-            w.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
-        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("readback"),
-            size: u64::from(padded_row) * u64::from(h),
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        Readback { buffer, padded_row }
+        let padded_row = w.div_ceil(4) * 4;
+        let buffer = |label, usage| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: u64::from(padded_row) * u64::from(h),
+                usage,
+                mapped_at_creation: false,
+            })
+        };
+        use wgpu::BufferUsages as B;
+        Readback {
+            grey: buffer("grey", B::STORAGE | B::COPY_SRC | B::COPY_DST),
+            buffer: buffer("readback", B::MAP_READ | B::COPY_DST),
+            padded_row,
+        }
     }
 
-    /// Records the copy of `output` (`w` x `h` px) into the buffer.
-    pub(super) fn copy(
-        &self,
-        enc: &mut wgpu::CommandEncoder,
-        output: &wgpu::Texture,
-        w: u32,
-        h: u32,
-    ) {
-        enc.copy_texture_to_buffer(
-            wgpu::TexelCopyTextureInfo {
-                texture: output,
-                mip_level: 0,
-                origin: wgpu::Origin3d::ZERO,
-                aspect: wgpu::TextureAspect::All,
-            },
-            wgpu::TexelCopyBufferInfo {
-                buffer: &self.buffer,
-                layout: wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(self.padded_row),
-                    rows_per_image: Some(h),
-                },
-            },
-            wgpu::Extent3d {
-                width: w,
-                height: h,
-                depth_or_array_layers: 1,
-            },
-        );
+    /// The words in a row of [`Readback::grey`].
+    pub(super) fn row_words(&self) -> u32 {
+        self.padded_row / 4
+    }
+
+    /// Records the copy of the sensor's frame into the mapped buffer.
+    pub(super) fn copy(&self, enc: &mut wgpu::CommandEncoder) {
+        enc.copy_buffer_to_buffer(&self.grey, 0, &self.buffer, 0, None);
     }
 
     /// Waits for the submitted copy and reads the `w` x `h` px frame back.

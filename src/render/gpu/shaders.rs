@@ -1,7 +1,7 @@
 //! The WGSL sources, each with the shared snippets it uses prepended (WGSL has no
 //! include), and the generated kernels written into them.
 
-use super::kernels::{bloom_taps_wgsl, lens_taps_wgsl};
+use super::kernels::{bloom_taps_wgsl, sensor_tile_wgsl};
 
 /// `shaders/$snippet` followed by `shaders/$file`, as one source.
 macro_rules! after_snippet {
@@ -23,10 +23,8 @@ pub(super) const MOTION: &str = after_snippet!("full_screen.wgsl", "motion.wgsl"
 pub(super) const DISTORT: &str = after_snippet!("full_screen.wgsl", "distort.wgsl");
 /// The bloom passes, after the full-screen vertex stage; `// BLOOM TAPS` still to fill.
 pub(super) const BLOOM: &str = after_snippet!("full_screen.wgsl", "bloom.wgsl");
-/// The sensor pass, after the full-screen vertex stage; the lens follows it.
-pub(super) const SENSOR: &str = after_snippet!("full_screen.wgsl", "sensor.wgsl");
-/// The lens blur the sensor pass calls; `// LENS TAPS` still to fill.
-pub(super) const LENS: &str = include_str!("../../../shaders/lens.wgsl");
+/// The sensor pass (a compute pass); `// TILE` still to fill.
+pub(super) const SENSOR: &str = include_str!("../../../shaders/sensor.wgsl");
 
 /// The bloom source for the down pass, which reads no taps.
 pub(super) fn bloom_without_taps() -> String {
@@ -38,12 +36,9 @@ pub(super) fn bloom_with_taps(halo: &[f64]) -> String {
     BLOOM.replace("    // BLOOM TAPS\n", &bloom_taps_wgsl(halo))
 }
 
-/// The sensor source with the lens holding the 1D kernel `lens` as constants.
-pub(super) fn sensor_with_lens(lens: &[f64], filterable: bool) -> String {
-    format!(
-        "{SENSOR}\n{}",
-        LENS.replace("    // LENS TAPS\n", &lens_taps_wgsl(lens, filterable))
-    )
+/// The sensor source whose tiles blur by the lens's 1D kernel `lens`, as constants.
+pub(super) fn sensor_with_lens(lens: &[f64]) -> String {
+    SENSOR.replace("    // TILE\n", &sensor_tile_wgsl(lens))
 }
 
 /// The distortion source holding the lens `[k1, k2, p1, p2, focal_px, cx_px, cy_px,

@@ -7,13 +7,10 @@ use super::pipelines::Pipelines;
 use super::radiance_format;
 use super::readback::Readback;
 use super::uniforms::UniformBuffers;
-use super::{
-    DEPTH_FORMAT, DISTORTION_MAP_FORMAT, HALO_FORMAT, MOVED_FORMAT, OUTPUT_FORMAT,
-    RADIANCE_MSAA_FORMAT,
-};
+use super::{DEPTH_FORMAT, DISTORTION_MAP_FORMAT, HALO_FORMAT, MOVED_FORMAT, RADIANCE_MSAA_FORMAT};
 use wgpu::TextureUsages as U;
 
-/// A target only drawn into (or resolved from, or copied from): no pass samples it.
+/// A target only drawn into (or resolved from): no pass samples it.
 const DRAWN: U = U::RENDER_ATTACHMENT;
 /// A target drawn into by one pass and read by a later one.
 const READ: U = U::RENDER_ATTACHMENT.union(U::TEXTURE_BINDING);
@@ -39,8 +36,7 @@ pub(super) struct Targets {
     /// The halo at a quarter of the resolution: blurred (read by the sensor), block means.
     pub halo_views: [wgpu::TextureView; 2],
     pub depth_view: wgpu::TextureView,
-    pub output: wgpu::Texture,
-    pub output_view: wgpu::TextureView,
+    /// The sensor's output and its copy for the host.
     pub readback: Readback,
     pub lit_bind: wgpu::BindGroup,
     pub motion_bind: wgpu::BindGroup,
@@ -53,7 +49,8 @@ pub(super) struct Targets {
     pub down_binds: [wgpu::BindGroup; 3],
     pub blur_bind: wgpu::BindGroup,
     /// The sensor pass, reading the lit radiance, the motion pass's output or the
-    /// distortion's, and the blurred halo or the block means.
+    /// distortion's, and the blurred halo or the block means, into the readback's
+    /// output.
     pub sensor_binds: [[wgpu::BindGroup; 2]; 3],
     /// The lit pipeline, without and with the smear target.
     pub lit_pipelines: [wgpu::RenderPipeline; 2],
@@ -134,6 +131,30 @@ fn full_screen_bind(
     })
 }
 
+/// The sensor pass's bind group: the radiance and the halo it reads, its uniform, the
+/// windows and the output `grey`.
+fn sensor_bind(
+    device: &wgpu::Device,
+    uniforms: &UniformBuffers,
+    pipelines: &Pipelines,
+    [radiance, halo]: [&wgpu::TextureView; 2],
+    grey: &wgpu::Buffer,
+) -> wgpu::BindGroup {
+    let entry = |binding, resource| wgpu::BindGroupEntry { binding, resource };
+    let tv = wgpu::BindingResource::TextureView;
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("sensor"),
+        layout: &pipelines.sensor_layout,
+        entries: &[
+            entry(0, tv(radiance)),
+            entry(1, uniforms.sensor.as_entire_binding()),
+            entry(2, tv(halo)),
+            entry(3, uniforms.windows.as_entire_binding()),
+            entry(4, grey.as_entire_binding()),
+        ],
+    })
+}
+
 /// The lit pass's bind group: the uniforms and the shadow map it compares against.
 fn lit_bind(
     device: &wgpu::Device,
@@ -184,14 +205,6 @@ impl Targets {
         let halo_views =
             ["halo", "halo (x)"].map(|l| intermediate(device, l, halo_px, HALO_FORMAT));
         let depth_view = drawn(device, "depth", size, DEPTH_FORMAT, samples);
-        let output = texture(
-            device,
-            "output",
-            size,
-            OUTPUT_FORMAT,
-            1,
-            DRAWN | U::COPY_SRC,
-        );
         let readback = Readback::new(device, w, h);
         let lit_bind = lit_bind(device, uniforms, pipelines, &shadow_view);
         let post_bind = |label, source| {
@@ -219,11 +232,9 @@ impl Targets {
             post_bind("bloom down (distorted)", &distorted_view),
         ];
         let blur_bind = post_bind("bloom blur", &halo_views[1]);
-        let (layout, sampler) = (&pipelines.sensor_layout, &pipelines.samplers.linear);
         let sensor_binds = [&radiance_view, &moved_view, &distorted_view].map(|source| {
             [&halo_views[0], &halo_views[1]].map(|halo| {
-                let (uniform, textures) = (&uniforms.sensor, [source, halo]);
-                full_screen_bind(device, "sensor", layout, uniform, textures, sampler)
+                sensor_bind(device, uniforms, pipelines, [source, halo], &readback.grey)
             })
         });
         let lit_pipelines =
@@ -240,8 +251,6 @@ impl Targets {
             distortion_map_view,
             halo_views,
             depth_view,
-            output_view: view(&output),
-            output,
             readback,
             lit_bind,
             motion_bind,

@@ -229,6 +229,15 @@ impl SensorUniform {
             c: [s.bloom_strength.0 as f32, 0.0, 0.0, 0.0],
         }
     }
+
+    /// The same, writing a frame `height_px` high whose rows are `row_words` words of
+    /// the output, in `windows` windows.
+    pub(super) fn for_output(self, row_words: u32, windows: u32, height_px: u32) -> SensorUniform {
+        SensorUniform {
+            seed: [self.seed[0], row_words, windows, height_px],
+            ..self
+        }
+    }
 }
 
 /// The PCG hash of `shaders/sensor.wgsl`.
@@ -269,11 +278,17 @@ impl BloomUniform {
     }
 }
 
+/// The most windows a frame draws in.
+pub(super) const MAX_WINDOWS: usize = 64;
+
 /// The uniform buffers, made once and rewritten for every frame.
 pub(super) struct UniformBuffers {
     pub globals: wgpu::Buffer,
     pub sensor: wgpu::Buffer,
     pub bloom: wgpu::Buffer,
+    /// The windows the sensor pass draws (x0, y0, x1, y1, px), up to [`MAX_WINDOWS`]: a
+    /// storage buffer, which the sensor pass indexes by its dispatch's z.
+    pub windows: wgpu::Buffer,
 }
 
 /// A uniform buffer the size of `T`.
@@ -287,12 +302,18 @@ fn uniform_buffer<T>(device: &wgpu::Device, label: &str) -> wgpu::Buffer {
 }
 
 impl UniformBuffers {
-    /// The three buffers, unwritten.
+    /// The buffers, unwritten.
     pub(super) fn new(device: &wgpu::Device) -> UniformBuffers {
         UniformBuffers {
             globals: uniform_buffer::<Globals>(device, "globals"),
             sensor: uniform_buffer::<SensorUniform>(device, "sensor"),
             bloom: uniform_buffer::<BloomUniform>(device, "bloom"),
+            windows: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("windows"),
+                size: (MAX_WINDOWS * std::mem::size_of::<[u32; 4]>()) as u64,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }),
         }
     }
 
@@ -303,10 +324,13 @@ impl UniformBuffers {
         globals: &Globals,
         sensor: &SensorUniform,
         bloom: &BloomUniform,
+        windows: &[[u32; 4]],
     ) {
         queue.write_buffer(&self.globals, 0, bytemuck::bytes_of(globals));
         queue.write_buffer(&self.sensor, 0, bytemuck::bytes_of(sensor));
         queue.write_buffer(&self.bloom, 0, bytemuck::bytes_of(bloom));
+        let n = windows.len().min(MAX_WINDOWS);
+        queue.write_buffer(&self.windows, 0, bytemuck::cast_slice(&windows[..n]));
     }
 }
 
@@ -352,7 +376,7 @@ mod tests {
         assert_eq!(wgsl_layout(shaders::LIT, "Globals"), globals);
         assert_eq!(wgsl_layout(shaders::SHADOW, "Globals"), globals);
         assert_eq!(
-            wgsl_layout(&shaders::sensor_with_lens(&[1.0], false), "Sensor"),
+            wgsl_layout(&shaders::sensor_with_lens(&[1.0]), "Sensor"),
             rust_layout!(SensorUniform: a, b, seed, c)
         );
         assert_eq!(

@@ -86,6 +86,23 @@ pub(super) struct WindowScissors {
     pub output: Rect,
 }
 
+/// What the sensor pass draws: each window's own rectangle (x0, y0, x1, y1, px), or the
+/// whole frame of `(w, h)` px.
+pub(super) fn sensor_rects(
+    windows: Option<&[WindowScissors]>,
+    (w, h): (u32, u32),
+) -> Vec<[u32; 4]> {
+    match windows {
+        None => vec![[0, 0, w, h]],
+        Some(ws) => ws
+            .iter()
+            .map(|s| s.output)
+            .filter(|r| r.x1 > r.x && r.y1 > r.y)
+            .map(|r| [r.x, r.y, r.x1, r.y1])
+            .collect(),
+    }
+}
+
 /// How far each pass reads round a pixel, px: what the windows' margins add up from.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(super) struct PassReach {
