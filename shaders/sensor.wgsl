@@ -66,6 +66,12 @@ fn unit(h: u32) -> f32 {
     return (f32(h >> 8u) + 1.0) / 16777216.0;
 }
 
+// Whether the frame is drawn in windows (the servo's), else whole: set per pipeline, so
+// that a whole frame's pixels skip the windows' test (lavapipe runs both sides of a test
+// that differs between pixels, and the test's loop cost a frame without the lens blur
+// more than the fragment pass it replaced).
+override WINDOWED: bool = true;
+
 // Whether pixel `p` lies in one of the windows.
 fn shown(p: vec2<i32>) -> bool {
     for (var i = 0u; i < sensor.seed.z; i++) {
@@ -90,6 +96,9 @@ fn respond(p: vec2<i32>, e: f32, spread: f32, whole: bool) -> u32 {
     let g = sqrt(-2.0 * log(unit(h1))) * cos(6.2831853 * unit(h2));
     let sigma = sqrt(sensor.a.w * sensor.a.w + sensor.b.x * sensor.b.x * min(tone, 1.0));
     let level = u32(round(clamp(tone * 255.0 + sigma * g, 0.0, 255.0)));
+    if !WINDOWED {
+        return level;
+    }
     return select(0u, level, whole || shown(p));
 }
 

@@ -287,7 +287,7 @@ fn sensor(enc: &mut wgpu::CommandEncoder, frame: &PassInputs, src: usize, halo_r
         label: Some("sensor"),
         timestamp_writes: None,
     });
-    pass.set_pipeline(&frame.kernels.sensor);
+    pass.set_pipeline(&frame.kernels.sensor[usize::from(frame.windows.is_some())]);
     pass.set_bind_group(0, &t.sensor_binds[src][halo_read], &[]);
     pass.dispatch_workgroups(groups[0], groups[1], rects.len() as u32);
 }

@@ -46,7 +46,8 @@ pub(super) struct Samplers {
 pub(super) struct Kernels {
     pub lens: Vec<f64>,
     pub halo: Vec<f64>,
-    pub sensor: wgpu::ComputePipeline,
+    /// The sensor pass, for a whole frame and for one drawn in windows.
+    pub sensor: [wgpu::ComputePipeline; 2],
     pub blur: wgpu::RenderPipeline,
 }
 
@@ -443,15 +444,21 @@ impl Kernels {
         let sensor_module =
             shaders::module(device, "sensor.wgsl", &shaders::sensor_with_lens(&lens));
         let bloom_module = shaders::module(device, "bloom.wgsl", &shaders::bloom_with_taps(&halo));
-        Kernels {
-            sensor: device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        let sensor = |windowed: bool| {
+            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                 label: Some("sensor"),
                 layout: Some(&pipelines.sensor_pipeline_layout),
                 module: &sensor_module,
                 entry_point: Some("cs_main"),
-                compilation_options: Default::default(),
+                compilation_options: wgpu::PipelineCompilationOptions {
+                    constants: &[("WINDOWED", f64::from(u8::from(windowed)))],
+                    ..Default::default()
+                },
                 cache: None,
-            }),
+            })
+        };
+        Kernels {
+            sensor: [sensor(false), sensor(true)],
             blur: full_screen_pipeline(
                 device,
                 "bloom blur",
