@@ -67,7 +67,7 @@ pub struct Renderer {
     queue: wgpu::Queue,
     info: wgpu::AdapterInfo,
     msaa_ok: bool,
-    /// Whether 32-bit float textures filter (the lens's bilinear taps).
+    /// Whether 32-bit float textures filter (the distortion's bilinear pairs of taps).
     filterable: bool,
     uniforms: UniformBuffers,
     vertices: Option<(wgpu::Buffer, u64)>,

@@ -106,7 +106,7 @@ pub(super) fn sensor_rects(
 /// How far each pass reads round a pixel, px: what the windows' margins add up from.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(super) struct PassReach {
-    /// The lens kernel's radius (its taps reach one pixel further when read bilinearly).
+    /// The lens kernel's radius, px (the margin adds a pixel to it).
     pub lens_radius_px: u32,
     /// How far past the point it reads the distortion pass's taps reach, px.
     pub distortion_reach_px: u32,
