@@ -41,8 +41,7 @@ struct Sensor {
 @group(0) @binding(2) var halo: texture_2d<f32>;
 // The windows drawn (x0, y0, x1, y1, px, half-open): the whole frame, or the servo's.
 @group(0) @binding(3) var<storage, read> windows: array<vec4<u32>>;
-// The frame, four pixels a word (the first in the low byte), rows padded to the copy
-// alignment.
+// The frame, four pixels a word (the first in the low byte), rows padded to whole words.
 @group(0) @binding(4) var<storage, read_write> grey: array<u32>;
 
 fn rad(p: vec2<i32>) -> f32 {

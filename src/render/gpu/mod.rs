@@ -282,8 +282,8 @@ impl Renderer {
                     map: draw_map.then_some(&d.map_pipeline),
                 }
             }),
-            size: (w, h),
             windows: scissors.as_deref(),
+            sensor_rects: &rects,
         };
         let mut enc = self.device.create_command_encoder(&Default::default());
         passes::encode(&mut enc, &frame);

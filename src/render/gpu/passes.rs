@@ -7,7 +7,7 @@
 use super::kernels::TILE_PX;
 use super::pipelines::{Kernels, Pipelines};
 use super::targets::Targets;
-use super::windows::{Rect, WindowScissors, sensor_rects};
+use super::windows::{Rect, WindowScissors};
 use std::ops::Range;
 
 /// What the passes of one frame draw with.
@@ -26,10 +26,11 @@ pub(super) struct PassInputs<'a> {
     pub blooms: bool,
     /// The distortion's passes, when the lens distorts.
     pub distortion: Option<DistortionPasses<'a>>,
-    /// The frame's size, px.
-    pub size: (u32, u32),
     /// The windows to draw, with their scissors in each pass; `None` for the whole frame.
     pub windows: Option<&'a [WindowScissors]>,
+    /// What the sensor pass draws (`super::windows::sensor_rects`), as its windows'
+    /// buffer holds it.
+    pub sensor_rects: &'a [[u32; 4]],
 }
 
 /// The distortion pass, and the pass that draws its map first where the targets do not
@@ -268,12 +269,12 @@ fn bloom_blur(enc: &mut wgpu::CommandEncoder, frame: &PassInputs) {
 /// tile, 8 x 8 tiles a workgroup, the dispatch's z a window.
 fn sensor(enc: &mut wgpu::CommandEncoder, frame: &PassInputs, src: usize, halo_read: usize) {
     let t = frame.targets;
-    let rects = sensor_rects(frame.windows, frame.size);
     if frame.windows.is_some() {
         // Black outside the windows.
         enc.clear_buffer(&t.readback.grey, 0, None);
     }
-    let Some(groups) = rects
+    let Some(groups) = frame
+        .sensor_rects
         .iter()
         .map(|&[x0, y0, x1, y1]| {
             let tiles = |a: u32, b: u32| (b - (a & !(TILE_PX - 1))).div_ceil(TILE_PX);
@@ -289,5 +290,5 @@ fn sensor(enc: &mut wgpu::CommandEncoder, frame: &PassInputs, src: usize, halo_r
     });
     pass.set_pipeline(&frame.kernels.sensor[usize::from(frame.windows.is_some())]);
     pass.set_bind_group(0, &t.sensor_binds[src][halo_read], &[]);
-    pass.dispatch_workgroups(groups[0], groups[1], rects.len() as u32);
+    pass.dispatch_workgroups(groups[0], groups[1], frame.sensor_rects.len() as u32);
 }
