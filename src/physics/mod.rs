@@ -567,6 +567,13 @@ impl World {
         self.bystanders = bodies;
     }
 
+    /// The rapier world itself, to move the declared bystanders ([`World::set_bystanders`])
+    /// and nothing else: the pegs' steadiness stands, since what touches no peg cannot
+    /// change their motion.
+    pub fn rapier_for_bystanders(&mut self) -> &mut PhysicsWorld {
+        &mut self.world
+    }
+
     /// The rapier world itself, to read.
     pub fn rapier(&self) -> &PhysicsWorld {
         &self.world

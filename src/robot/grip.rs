@@ -143,7 +143,8 @@ impl Jaws {
 pub struct JawsReport {
     /// Time from the jaws starting to close to the grip, s.
     pub closing_s: f64,
-    /// Each jaw's normal force on the peg when the grip was reached (the -x jaw first), N.
+    /// Each jaw's normal force on the peg over the steps that reached the grip (the -x
+    /// jaw first), N.
     pub squeeze_n: [f64; 2],
     /// How far the jaws moved the peg in the gripper frame while closing (x across the
     /// jaws, y along them), mm.
@@ -326,6 +327,13 @@ impl JawSet {
         out
     }
 
+    /// Each jaw's mean force over the last [`HOLD_STEPS`] steps, N: what the grip is
+    /// reached on (a single step's force on a round peg swings by 10 %).
+    pub(crate) fn held_n(&self) -> [f64; 2] {
+        let n = self.recent_n.len().max(1) as f64;
+        [0, 1].map(|k| self.recent_n.iter().map(|f| f[k]).sum::<f64>() / n)
+    }
+
     /// Notes the jaws' speeds and forces after a step; true once the grip is reached.
     pub(crate) fn after_step(&mut self, world: &PhysicsWorld, x_axis: Vec3) -> bool {
         for &(_, body, _) in &self.jaws {
@@ -358,6 +366,61 @@ impl JawSet {
         shift_of: &dyn Fn(RigidBodyHandle) -> Vec3,
         margin_mm: f32,
     ) -> bool {
+        let carried = |_: f32, at: &Pose| (to * from.inv_mul(at)).translation - at.translation;
+        self.sweep(world, gripper, &carried, shift_of, margin_mm)
+            .is_none()
+    }
+
+    /// How much of their remaining stroke the jaws close, while `gripper` goes from its
+    /// pose `from` to `to` in a straight line as they do (the pegs riding on by
+    /// `shift_of(body)` meanwhile), before they come within `margin_mm` of any collider
+    /// but their own and the gripper's: a fraction of the way, 1 if they touch nothing.
+    ///
+    /// During the closing the gripper holds its height and follows the belt at a steady
+    /// speed, and the drive moves the jaws at a steady speed along the closing axis
+    /// ([`JawSet::drive`]), so the jaws' way is straight.
+    pub(crate) fn closing_clear(
+        &self,
+        world: &PhysicsWorld,
+        gripper: RigidBodyHandle,
+        (from, to): (Pose, Pose),
+        shift_of: &dyn Fn(RigidBodyHandle) -> Vec3,
+        margin_mm: f32,
+    ) -> f32 {
+        let stroke = self.stroke_left_mm(world, gripper) as f32;
+        let closed = |side: f32, at: &Pose| {
+            let mut rel = from.inv_mul(at);
+            rel.translation.x -= side * stroke;
+            (to * rel).translation - at.translation
+        };
+        self.sweep(world, gripper, &closed, shift_of, margin_mm)
+            .unwrap_or(1.0)
+    }
+
+    /// How far the jaws are from their stroke's end, mm (the first jaw's).
+    fn stroke_left_mm(&self, world: &PhysicsWorld, gripper: RigidBodyHandle) -> f64 {
+        let (Some(g), Some(j)) = (world.bodies.get(gripper), world.bodies.get(self.jaws[0].1))
+        else {
+            return 0.0;
+        };
+        let side = self.jaws[0].0;
+        let inner =
+            side * g.position().inv_mul(j.position()).translation.x - PAD_THICKNESS_MM / 2.0;
+        (f64::from(inner) - self.params.closed_gap_mm() / 2.0).max(0.0)
+    }
+
+    /// The least fraction of the jaws' travel `travel(side, pose)` (each jaw's, from its
+    /// pose) at which a pad comes within `margin_mm` of a collider that is not the
+    /// jaws' or the gripper's (those shifted by `shift_of(body)` over the whole travel);
+    /// `None` if none does, 0 if a body is missing or a pair cannot be cast.
+    fn sweep(
+        &self,
+        world: &PhysicsWorld,
+        gripper: RigidBodyHandle,
+        travel: &dyn Fn(f32, &Pose) -> Vec3,
+        shift_of: &dyn Fn(RigidBodyHandle) -> Vec3,
+        margin_mm: f32,
+    ) -> Option<f32> {
         let own = |b: Option<RigidBodyHandle>| {
             b.is_some_and(|b| b == gripper || self.jaws.iter().any(|j| j.1 == b))
         };
@@ -367,34 +430,69 @@ impl JawSet {
             stop_at_penetration: true,
             compute_impact_geometry_on_penetration: false,
         };
-        self.jaws.iter().all(|&(_, body, _)| {
+        let mut first: Option<f32> = None;
+        for &(side, body, _) in &self.jaws {
             let Some(jaw) = world.bodies.get(body) else {
-                return false;
+                return Some(0.0);
             };
-            let travel = (to * from.inv_mul(jaw.position())).translation - jaw.translation();
-            jaw.colliders().iter().all(|&c| {
+            let way = travel(side, jaw.position());
+            for &c in jaw.colliders() {
                 let Some(pad) = world.colliders.get(c) else {
-                    return false;
+                    return Some(0.0);
                 };
-                world
-                    .colliders
-                    .iter()
-                    .filter(|(_, o)| !own(o.parent()))
-                    .all(|(_, o)| {
-                        let shift = o.parent().map_or(Vec3::ZERO, shift_of);
-                        let hit = rapier3d::parry::query::cast_shapes(
-                            pad.position(),
-                            travel,
-                            pad.shape(),
-                            o.position(),
-                            shift,
-                            o.shape(),
-                            options,
-                        );
-                        matches!(hit, Ok(None))
-                    })
-            })
-        })
+                for (_, o) in world.colliders.iter().filter(|(_, o)| !own(o.parent())) {
+                    let shift = o.parent().map_or(Vec3::ZERO, shift_of);
+                    match rapier3d::parry::query::cast_shapes(
+                        &placed(world, pad),
+                        way,
+                        pad.shape(),
+                        &placed(world, o),
+                        shift,
+                        o.shape(),
+                        options,
+                    ) {
+                        Ok(None) => {}
+                        Ok(Some(hit)) => {
+                            first = Some(
+                                first.map_or(hit.time_of_impact, |f| f.min(hit.time_of_impact)),
+                            )
+                        }
+                        Err(_) => return Some(0.0),
+                    }
+                }
+            }
+        }
+        first
+    }
+
+    /// Puts the jaws where a closing that touched nothing leaves them after the gripper
+    /// went from `from` to `to` and they closed `closed_mm` more: tracking the drive's
+    /// stroke, at the gripper's velocity `gripper_mm_s` plus the closing speed
+    /// `closing_mm_s`.
+    ///
+    /// A jaw follows its drive's target as a critically damped spring: the stiffness of
+    /// [`STALL_TRAVEL_MM`] on the effective mass gives a rate above 1000 per s, so 10 ms
+    /// after the closing starts the jaw is on its moving target, at its speed, to
+    /// within 1e-7 of the start's transient.
+    pub(crate) fn place_closing(
+        &mut self,
+        world: &mut PhysicsWorld,
+        (from, to): (Pose, Pose),
+        closed_mm: f64,
+        (gripper_mm_s, closing_mm_s): (Vec3, f64),
+    ) {
+        for &(side, body, _) in &self.jaws {
+            if let Some(b) = world.bodies.get_mut(body) {
+                let mut rel = from.inv_mul(b.position());
+                rel.translation.x -= side * closed_mm as f32;
+                let v =
+                    gripper_mm_s + to.rotation * Vec3::new(-side * closing_mm_s as f32, 0.0, 0.0);
+                b.set_position(to * rel, true);
+                b.set_linvel(v, true);
+                b.set_angvel(Vec3::ZERO, true);
+                self.max_speed_mm_s = self.max_speed_mm_s.max(f64::from(v.length()));
+            }
+        }
     }
 
     /// Carries the jaws with the gripper from its pose `from` to `to` at their present
@@ -437,6 +535,18 @@ impl JawSet {
         for (_, body, _) in self.jaws {
             world.remove_body(body);
         }
+    }
+}
+
+/// Where collider `c` is: on its body, where the body is now (a collider's own pose is
+/// brought up to date only by a step, and a coast moves bodies without one).
+fn placed(world: &PhysicsWorld, c: &Collider) -> Pose {
+    match c.parent().and_then(|b| world.bodies.get(b)) {
+        Some(body) => match c.position_wrt_parent() {
+            Some(rel) => *body.position() * *rel,
+            None => *body.position(),
+        },
+        None => *c.position(),
     }
 }
 

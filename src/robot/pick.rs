@@ -152,7 +152,7 @@ impl Follow<'_> {
                     let speed = self.fastest_mm_s(world.belt_speed_mm_s(), (k - 1..n, dt), z);
                     world.coast(left);
                     world.place_kinematic(self.gripper, end);
-                    jaws.carry(world.rapier_mut(), (now, end), speed);
+                    jaws.carry(world.rapier_for_bystanders(), (now, end), speed);
                     return n;
                 }
             }
@@ -222,6 +222,19 @@ pub fn pick_with(
     pose: &VisionPose,
     seen_at_s: f64,
     model: &GripperModel,
+) -> Result<PickReport> {
+    pick_coasting(world, scene, pose, seen_at_s, model, true)
+}
+
+/// [`pick_with`], the jaws' free travel as they close coasted (`coast`, as
+/// [`coast_free_closing`] does) or stepped.
+fn pick_coasting(
+    world: &mut World,
+    scene: &Scene,
+    pose: &VisionPose,
+    seen_at_s: f64,
+    model: &GripperModel,
+    coast: bool,
 ) -> Result<PickReport> {
     if !(pose.centroid_mm.iter().all(|v| v.is_finite())
         && pose.orientation_deg.is_finite()
@@ -341,7 +354,7 @@ pub fn pick_with(
 
     // The fingers close.
     let rel_of = |world: &mut World| -> Result<Pose> {
-        let rapier = world.rapier_mut();
+        let rapier = world.rapier();
         let g = *rapier
             .bodies
             .get(gripper)
@@ -359,7 +372,15 @@ pub fn pick_with(
             follow.run_free(world, GRIPPER_S, &|_| tcp_z);
             None
         }
-        Some(set) => Some(close_jaws(world, &mut follow, set, &rel_of, rot, tcp_z)?),
+        Some(set) => Some(close_jaws(
+            world,
+            &mut follow,
+            set,
+            &rel_of,
+            rot,
+            tcp_z,
+            coast,
+        )?),
     };
 
     // The peg is held where the fingers left it.
@@ -400,6 +421,80 @@ pub fn pick_with(
     })
 }
 
+/// Fewer coasted steps than this are stepped (see [`coast_free_closing`]), ms: the jaws start their closing at rest,
+/// and their drive's transient (a rate above 700 per s for grip forces from 10 N,
+/// [`super::grip`]) has decayed to below 1e-6 after it.
+const MIN_COASTED_STEPS: usize = 20;
+
+/// Stands in for the steps of the closing in which the jaws touch nothing: with the pegs
+/// riding steadily ([`World::steady_step_mm`]) and the jaws' straight way (the gripper
+/// following the belt, the drive closing them at its speed) clear of everything by
+/// [`JAWS_CLEAR_MM`] for at least [`MIN_COASTED_STEPS`] steps, the world coasts over
+/// them and the jaws are put where the drive has taken them. Returns the steps coasted
+/// (0: none, the closing is stepped from its start).
+///
+/// The jaws then close their last [`JAWS_CLEAR_MM`] before the peg in the physics, at the
+/// drive's speed, as they did: the grip and the peg's shift and turn come from those
+/// steps. Of a closing's 0.29 s the jaws travel about 0.25 s before they touch.
+fn coast_free_closing(
+    world: &mut World,
+    follow: &Follow<'_>,
+    set: &mut JawSet,
+    tcp_z: f64,
+) -> usize {
+    let dt = 1e-3;
+    let Some(rates) = world.steady_step_mm() else {
+        return 0;
+    };
+    let p = *set.params();
+    let Some(now) = world
+        .rapier()
+        .bodies
+        .get(follow.gripper)
+        .map(|b| *b.position())
+    else {
+        return 0;
+    };
+    // The whole stroke's time, the farthest the jaws could go before they stop.
+    let full = (p.closing_time_s / dt).floor() as usize;
+    let end = (follow.at)(world.time_s() + full as f64 * dt, tcp_z);
+    let shift_of = |body: RigidBodyHandle| {
+        (0..world.peg_count())
+            .position(|i| world.peg_body(i) == Some(body))
+            .and_then(|i| rates.get(i))
+            .map_or(Vec3::ZERO, |r| *r * full as f32)
+    };
+    let fraction = set.closing_clear(
+        world.rapier(),
+        follow.gripper,
+        (now, end),
+        &shift_of,
+        JAWS_CLEAR_MM,
+    );
+    let n = (f64::from(fraction) * full as f64).floor() as usize;
+    if n < MIN_COASTED_STEPS {
+        return 0;
+    }
+    world.coast(n);
+    let to = (follow.at)(world.time_s(), tcp_z);
+    world.place_kinematic(follow.gripper, to);
+    let gripper_mm_s = (to.translation - now.translation) / (n as f64 * dt) as f32;
+    let closed_mm = (p.closing_speed_mm_s() * n as f64 * dt).min(p.stroke_per_jaw_mm);
+    // At the stroke's end the drive holds the jaws (an empty grasp, which then fails).
+    let closing_mm_s = if closed_mm < p.stroke_per_jaw_mm {
+        p.closing_speed_mm_s()
+    } else {
+        0.0
+    };
+    set.place_closing(
+        world.rapier_for_bystanders(),
+        (now, to),
+        closed_mm,
+        (gripper_mm_s, closing_mm_s),
+    );
+    n
+}
+
 /// Closes the jaws `set` on the peg while the gripper holds its grasp height `tcp_z`
 /// over the belt, until the grip force is reached (an error if the stroke and twice the
 /// closing time pass without it). `rel_of` gives the peg's pose in the gripper frame.
@@ -410,23 +505,33 @@ fn close_jaws(
     rel_of: &dyn Fn(&mut World) -> Result<Pose>,
     rot: Quat,
     tcp_z: f64,
+    coast: bool,
 ) -> Result<JawsReport> {
     let before = rel_of(world)?;
     let x_axis = rot * Vec3::X;
     let limit_s = 2.0 * set.params().closing_time_s;
     let mut gripped = false;
     let mut deepest = 0.0f64;
-    let steps = follow.run(world, limit_s, &|_| tcp_z, &mut |world, s| {
-        if s > 0.0 {
-            deepest = deepest.max(world.max_penetration_mm());
-            if set.after_step(world.rapier_mut(), x_axis) {
-                gripped = true;
-                return true;
+    let coasted = if coast {
+        coast_free_closing(world, follow, set, tcp_z)
+    } else {
+        0
+    };
+    let dt = 1e-3;
+    let left_s = limit_s - coasted as f64 * dt;
+    let steps = coasted
+        + follow.run(world, left_s, &|_| tcp_z, &mut |world, s| {
+            let s = s + coasted as f64 * dt;
+            if s > 0.0 {
+                deepest = deepest.max(world.max_penetration_mm());
+                if set.after_step(world.rapier_mut(), x_axis) {
+                    gripped = true;
+                    return true;
+                }
             }
-        }
-        set.drive(world.rapier_mut(), s);
-        false
-    });
+            set.drive(world.rapier_mut(), s);
+            false
+        });
     let squeeze_n = set.squeeze_n(world.rapier_mut(), x_axis);
     if !gripped {
         return Err(RobotError::Pick(format!(
@@ -440,7 +545,7 @@ fn close_jaws(
     let after = rel_of(world)?;
     Ok(JawsReport {
         closing_s: steps as f64 * 1e-3,
-        squeeze_n,
+        squeeze_n: set.held_n(),
         moved_mm: [
             f64::from(after.translation.x - before.translation.x),
             f64::from(after.translation.y - before.translation.y),
@@ -449,4 +554,114 @@ fn close_jaws(
         max_jaw_speed_mm_s: set.max_speed_mm_s(),
         peak_penetration_mm: deepest,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A settled world with the running belt, the peg of `class` at (-40, -200) mm turned
+    /// by `yaw_deg` and the other pegs far from it along the belt, and the pose vision
+    /// would report for it from `off_mm` along the cell's x.
+    fn belt_with(class: Class, yaw_deg: f32, off_mm: f64) -> (Scene, World, VisionPose) {
+        let scene = Scene::default();
+        let mut world = World::new(&scene, 5).expect("the default cell");
+        world.settle(1.0).expect("the pegs settle");
+        let z = (scene.conveyor.height_mm.0 + scene.pegs.length_mm.0 / 2.0) as f32;
+        let mut far = [-260.0f32, 200.0].into_iter();
+        for j in 0..world.peg_count() {
+            let mine = world.peg_shape(j).is_some_and(|s| s.class == class);
+            let (x, yaw) = if mine {
+                (-40.0, yaw_deg)
+            } else {
+                (far.next().expect("three pegs"), 0.0)
+            };
+            let q = Quat::from_rotation_z(yaw.to_radians());
+            world
+                .place_peg(j, Vec3::new(x, -200.0, z), q)
+                .expect("a peg");
+        }
+        world.set_belt_speed_mm_s(scene.conveyor.speed_mm_s.0);
+        for _ in 0..200 {
+            world.step();
+        }
+        let i = (0..world.peg_count())
+            .find(|&j| world.peg_shape(j).is_some_and(|s| s.class == class))
+            .expect("the peg");
+        let (p, q) = world.peg_pose(i).expect("its pose");
+        let pose = VisionPose {
+            centroid_mm: [f64::from(p.x) + off_mm, f64::from(p.y)],
+            orientation_deg: yaw_of(q).to_degrees(),
+            class,
+        };
+        (scene, world, pose)
+    }
+
+    #[test]
+    fn coasting_the_jaws_free_travel_grips_as_stepping_it_does() {
+        // Cause: the jaws' 0.25 s of travel before they touch the peg was stepped at 1 ms,
+        // most of a jawed pick's cost. Coasted, the same closing must end in the same grip,
+        // to within the contacts' own softness: the pads sink 0.013-0.023 mm into the peg,
+        // and shifting the vision pose by 1 um moves the stepped pick's grasp by up to
+        // 0.007 mm and 0.03 deg and its squeeze by up to 28 N (measured on these cases).
+        // Coasted, the round peg's grasp moved 0.023 mm along the jaws (where only
+        // friction holds it) and 0.018 mm in height, the squares' 0.006 mm and 0.012 deg.
+        let model = GripperModel::Jaws(Jaws::default());
+        for (class, yaw_deg, off_mm) in [
+            (Class::Circle, 0.0, 1.5),
+            (Class::Square, 8.0, -1.0),
+            (Class::RadiusedSquare, -5.0, 0.5),
+        ] {
+            let [stepped, coasted] = [false, true].map(|coast| {
+                let (scene, mut world, pose) = belt_with(class, yaw_deg, off_mm);
+                let seen = world.time_s();
+                let r = pick_coasting(&mut world, &scene, &pose, seen, &model, coast)
+                    .expect("the pick");
+                (r, world.time_s())
+            });
+            let (s, c) = (&stepped.0, &coasted.0);
+            let (sj, cj) = (
+                s.jaws.as_ref().expect("jaws"),
+                c.jaws.as_ref().expect("jaws"),
+            );
+            let near = |a: f64, b: f64, tol: f64| (a - b).abs() <= tol;
+            for k in 0..3 {
+                assert!(
+                    near(s.grasp_offset_mm[k], c.grasp_offset_mm[k], 0.03),
+                    "{class}: grasp offset {:?} stepped, {:?} coasted",
+                    s.grasp_offset_mm,
+                    c.grasp_offset_mm
+                );
+            }
+            assert!(
+                near(s.grasp_angle_deg, c.grasp_angle_deg, 0.05),
+                "{class}: {} deg stepped, {} coasted",
+                s.grasp_angle_deg,
+                c.grasp_angle_deg
+            );
+            for k in 0..2 {
+                assert!(
+                    near(sj.moved_mm[k], cj.moved_mm[k], 0.03),
+                    "{class}: {sj:?} {cj:?}"
+                );
+                assert!(
+                    near(sj.squeeze_n[k], cj.squeeze_n[k], 30.0),
+                    "{class}: {sj:?} {cj:?}"
+                );
+            }
+            assert!(
+                near(sj.turned_deg, cj.turned_deg, 0.05),
+                "{class}: {sj:?} {cj:?}"
+            );
+            assert!(
+                near(sj.closing_s, cj.closing_s, 2e-3),
+                "{class}: {sj:?} {cj:?}"
+            );
+            assert!(
+                near(sj.max_jaw_speed_mm_s, cj.max_jaw_speed_mm_s, 1.0),
+                "{sj:?} {cj:?}"
+            );
+            assert!(near(s.time_s, c.time_s, 2e-3) && near(stepped.1, coasted.1, 2e-3));
+        }
+    }
 }
