@@ -588,6 +588,25 @@ mod tests {
     }
 
     #[test]
+    fn a_coasted_peg_is_swept_where_its_body_is_not_where_its_collider_was() {
+        // Cause: a coast moves bodies without a step, and a collider's pose is brought up
+        // to date only by a step, so the jaws' sweep met the pegs where the last step had
+        // left them (50 mm behind after the approach's 1 s coast on the belt).
+        let (mut world, gripper, jaws, start, end) = peg_and_open_jaws(15.0);
+        let still = |_: RigidBodyHandle| Vec3::ZERO;
+        assert!(!jaws.path_clear(&world, gripper, (start, end), &still, 2.0));
+        let peg = world
+            .bodies
+            .iter()
+            .find(|(_, b)| b.is_fixed())
+            .map(|(h, _)| h)
+            .expect("the peg");
+        // The peg rides 15 mm on under the jaws' axis, as a coast would move it.
+        world.bodies[peg].set_translation(Vec3::new(15.0, 0.0, 0.0), false);
+        assert!(jaws.path_clear(&world, gripper, (start, end), &still, 2.0));
+    }
+
+    #[test]
     fn carried_jaws_keep_their_opening_on_the_gripper() {
         let (mut world, _, mut jaws, start, end) = peg_and_open_jaws(0.0);
         let before: Vec<Pose> = jaws
