@@ -471,9 +471,10 @@ impl JawSet {
     /// `closing_mm_s`.
     ///
     /// A jaw follows its drive's target as a critically damped spring: the stiffness of
-    /// [`STALL_TRAVEL_MM`] on the effective mass gives a rate above 1000 per s, so 10 ms
-    /// after the closing starts the jaw is on its moving target, at its speed, to
-    /// within 1e-7 of the start's transient.
+    /// [`STALL_TRAVEL_MM`] on the effective mass gives a rate sqrt(k / m) above 700 per s
+    /// for grip forces from 10 N (1700 at the default 300 N), so 20 ms after the closing
+    /// starts the jaw is on its moving target, at its speed, to within 1e-6 of the
+    /// start's transient.
     pub(crate) fn place_closing(
         &mut self,
         world: &mut PhysicsWorld,

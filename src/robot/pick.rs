@@ -421,9 +421,9 @@ fn pick_coasting(
     })
 }
 
-/// Fewer coasted steps than this are stepped (see [`coast_free_closing`]), ms: the jaws start their closing at rest,
-/// and their drive's transient (a rate above 700 per s for grip forces from 10 N,
-/// [`super::grip`]) has decayed to below 1e-6 after it.
+/// Fewer coasted steps than this are stepped (see [`coast_free_closing`]), ms: the jaws
+/// start their closing at rest, and their drive's transient (a rate above 700 per s for
+/// grip forces from 10 N, `JawSet::place_closing`) has decayed below 1e-6 after it.
 const MIN_COASTED_STEPS: usize = 20;
 
 /// Stands in for the steps of the closing in which the jaws touch nothing: with the pegs
