@@ -135,6 +135,74 @@ pub struct World {
     /// Bodies of the robot's that move but touch no peg (open jaws on their way down),
     /// which the steadiness leaves out with their joints ([`World::set_bystanders`]).
     bystanders: Vec<RigidBodyHandle>,
+    /// Pegs the robot holds off the belt ([`World::set_held`]): the steadiness and a coast
+    /// leave them to whoever holds them.
+    held: Vec<usize>,
+}
+
+/// Where collider `c` is: on its body, where the body is now (a collider's own pose is
+/// brought up to date only by a step, and a coast moves bodies without one).
+pub fn collider_pose(world: &PhysicsWorld, c: &Collider) -> Pose {
+    match c.parent().and_then(|b| world.bodies.get(b)) {
+        Some(body) => match c.position_wrt_parent() {
+            Some(rel) => *body.position() * *rel,
+            None => *body.position(),
+        },
+        None => *c.position(),
+    }
+}
+
+/// The least fraction of their straight travels at which the colliders of `movers`
+/// (each body with its travel, mm) come within `margin_mm` of a collider of any other
+/// body but `ignored`'s (those shifted by `shift_of(body)` over the same time); `None`
+/// if none does, 0 if a mover is missing or a pair cannot be cast.
+pub fn first_touch(
+    world: &PhysicsWorld,
+    movers: &[(RigidBodyHandle, Vec3)],
+    ignored: &[RigidBodyHandle],
+    shift_of: &dyn Fn(RigidBodyHandle) -> Vec3,
+    margin_mm: f32,
+) -> Option<f32> {
+    let skip = |b: Option<RigidBodyHandle>| {
+        b.is_some_and(|b| ignored.contains(&b) || movers.iter().any(|m| m.0 == b))
+    };
+    let options = rapier3d::parry::query::ShapeCastOptions {
+        max_time_of_impact: 1.0,
+        target_distance: margin_mm,
+        stop_at_penetration: true,
+        compute_impact_geometry_on_penetration: false,
+    };
+    let mut first: Option<f32> = None;
+    for &(body, way) in movers {
+        let Some(mover) = world.bodies.get(body) else {
+            return Some(0.0);
+        };
+        for &c in mover.colliders() {
+            let Some(part) = world.colliders.get(c) else {
+                return Some(0.0);
+            };
+            for (_, o) in world.colliders.iter().filter(|(_, o)| !skip(o.parent())) {
+                let shift = o.parent().map_or(Vec3::ZERO, shift_of);
+                match rapier3d::parry::query::cast_shapes(
+                    &collider_pose(world, part),
+                    way,
+                    part.shape(),
+                    &collider_pose(world, o),
+                    shift,
+                    o.shape(),
+                    options,
+                ) {
+                    Ok(None) => {}
+                    Ok(Some(hit)) => {
+                        let t = hit.time_of_impact;
+                        first = Some(first.map_or(t, |f| f.min(t)));
+                    }
+                    Err(_) => return Some(0.0),
+                }
+            }
+        }
+    }
+    first
 }
 
 /// The integration parameters for mm-scale contacts (see engine-facts).
@@ -363,6 +431,7 @@ impl World {
             time_s: 0.0,
             steady: std::collections::VecDeque::new(),
             bystanders: Vec::new(),
+            held: Vec::new(),
         })
     }
 
@@ -379,7 +448,8 @@ impl World {
     fn track_steadiness(&mut self) {
         let belt = Vec3::new(self.hooks.speed_mm_s, 0.0, 0.0);
         let w = &self.world;
-        let aside = |h: RigidBodyHandle| self.bystanders.contains(&h);
+        let held = |h: RigidBodyHandle| self.held.iter().any(|&i| self.pegs[i].body == h);
+        let aside = |h: RigidBodyHandle| self.bystanders.contains(&h) || held(h);
         let alone = w
             .impulse_joints
             .iter()
@@ -394,7 +464,13 @@ impl World {
         let now: Option<Vec<Vec3>> = self
             .pegs
             .iter()
-            .map(|p| {
+            .enumerate()
+            .map(|(i, p)| {
+                // A held peg stands still in the window: its rate is none, and a coast
+                // leaves it where its holder put it.
+                if self.held.contains(&i) {
+                    return Some(Vec3::ZERO);
+                }
                 w.bodies.get(p.body).and_then(|b| {
                     ((b.linvel() - belt).length() < STEADY_SPEED_MM_S
                         && b.angvel().length() < STEADY_TURN_RAD_S)
@@ -452,7 +528,10 @@ impl World {
             }
             return;
         };
-        for (peg, rate) in self.pegs.iter().zip(&rates) {
+        for (i, (peg, rate)) in self.pegs.iter().zip(&rates).enumerate() {
+            if self.held.contains(&i) {
+                continue;
+            }
             if let Some(b) = self.world.bodies.get_mut(peg.body) {
                 let at = b.translation() + *rate * steps as f32;
                 b.set_translation(at, false);
@@ -466,7 +545,15 @@ impl World {
         let now: Vec<Vec3> = self
             .pegs
             .iter()
-            .filter_map(|p| self.world.bodies.get(p.body).map(|b| b.translation()))
+            .enumerate()
+            .filter_map(|(i, p)| {
+                let at = self.world.bodies.get(p.body).map(|b| b.translation());
+                if self.held.contains(&i) {
+                    at.map(|_| Vec3::ZERO)
+                } else {
+                    at
+                }
+            })
             .collect();
         self.steady.clear();
         let n = rates.len().min(now.len());
@@ -567,9 +654,17 @@ impl World {
         self.bystanders = bodies;
     }
 
+    /// Declares pegs `pegs` (indices) held by the robot off the belt, moved only with its
+    /// bodies: the pegs' steadiness leaves them and their joints out, and a coast leaves
+    /// them where they are, for their holder to move ([`World::place_kinematic`] and
+    /// [`World::rapier_for_bystanders`]). None are held after [`World::new`].
+    pub fn set_held(&mut self, pegs: Vec<usize>) {
+        self.held = pegs;
+    }
+
     /// The rapier world itself, to move the declared bystanders ([`World::set_bystanders`])
-    /// and nothing else: the pegs' steadiness stands, since what touches no peg cannot
-    /// change their motion.
+    /// and held pegs ([`World::set_held`]) and nothing else: the pegs' steadiness stands,
+    /// since what touches no peg on the belt cannot change their motion.
     pub fn rapier_for_bystanders(&mut self) -> &mut PhysicsWorld {
         &mut self.world
     }

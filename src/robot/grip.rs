@@ -412,7 +412,7 @@ impl JawSet {
     /// The least fraction of the jaws' travel `travel(side, pose)` (each jaw's, from its
     /// pose) at which a pad comes within `margin_mm` of a collider that is not the
     /// jaws' or the gripper's (those shifted by `shift_of(body)` over the whole travel);
-    /// `None` if none does, 0 if a body is missing or a pair cannot be cast.
+    /// `None` if none does ([`crate::physics::first_touch`]).
     fn sweep(
         &self,
         world: &PhysicsWorld,
@@ -421,48 +421,14 @@ impl JawSet {
         shift_of: &dyn Fn(RigidBodyHandle) -> Vec3,
         margin_mm: f32,
     ) -> Option<f32> {
-        let own = |b: Option<RigidBodyHandle>| {
-            b.is_some_and(|b| b == gripper || self.jaws.iter().any(|j| j.1 == b))
-        };
-        let options = rapier3d::parry::query::ShapeCastOptions {
-            max_time_of_impact: 1.0,
-            target_distance: margin_mm,
-            stop_at_penetration: true,
-            compute_impact_geometry_on_penetration: false,
-        };
-        let mut first: Option<f32> = None;
+        let mut movers = Vec::with_capacity(2);
         for &(side, body, _) in &self.jaws {
             let Some(jaw) = world.bodies.get(body) else {
                 return Some(0.0);
             };
-            let way = travel(side, jaw.position());
-            for &c in jaw.colliders() {
-                let Some(pad) = world.colliders.get(c) else {
-                    return Some(0.0);
-                };
-                for (_, o) in world.colliders.iter().filter(|(_, o)| !own(o.parent())) {
-                    let shift = o.parent().map_or(Vec3::ZERO, shift_of);
-                    match rapier3d::parry::query::cast_shapes(
-                        &placed(world, pad),
-                        way,
-                        pad.shape(),
-                        &placed(world, o),
-                        shift,
-                        o.shape(),
-                        options,
-                    ) {
-                        Ok(None) => {}
-                        Ok(Some(hit)) => {
-                            first = Some(
-                                first.map_or(hit.time_of_impact, |f| f.min(hit.time_of_impact)),
-                            )
-                        }
-                        Err(_) => return Some(0.0),
-                    }
-                }
-            }
+            movers.push((body, travel(side, jaw.position())));
         }
-        first
+        crate::physics::first_touch(world, &movers, &[gripper], shift_of, margin_mm)
     }
 
     /// Puts the jaws where a closing that touched nothing leaves them after the gripper
@@ -536,18 +502,6 @@ impl JawSet {
         for (_, body, _) in self.jaws {
             world.remove_body(body);
         }
-    }
-}
-
-/// Where collider `c` is: on its body, where the body is now (a collider's own pose is
-/// brought up to date only by a step, and a coast moves bodies without one).
-fn placed(world: &PhysicsWorld, c: &Collider) -> Pose {
-    match c.parent().and_then(|b| world.bodies.get(b)) {
-        Some(body) => match c.position_wrt_parent() {
-            Some(rel) => *body.position() * *rel,
-            None => *body.position(),
-        },
-        None => *c.position(),
     }
 }
 

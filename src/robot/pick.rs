@@ -164,6 +164,75 @@ impl Follow<'_> {
         n
     }
 
+    /// [`Follow::run`] for the gripper holding peg `self.peg` by a joint at `held` (the
+    /// peg's pose in the gripper frame) on its way up from the belt: once the pegs left on
+    /// the belt ride steadily and the held peg's way to the move's end clears everything
+    /// by [`JAWS_CLEAR_MM`], the world coasts over the rest and the gripper and the peg
+    /// are put at the end. Returns the steps taken.
+    ///
+    /// The held peg's way is straight by [`JawSet::path_clear`]'s argument: relative to a
+    /// peg riding the belt the gripper goes straight up, and the belt, rails and table do
+    /// not change along it.
+    fn run_holding(
+        &mut self,
+        world: &mut World,
+        duration_s: f64,
+        z: &dyn Fn(f64) -> f64,
+        held: Pose,
+    ) -> usize {
+        let dt = 1e-3;
+        let n = (duration_s / dt).round() as usize;
+        let Some(peg_body) = world.peg_body(self.peg) else {
+            return self.run(world, duration_s, z, &mut |_, _| false);
+        };
+        world.set_held(vec![self.peg]);
+        for k in 1..=n {
+            if let Some(rates) = world.steady_step_mm() {
+                let left = n - (k - 1);
+                let end = (self.at)(world.time_s() + left as f64 * dt, z(n as f64 * dt));
+                let rapier = world.rapier();
+                let Some(peg_now) = rapier.bodies.get(peg_body).map(|b| *b.position()) else {
+                    break;
+                };
+                let travel = (end * held).translation - peg_now.translation;
+                let shift_of = |body: RigidBodyHandle| {
+                    (0..world.peg_count())
+                        .position(|i| world.peg_body(i) == Some(body))
+                        .and_then(|i| rates.get(i))
+                        .map_or(Vec3::ZERO, |r| *r * left as f32)
+                };
+                let touch = crate::physics::first_touch(
+                    rapier,
+                    &[(peg_body, travel)],
+                    &[self.gripper],
+                    &shift_of,
+                    JAWS_CLEAR_MM,
+                );
+                if touch.is_none() {
+                    let belt = world.belt_speed_mm_s();
+                    let speed = self.fastest_mm_s(belt, (k - 1..n, dt), z);
+                    self.max_speed = self.max_speed.max(speed);
+                    world.coast(left);
+                    world.place_kinematic(self.gripper, end);
+                    // The move ends at rest in height, the gripper still following the belt.
+                    if let Some(b) = world.rapier_for_bystanders().bodies.get_mut(peg_body) {
+                        b.set_position(end * held, true);
+                        b.set_linvel(Vec3::new(belt as f32, 0.0, 0.0), true);
+                        b.set_angvel(Vec3::ZERO, true);
+                    }
+                    world.set_held(Vec::new());
+                    return n;
+                }
+            }
+            let t = world.time_s() + dt;
+            let pose = (self.at)(t, z(k as f64 * dt));
+            world.set_next_kinematic_pose(self.gripper, pose);
+            step(world, 1, &mut self.max_speed, Some(self.peg));
+        }
+        world.set_held(Vec::new());
+        n
+    }
+
     /// The gripper's fastest speed over the steps `steps` of `dt` s of a move at the
     /// height `z(s)` that follows the belt at `belt_mm_s`, mm/s.
     fn fastest_mm_s(
@@ -399,12 +468,12 @@ fn pick_coasting(
 
     let lift = LinMove::new(&grasp, &above, &descent.end_joints, arm::NEAR_PARTS)?;
     let lp = lift.profile;
-    follow.run(
-        world,
-        lp.duration_s,
-        &|s| tcp_z + lp.position(s),
-        &mut |_, _| false,
-    );
+    let lift_z = |s: f64| tcp_z + lp.position(s);
+    if coast {
+        follow.run_holding(world, lp.duration_s, &lift_z, rel);
+    } else {
+        follow.run(world, lp.duration_s, &lift_z, &mut |_, _| false);
+    }
     let (p_end, _) = world.peg_pose(peg).ok_or_else(|| missing("pose"))?;
 
     Ok(PickReport {
@@ -662,6 +731,46 @@ mod tests {
                 "{sj:?} {cj:?}"
             );
             assert!(near(s.time_s, c.time_s, 2e-3) && near(stepped.1, coasted.1, 2e-3));
+        }
+    }
+
+    #[test]
+    fn coasting_the_lift_leaves_the_peg_and_the_belt_as_stepping_it_does() {
+        // Cause: the lift's 0.49 s was stepped at 1 ms with the peg held clear of
+        // everything, about 5 ms of each pick. Coasted once the held peg's way up clears
+        // the belt by 2 mm, the peg must end where the gripper holds it and the pegs left
+        // on the belt where they ride.
+        for class in [Class::Circle, Class::Square, Class::RadiusedSquare] {
+            let [stepped, coasted] = [false, true].map(|coast| {
+                let (scene, mut world, pose) = belt_with(class, 10.0, 0.8);
+                let seen = world.time_s();
+                let r = pick_coasting(&mut world, &scene, &pose, seen, &GripperModel::Ideal, coast)
+                    .expect("the pick");
+                let poses: Vec<_> = (0..world.peg_count())
+                    .map(|i| world.peg_pose(i).expect("a peg"))
+                    .collect();
+                (r, poses, world.time_s())
+            });
+            let (s, c) = (&stepped.0, &coasted.0);
+            assert_eq!(s.grasp_offset_mm, c.grasp_offset_mm, "{class}");
+            assert!(
+                (s.lifted_mm - c.lifted_mm).abs() < 1e-3,
+                "{class}: {s:?} {c:?}"
+            );
+            assert!(
+                (s.max_body_speed_mm_s - c.max_body_speed_mm_s).abs() < 0.5,
+                "{class}: {s:?} {c:?}"
+            );
+            assert!((stepped.2 - coasted.2).abs() < 1e-9, "{class}");
+            for ((ps, qs), (pc, qc)) in stepped.1.iter().zip(&coasted.1) {
+                // A coast moves a riding peg on by its mean step (measured: 0.0011 mm off
+                // the stepped place after the lift's 0.44 s).
+                assert!(
+                    (*ps - *pc).length() < 0.01,
+                    "{class}: {ps} stepped, {pc} coasted"
+                );
+                assert!(qs.angle_between(*qc) < 1e-4, "{class}: {qs} {qc}");
+            }
         }
     }
 }
