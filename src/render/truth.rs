@@ -133,6 +133,39 @@ pub fn ground_truth(
     )
 }
 
+/// Points of a shape's outline round its centroid (shape frame, mm) that a part's box is
+/// the projection's bounds of.
+const OUTLINE_SAMPLES: usize = 256;
+
+/// A shape's outline samples, shared by the frames that show it.
+type Outline = std::rc::Rc<[[f64; 2]; OUTLINE_SAMPLES]>;
+
+thread_local! {
+    /// The outline samples of the shapes seen so far, by class and size: each radius is a
+    /// bisection (`Shape::radius_at_mm`), which cost more than the rest of a frame's truth,
+    /// and a batch shows the same few shapes in every cycle.
+    static OUTLINES: std::cell::RefCell<std::collections::HashMap<(Class, u64), Outline>> =
+        std::cell::RefCell::new(std::collections::HashMap::new());
+}
+
+/// [`OUTLINE_SAMPLES`] points of `shape`'s outline at even angles round its centroid,
+/// from the shape's +x (shape frame, mm).
+fn outline_samples(shape: Shape) -> Outline {
+    let key = (shape.class, shape.size_mm.to_bits());
+    if let Some(found) = OUTLINES.with(|o| o.borrow().get(&key).cloned()) {
+        return found;
+    }
+    let mut points = [[0.0; 2]; OUTLINE_SAMPLES];
+    for (k, p) in points.iter_mut().enumerate() {
+        let a = k as f64 * std::f64::consts::TAU / OUTLINE_SAMPLES as f64;
+        let r = shape.radius_at_mm(a);
+        *p = [r * a.cos(), r * a.sin()];
+    }
+    let points = std::rc::Rc::new(points);
+    OUTLINES.with(|o| o.borrow_mut().insert(key, points.clone()));
+    points
+}
+
 /// Computes the ground truth of `zone` (1-based) for the bodies of `snapshot` as `cam`
 /// sees them.
 pub fn ground_truth_from(
@@ -193,10 +226,8 @@ pub fn ground_truth_from(
             cx - r_px > 1.0 && cy - r_px > 1.0 && cx + r_px < w - 1.0 && cy + r_px < h - 1.0;
         // The top outline, sampled round the centroid, projected.
         let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-        for k in 0..256 {
-            let a = k as f64 * std::f64::consts::TAU / 256.0;
-            let r = shape.radius_at_mm(a);
-            let local = Vec3::new((r * a.cos()) as f32, (r * a.sin()) as f32, 0.0);
+        for &[x, y] in outline_samples(shape).iter() {
+            let local = Vec3::new(x as f32, y as f32, 0.0);
             let q = proj(arr(top + rot * local));
             for i in 0..2 {
                 lo[i] = lo[i].min(q[i]);
