@@ -448,7 +448,11 @@ impl World {
     fn track_steadiness(&mut self) {
         let belt = Vec3::new(self.hooks.speed_mm_s, 0.0, 0.0);
         let w = &self.world;
-        let held = |h: RigidBodyHandle| self.held.iter().any(|&i| self.pegs[i].body == h);
+        let held = |h: RigidBodyHandle| {
+            self.held
+                .iter()
+                .any(|&i| self.pegs.get(i).is_some_and(|p| p.body == h))
+        };
         let aside = |h: RigidBodyHandle| self.bystanders.contains(&h) || held(h);
         let alone = w
             .impulse_joints

@@ -137,6 +137,9 @@ pub fn ground_truth(
 /// the projection's bounds of.
 const OUTLINE_SAMPLES: usize = 256;
 
+/// Shapes whose outline samples a thread keeps.
+const OUTLINE_CACHE_LEN: usize = 64;
+
 /// A shape's outline samples, shared by the frames that show it.
 type Outline = std::rc::Rc<[[f64; 2]; OUTLINE_SAMPLES]>;
 
@@ -162,7 +165,14 @@ fn outline_samples(shape: Shape) -> Outline {
         *p = [r * a.cos(), r * a.sin()];
     }
     let points = std::rc::Rc::new(points);
-    OUTLINES.with(|o| o.borrow_mut().insert(key, points.clone()));
+    OUTLINES.with(|o| {
+        let mut o = o.borrow_mut();
+        // A dataset of many part sizes would otherwise grow it without end.
+        if o.len() >= OUTLINE_CACHE_LEN {
+            o.clear();
+        }
+        o.insert(key, points.clone())
+    });
     points
 }
 
