@@ -77,6 +77,21 @@ fn yaw_of(q: Quat) -> f64 {
     f64::from(x.y).atan2(f64::from(x.x))
 }
 
+/// How far each body rides on over `steps` steps: a peg by its steady step `rates[i]`
+/// ([`World::steady_step_mm`]), anything else not at all.
+fn riding<'a>(
+    world: &'a World,
+    rates: &'a [Vec3],
+    steps: usize,
+) -> impl Fn(RigidBodyHandle) -> Vec3 + 'a {
+    move |body| {
+        (0..world.peg_count())
+            .position(|i| world.peg_body(i) == Some(body))
+            .and_then(|i| rates.get(i))
+            .map_or(Vec3::ZERO, |r| *r * steps as f32)
+    }
+}
+
 /// The gripper body following the belt prediction, one physics step at a time.
 struct Follow<'a> {
     gripper: RigidBodyHandle,
@@ -134,18 +149,12 @@ impl Follow<'_> {
                     .bodies
                     .get(self.gripper)
                     .map(|b| *b.position());
-                let shift_of = |body: RigidBodyHandle| {
-                    (0..world.peg_count())
-                        .position(|i| world.peg_body(i) == Some(body))
-                        .and_then(|i| rates.get(i))
-                        .map_or(Vec3::ZERO, |r| *r * left as f32)
-                };
                 if let Some(now) = now
                     && jaws.path_clear(
                         world.rapier(),
                         self.gripper,
                         (now, end),
-                        &shift_of,
+                        &riding(world, &rates, left),
                         JAWS_CLEAR_MM,
                     )
                 {
@@ -195,17 +204,11 @@ impl Follow<'_> {
                     break;
                 };
                 let travel = (end * held).translation - peg_now.translation;
-                let shift_of = |body: RigidBodyHandle| {
-                    (0..world.peg_count())
-                        .position(|i| world.peg_body(i) == Some(body))
-                        .and_then(|i| rates.get(i))
-                        .map_or(Vec3::ZERO, |r| *r * left as f32)
-                };
                 let touch = crate::physics::first_touch(
                     rapier,
                     &[(peg_body, travel)],
                     &[self.gripper],
-                    &shift_of,
+                    &riding(world, &rates, left),
                     JAWS_CLEAR_MM,
                 );
                 if touch.is_none() {
@@ -527,17 +530,11 @@ fn coast_free_closing(
     // The whole stroke's time, the farthest the jaws could go before they stop.
     let full = (p.closing_time_s / dt).floor() as usize;
     let end = (follow.at)(world.time_s() + full as f64 * dt, tcp_z);
-    let shift_of = |body: RigidBodyHandle| {
-        (0..world.peg_count())
-            .position(|i| world.peg_body(i) == Some(body))
-            .and_then(|i| rates.get(i))
-            .map_or(Vec3::ZERO, |r| *r * full as f32)
-    };
     let fraction = set.closing_clear(
         world.rapier(),
         follow.gripper,
         (now, end),
-        &shift_of,
+        &riding(world, &rates, full),
         JAWS_CLEAR_MM,
     );
     let n = (f64::from(fraction) * full as f64).floor() as usize;
