@@ -70,3 +70,32 @@ pub(super) fn module(device: &wgpu::Device, label: &str, src: &str) -> wgpu::Sha
         source: wgpu::ShaderSource::Wgsl(src.into()),
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use wgpu::naga;
+
+    /// Every form of the distortion pass that a lens can ask for is valid WGSL: its
+    /// Gaussian read in bilinear pairs (an adapter whose 32-bit floats filter, as
+    /// lavapipe's do) and texel by texel (one whose do not), at the narrowest and the
+    /// widest blur it applies, and the cubic for the blurs outside them. A machine runs
+    /// only the forms its adapter asks for; naga checks them all.
+    #[test]
+    fn every_form_of_the_distortion_pass_is_valid_wgsl() {
+        let lens = |sigma: f64| [-0.08, 0.05, 3e-4, -2e-4, 1600.0, 320.0, 240.0, sigma];
+        for sigma in [0.0, 0.5, 0.7, 1.25] {
+            for filterable in [false, true] {
+                let src = distort_with(&lens(sigma), filterable);
+                let module = naga::front::wgsl::parse_str(&src)
+                    .unwrap_or_else(|e| panic!("blur {sigma}, filterable {filterable}: {e}"));
+                naga::valid::Validator::new(
+                    naga::valid::ValidationFlags::all(),
+                    naga::valid::Capabilities::empty(),
+                )
+                .validate(&module)
+                .unwrap_or_else(|e| panic!("blur {sigma}, filterable {filterable}: {e:?}"));
+            }
+        }
+    }
+}
