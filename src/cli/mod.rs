@@ -190,6 +190,7 @@ pub const EXIT_BOUNDS_BROKEN: i32 = 1;
 /// Runs the command line and returns the process exit code.
 pub fn main() -> i32 {
     let cli = Cli::parse();
+    share_the_cores(cli.command.jobs());
     let result = match cli.command {
         Command::Recognize(args) => recognize::run(&args),
         Command::Render(args) => render::run(&args),
@@ -217,6 +218,43 @@ pub fn main() -> i32 {
                 1
             }
         }
+    }
+}
+
+impl Command {
+    /// The renderers the command runs at once (its `--jobs`; 1 for the others).
+    fn jobs(&self) -> usize {
+        let jobs = match self {
+            Command::Run(args) => args.jobs,
+            Command::Dataset(args) => args.jobs as u64,
+            Command::Experiment {
+                which: experiment_learning::Experiment::Learning(args),
+            } => args.jobs as u64,
+            Command::Study {
+                which: study::Study::ErrorBudget(args),
+            } => args.jobs,
+            Command::Study {
+                which: study::Study::Calibration(args),
+            } => args.jobs,
+            _ => 1,
+        };
+        usize::try_from(jobs).unwrap_or(usize::MAX)
+    }
+}
+
+/// Gives lavapipe the rasteriser threads that `jobs` renderers sharing this machine's
+/// cores should each start ([`crate::render::lavapipe_threads`]), unless the user set
+/// them. Called before any thread starts: the variable is read when a device is made.
+fn share_the_cores(jobs: usize) {
+    let var = crate::render::LAVAPIPE_THREADS_VAR;
+    if std::env::var_os(var).is_some() {
+        return;
+    }
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    if let Some(threads) = crate::render::lavapipe_threads(jobs, cores) {
+        // SAFETY: only the main thread runs here (the arguments were just parsed and no
+        // command has started), so nothing reads the environment at the same time.
+        unsafe { std::env::set_var(var, threads.to_string()) };
     }
 }
 

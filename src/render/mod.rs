@@ -22,7 +22,7 @@ pub mod truth;
 
 pub use camera::CameraModel;
 pub use error::RenderError;
-pub use gpu::{FrameWindow, NO_ADAPTER_HINT, Renderer};
+pub use gpu::{FrameWindow, LAVAPIPE_THREADS_VAR, NO_ADAPTER_HINT, Renderer, lavapipe_threads};
 pub use truth::{CameraIntrinsics, GroundTruth, PartKind, PartTruth};
 
 // Settling bodies before they are drawn is the cell's job (`cell::camera`): this module

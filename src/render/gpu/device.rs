@@ -7,6 +7,25 @@ use super::{RADIANCE_MSAA_FORMAT, Result};
 pub const NO_ADAPTER_HINT: &str = "no Vulkan or GL adapter found; install the software \
     driver with `apt-get install mesa-vulkan-drivers` (see scripts/install-vulkan.sh)";
 
+/// lavapipe's rasteriser threads (`LP_NUM_THREADS`), read once per device.
+pub const LAVAPIPE_THREADS_VAR: &str = "LP_NUM_THREADS";
+
+/// The rasteriser threads each of `jobs` renderers sharing `cores` cores should start on
+/// lavapipe: `None` for one job (lavapipe's default, a thread a core, while the job's own
+/// thread waits on them); else the cores a job has, or none (`0`: the job's own thread
+/// rasterises) where a job has a core or less. A renderer with a thread a core under
+/// several jobs puts two or three runnable threads on each core, and its handing of
+/// tiles between them cost a tenth of the CPU of `twin run --protocol random:300 --jobs
+/// 2` on two cores (29.7 against 26.8 CPU-s, medians of six alternated pairs; the same
+/// table).
+pub fn lavapipe_threads(jobs: usize, cores: usize) -> Option<usize> {
+    if jobs <= 1 {
+        return None;
+    }
+    let each = cores / jobs;
+    Some(if each >= 2 { each } else { 0 })
+}
+
 /// A device and what the renderer needs to know of its adapter.
 pub(super) struct Opened {
     pub device: wgpu::Device,
@@ -80,4 +99,19 @@ fn request(backends: wgpu::Backends) -> Result<(wgpu::Adapter, wgpu::Device, wgp
     }))
     .map_err(|e| RenderError::device("requesting a device", e))?;
     Ok((adapter, device, queue))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn jobs_sharing_the_cores_split_lavapipes_threads() {
+        assert_eq!(lavapipe_threads(1, 2), None);
+        assert_eq!(lavapipe_threads(2, 2), Some(0));
+        assert_eq!(lavapipe_threads(3, 2), Some(0));
+        assert_eq!(lavapipe_threads(2, 3), Some(0));
+        assert_eq!(lavapipe_threads(2, 8), Some(4));
+        assert_eq!(lavapipe_threads(3, 16), Some(5));
+    }
 }

@@ -15,7 +15,7 @@ mod targets;
 mod uniforms;
 mod windows;
 
-pub use device::NO_ADAPTER_HINT;
+pub use device::{LAVAPIPE_THREADS_VAR, NO_ADAPTER_HINT, lavapipe_threads};
 pub use windows::FrameWindow;
 
 use super::Lighting;
