@@ -33,8 +33,12 @@ model: deps
 
 # The whole test suite: the crate's, then the Python package's (python/tests, pytest in
 # target/pyvenv against the CLI binary `cargo test` built).
+# The tests run a thread a core, each with its own renderer: lavapipe rasterises on the
+# test's own thread (LP_NUM_THREADS=0) rather than starting a thread a core for every
+# renderer (the integration tests took 143 s instead of 160 on two cores). Set
+# LP_NUM_THREADS to choose otherwise.
 test: deps
-	$(CARGO) test
+	LP_NUM_THREADS=$${LP_NUM_THREADS:-0} $(CARGO) test
 	@sh scripts/install-python-package.sh
 	target/pyvenv/bin/python -m pytest -q python/tests
 
