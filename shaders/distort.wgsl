@@ -6,24 +6,33 @@
 // filter whose spread and skew change with the fraction of a pixel it reads at; the
 // lens's shift is coherent over the frame, so that skew moves the edges and corners of a
 // whole ring of the frame alike (by up to 0.03 px on a checker's corner, which biased a
-// calibration's k1 and k2). So, for a lens blur of SIGMA 0.5-1.25 px (the cameras this
-// twin models), this pass applies the lens's point spread itself, at the exact point:
-// the pixels within REACH of it weighted by the Gaussian of SIGMA centred there, whose
-// moments do not depend on the fraction (to exp(-2 pi^2 SIGMA^2), 7e-3 at 0.5 px), and
-// the sensor pass blurs no further. For other blurs (SIGMA 0) it reads the radiance by
-// cubic Lagrange interpolation over the 4 x 4 nearest pixels, which reproduces cubics
-// (no spread and no skew at any fraction), and the sensor pass blurs. Beyond the frame's
-// edge (a barrel lens's corners look a few pixels past it) the edge pixel is repeated.
+// calibration's k1 and k2). So the pass reads with a filter whose moments do not depend
+// on the fraction (src/render/gpu/kernels.rs `Resampling`):
+// - BSPLINE (lens blurs of 0.577 px and more, the cameras this twin models): the cubic
+//   B-spline's 4 x 4 weights, whose mean offset (0), variance (1/3 px^2) and third
+//   moment (0) are the same at every fraction. Its spread is part of the lens's blur
+//   (four 1 px boxes, a pixel's own aperture among them), and the sensor pass blurs by
+//   the variance left.
+// - SIGMA > 0 (blurs of 0.5 px up to the B-spline's): the lens's Gaussian of SIGMA
+//   centred at the exact point, the pixels within REACH of it (its moments do not depend
+//   on the fraction to exp(-2 pi^2 SIGMA^2), 7e-3 at 0.5 px); the sensor blurs no further.
+// - Otherwise (sharper lenses): cubic Lagrange interpolation over the 4 x 4 nearest
+//   pixels, which reproduces cubics (no spread, but a response that changes with the
+//   fraction), and the sensor pass blurs.
+// Beyond the frame's edge (a barrel lens's corners look a few pixels past it) the edge
+// pixel is repeated.
 // The renderer writes the lens's constants in place of the line `// DISTORTION`:
-// K (k1, k2, p1, p2), FOCAL (px), CENTRE (the principal point, px), SIGMA (the lens blur
-// this pass applies, px, or 0) and REACH (its taps either side, at most 8).
+// K (k1, k2, p1, p2), FOCAL (px), CENTRE (the principal point, px), SIGMA (the Gaussian
+// this pass applies, px, or 0), REACH (its taps either side, at most 8), BSPLINE and
+// PAIRS (whether the radiance filters, so that one bilinear read weighs two taps a side).
 // The vertex stage `vs_main` is shaders/full_screen.wgsl, which the renderer prepends.
 
 @group(0) @binding(0) var radiance: texture_2d<f32>;
 // Bilinear, clamped to the edge (the sensor pass's): where PAIRS, each read weighs two
-// neighbouring taps of the Gaussian along each axis, nine reads for its 6 x 6 taps (a
-// texel read costs lavapipe about as much as the arithmetic of a pixel). Its fraction
-// is kept to 1/256 (lavapipe's sub-texel precision), a tap pair's centre to 0.002 px.
+// neighbouring taps along each axis, four reads for the B-spline's 4 x 4 taps and nine
+// for the Gaussian's 6 x 6 (a texel read at a point that depends on the pixel costs
+// lavapipe about 3 ms of CPU a frame). Its fraction is kept to 1/256 (lavapipe's
+// sub-texel precision), a tap pair's centre to 0.002 px.
 @group(0) @binding(3) var linear_sampler: sampler;
 // Where each pixel's radiance came from (texel coordinates), which `fs_map` draws once
 // per lens and frame size: the undistortion's iteration costs lavapipe more than a
@@ -34,6 +43,11 @@
 
 fn texel(p: vec2<i32>, last: vec2<i32>) -> f32 {
     return textureLoad(radiance, clamp(p, vec2<i32>(0, 0), last), 0).x;
+}
+
+// The radiance read bilinearly at `uv`.
+fn filtered(uv: vec2<f32>) -> f32 {
+    return textureSampleLevel(radiance, linear_sampler, uv, 0.0).x;
 }
 
 // Where the radiance of the pixel whose centre is `frag` came from, in texel
@@ -66,7 +80,29 @@ fn fs_main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
     let p = vec2<i32>(base);
     let last = vec2<i32>(textureDimensions(radiance)) - vec2<i32>(1, 1);
     var sum = 0.0;
-    if SIGMA > 0.0 {
+    if BSPLINE {
+        let t = src - base;
+        let w = bspline(t.x);
+        let v = bspline(t.y);
+        if PAIRS {
+            // Taps -1 and 0 in one read, 1 and 2 in the other, each axis; the texel
+            // centres lie at half pixels.
+            let size = vec2<f32>(textureDimensions(radiance));
+            let g = vec4<f32>(w.x + w.y, w.z + w.w, v.x + v.y, v.z + v.w);
+            let lo = (base + vec2<f32>(w.y / g.x, v.y / g.z) - 0.5) / size;
+            let hi = (base + vec2<f32>(w.w / g.y, v.w / g.w) + 1.5) / size;
+            sum = g.z * (g.x * filtered(lo) + g.y * filtered(vec2<f32>(hi.x, lo.y)))
+                + g.w * (g.x * filtered(vec2<f32>(lo.x, hi.y)) + g.y * filtered(hi));
+        } else {
+            for (var j = 0; j < 4; j++) {
+                var row = 0.0;
+                for (var i = 0; i < 4; i++) {
+                    row += w[i] * texel(p + vec2<i32>(i - 1, j - 1), last);
+                }
+                sum += v[j] * row;
+            }
+        }
+    } else if SIGMA > 0.0 {
         let t = src - base;
         // The 2 REACH pixels from floor(src) - REACH + 1 on, each axis.
         var wx: array<f32, 16>;
@@ -127,4 +163,14 @@ fn lagrange(t: f32) -> vec4<f32> {
     let b = t - 1.0;
     let c = t - 2.0;
     return vec4<f32>(-t * b * c / 6.0, a * b * c / 2.0, -a * t * c / 2.0, a * t * b / 6.0);
+}
+
+// The cubic B-spline's weights of the pixels at -1, 0, 1, 2 for a read at fraction t.
+fn bspline(t: f32) -> vec4<f32> {
+    let s = 1.0 - t;
+    let t2 = t * t;
+    let w0 = s * s * s / 6.0;
+    let w3 = t2 * t / 6.0;
+    let w1 = (3.0 * t2 * t - 6.0 * t2 + 4.0) / 6.0;
+    return vec4<f32>(w0, w1, 1.0 - w0 - w1 - w3, w3);
 }

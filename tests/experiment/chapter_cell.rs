@@ -86,6 +86,8 @@ fn the_fixture_turns_the_radiused_squares_hole_that_the_chord_sees_two_degrees_o
     // clearance lets a 25 mm square enter turned. The chapter's zone 2 took the angle from
     // the block's fixture: the peg then arrives turned only by the grasp and the arm, and
     // goes in. Cycles 13-15 of the chapter's protocol: the chamferless radiused square.
+    // (The grasp keeps a part of a negative zone-1 angle error: cycles 14 and 15 arrive
+    // turned by -0.38 and -0.25 degrees, the jaws having left -0.36 and -0.22.)
     let specs = plan::chapter(15, 1)[12..].to_vec();
     assert!(
         specs
@@ -105,7 +107,12 @@ fn the_fixture_turns_the_radiused_squares_hole_that_the_chord_sees_two_degrees_o
             f.cycle
         );
         let (turn_f, turn_v) = (f.insert_angle_deg.unwrap(), v.insert_angle_deg.unwrap());
-        assert!(turn_f.abs() < 0.2, "cycle {}: turned {turn_f} deg", f.cycle);
+        let grasp = f.grasp_angle_deg.unwrap();
+        assert!(
+            turn_f.abs() < 0.5 && (turn_f - grasp).abs() < 0.1,
+            "cycle {}: turned {turn_f} deg, the grasp {grasp}",
+            f.cycle
+        );
         // Measured, the hole's angle turns the peg by vision's error (the zone frame's +Y
         // is the world's -y), to within the arm's error at the two handovers.
         assert!(

@@ -6,31 +6,74 @@ pub(super) const HALO_BLOCK_PX: u32 = 4;
 /// The widest kernel the generated shaders hold, taps each side of the centre.
 const MAX_KERNEL_RADIUS: usize = 16;
 
-/// The lens blurs, px, that the distortion pass applies itself as a Gaussian at each
-/// point it reads (`shaders/distort.wgsl`): from 0.5 px, where a sampled Gaussian's
-/// moments stop depending on the fraction of a pixel it is centred at (to 7e-3), to
-/// 1.25 px, whose 8 x 8 taps are what the pass holds. Outside them it interpolates by a
-/// cubic and the sensor pass blurs (a blur past 1.25 px smooths away what the cubic's
-/// fraction-dependent response leaves).
-const DISTORTION_BLUR_PX: [f64; 2] = [0.5, 1.25];
+/// The lens blurs, px, for which the distortion pass applies the lens's Gaussian itself
+/// at each point it reads (`shaders/distort.wgsl`): from 0.5 px, where a sampled
+/// Gaussian's moments stop depending on the fraction of a pixel it is centred at (to
+/// 7e-3), up to the cubic B-spline's own spread, from which on the B-spline reads.
+const GAUSSIAN_FROM_PX: f64 = 0.5;
 
-/// The lens blur the distortion pass applies for a lens blur of `sigma_px` (0: none,
-/// the sensor pass's kernel blurs).
-pub(super) fn distortion_blur_px(sigma_px: f64) -> f64 {
-    if (DISTORTION_BLUR_PX[0]..=DISTORTION_BLUR_PX[1]).contains(&sigma_px) {
-        sigma_px
-    } else {
-        0.0
-    }
+/// The variance of the cubic B-spline, px^2: four 1 px boxes of 1/12 each (a pixel's own
+/// aperture is one such box).
+const BSPLINE_VARIANCE_PX2: f64 = 1.0 / 3.0;
+
+/// How the distortion pass reads the radiance where each pixel's light came from, for
+/// the scene's lens blur, and what the sensor pass blurs after it.
+///
+/// A read whose spread or skew changed with the fraction of a pixel it reads at would
+/// move edges alike over a ring of the frame (the lens's shift is coherent), which
+/// biases a calibration. The cubic B-spline's weights have the same mean offset (none),
+/// variance (1/3 px^2) and third moment (none) at every fraction (it reproduces cubics
+/// up to a constant spread), and it reads in four bilinear taps; the Gaussian at the
+/// exact point has its moments to exp(-2 pi^2 sigma^2) and reads in nine.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) enum Resampling {
+    /// The cubic B-spline, for blurs of its own spread (0.577 px) or more; the sensor
+    /// pass blurs by the Gaussian of the variance left.
+    BSpline,
+    /// The lens's Gaussian of this sigma (px) centred at the exact point, for blurs from
+    /// 0.5 px to the B-spline's; the sensor pass blurs no further.
+    Gaussian(f64),
+    /// Cubic Lagrange interpolation over the 4 x 4 nearest pixels (no spread, but a
+    /// fraction-dependent response), for sharper lenses; the sensor pass blurs.
+    Cubic,
 }
 
-/// The taps either side of its point that the distortion pass's Gaussian of `sigma_px`
-/// reads (0 for the cubic's, which reaches 2).
-pub(super) fn distortion_reach_px(sigma_px: f64) -> u32 {
-    if sigma_px > 0.0 {
-        ((2.5 * sigma_px + 0.5).ceil() as u32).max(2)
-    } else {
-        2
+impl Resampling {
+    /// The resampling for a lens blur of `sigma_px`.
+    pub(super) fn for_blur(sigma_px: f64) -> Resampling {
+        if sigma_px * sigma_px >= BSPLINE_VARIANCE_PX2 {
+            Resampling::BSpline
+        } else if sigma_px >= GAUSSIAN_FROM_PX {
+            Resampling::Gaussian(sigma_px)
+        } else {
+            Resampling::Cubic
+        }
+    }
+
+    /// The blur the sensor pass applies after this resampling for a lens blur of
+    /// `sigma_px`: the variance the resampling's own spread leaves.
+    pub(super) fn sensor_blur_px(self, sigma_px: f64) -> f64 {
+        match self {
+            Resampling::BSpline => (sigma_px * sigma_px - BSPLINE_VARIANCE_PX2).max(0.0).sqrt(),
+            Resampling::Gaussian(_) => 0.0,
+            Resampling::Cubic => sigma_px,
+        }
+    }
+
+    /// The Gaussian's sigma the pass applies, px (0 for the others).
+    pub(super) fn gaussian_sigma_px(self) -> f64 {
+        match self {
+            Resampling::Gaussian(sigma) => sigma,
+            _ => 0.0,
+        }
+    }
+
+    /// The taps either side of its point that the pass reads.
+    pub(super) fn reach_px(self) -> u32 {
+        match self {
+            Resampling::Gaussian(sigma) => ((2.5 * sigma + 0.5).ceil() as u32).max(2),
+            Resampling::BSpline | Resampling::Cubic => 2,
+        }
     }
 }
 
@@ -213,6 +256,54 @@ mod tests {
             assert!(w.windows(2).all(|p| p[0] >= p[1]), "{sigma}: {w:?}");
         }
         assert_eq!(gaussian_kernel(0.0), vec![1.0]);
+    }
+
+    /// The cubic B-spline's weights (`bspline` in shaders/distort.wgsl) keep their
+    /// moments at every fraction, and a distorting lens's frame spreads by the scene's
+    /// blur: the resampling's own variance and the sensor's kernel after it add up to
+    /// lens_blur_px^2.
+    #[test]
+    fn a_distorting_lens_spreads_by_the_scenes_blur() {
+        let bspline = |t: f64| {
+            let s = 1.0 - t;
+            let (w0, w3) = (s * s * s / 6.0, t * t * t / 6.0);
+            let w1 = (3.0 * t * t * t - 6.0 * t * t + 4.0) / 6.0;
+            [w0, w1, 1.0 - w0 - w1 - w3, w3]
+        };
+        for k in 0..=32 {
+            let t = f64::from(k) / 32.0;
+            let moment = |n: i32| -> f64 {
+                let w = bspline(t);
+                (0..4).map(|i| w[i] * (i as f64 - 1.0 - t).powi(n)).sum()
+            };
+            assert!(bspline(t).iter().all(|w| *w >= 0.0), "{t}");
+            assert!(moment(1).abs() < 1e-12, "{t}: mean {}", moment(1));
+            assert!((moment(2) - BSPLINE_VARIANCE_PX2).abs() < 1e-12, "{t}");
+            assert!(moment(3).abs() < 1e-12, "{t}: third moment {}", moment(3));
+        }
+        use Resampling::*;
+        for (sigma, want) in [
+            (0.0, Cubic),
+            (0.3, Cubic),
+            (0.5, Gaussian(0.5)),
+            (0.55, Gaussian(0.55)),
+            (0.6, BSpline),
+            (0.7, BSpline),
+            (3.0, BSpline),
+        ] {
+            let r = Resampling::for_blur(sigma);
+            assert_eq!(r, want, "{sigma}");
+            let own = match r {
+                BSpline => BSPLINE_VARIANCE_PX2,
+                Gaussian(s) => s * s,
+                Cubic => 0.0,
+            };
+            let sensor = kernel_variance(&gaussian_kernel(r.sensor_blur_px(sigma)));
+            assert!(
+                (own + sensor - sigma * sigma).abs() < 1e-9,
+                "{sigma}: {r:?}"
+            );
+        }
     }
 
     #[test]

@@ -25,7 +25,7 @@ use super::mesh::{Vertex, frame_mesh, printed_target};
 use crate::scene::Scene;
 use crate::scene::snapshot::Snapshot;
 use image::GrayImage;
-use kernels::{distortion_blur_px, distortion_reach_px, gaussian_kernel, halo_quarter_sigma};
+use kernels::{Resampling, gaussian_kernel, halo_quarter_sigma};
 use pipelines::{Distortion, Kernels, Pipelines};
 use targets::{Targets, TargetsKey};
 use uniforms::{BloomUniform, Globals, SensorUniform, UniformBuffers};
@@ -164,20 +164,15 @@ impl Renderer {
         let shadow_px = scene.lights.key.shadow_map_px;
         let s = &scene.sensor;
         let blooms = s.bloom_strength.0 > 0.0;
-        // A distorting lens's blur is applied by the distortion pass where it can
-        // (`kernels::distortion_blur_px`), else by the sensor's kernel after the cubic
-        // resampling, which spreads no point: either way the frame's point spread is the
-        // scene's lens_blur_px.
-        let distortion_blur_px = if cam.distorts() {
-            distortion_blur_px(s.lens_blur_px.0)
-        } else {
-            0.0
-        };
-        let lens_sigma = if distortion_blur_px > 0.0 {
-            0.0
-        } else {
-            s.lens_blur_px.0
-        };
+        // A distorting lens's blur is spread by the distortion pass's resampling
+        // (`kernels::Resampling`) and the sensor's kernel after it, which adds the variance
+        // the resampling leaves: either way the frame's point spread has the variance of
+        // the scene's lens_blur_px.
+        let resampling = cam
+            .distorts()
+            .then(|| Resampling::for_blur(s.lens_blur_px.0));
+        let lens_sigma =
+            resampling.map_or(s.lens_blur_px.0, |r| r.sensor_blur_px(s.lens_blur_px.0));
         let lens_kernel = gaussian_kernel(lens_sigma);
         let halo_kernel = gaussian_kernel(halo_quarter_sigma(s.bloom_radius_px.0));
 
@@ -195,7 +190,7 @@ impl Renderer {
         let moves = smear_px >= MIN_SMEAR_PX;
         let reach = PassReach {
             lens_radius_px: lens_kernel.len().saturating_sub(1) as u32,
-            distortion_reach_px: distortion_reach_px(distortion_blur_px),
+            distortion_reach_px: resampling.map_or(0, Resampling::reach_px),
             halo_radius_q: halo_kernel.len().saturating_sub(1) as u32,
             halo_block_px: kernels::HALO_BLOCK_PX,
             smear_px: if moves { smear_px } else { 0.0 },
@@ -243,7 +238,7 @@ impl Renderer {
                 cam.focal_px,
                 cx,
                 cy,
-                distortion_blur_px,
+                s.lens_blur_px.0,
             ];
             self.ensure_distortion(lens);
             let drawn_for = Some((lens, (w, h, samples, shadow_px)));

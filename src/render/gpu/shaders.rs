@@ -1,7 +1,7 @@
 //! The WGSL sources, each with the shared snippets it uses prepended (WGSL has no
 //! include), and the generated kernels written into them.
 
-use super::kernels::{bloom_taps_wgsl, sensor_tile_wgsl};
+use super::kernels::{Resampling, bloom_taps_wgsl, sensor_tile_wgsl};
 
 /// `shaders/$snippet` followed by `shaders/$file`, as one source.
 macro_rules! after_snippet {
@@ -42,15 +42,16 @@ pub(super) fn sensor_with_lens(lens: &[f64]) -> String {
 }
 
 /// The distortion source holding the lens `[k1, k2, p1, p2, focal_px, cx_px, cy_px,
-/// blur_sigma_px]` as constants, its Gaussian's taps read in bilinear pairs where the
-/// radiance is `filterable`.
+/// lens_blur_px]` as constants, resampling as [`Resampling::for_blur`] says for its blur,
+/// its bilinear taps read as such where the radiance is `filterable` (texel by texel
+/// where not).
 pub(super) fn distort_with(lens: &[f64; 8], filterable: bool) -> String {
-    let sigma = lens[7];
-    let reach = super::kernels::distortion_reach_px(sigma);
+    let resampling = Resampling::for_blur(lens[7]);
+    let reach = resampling.reach_px();
     let consts = format!(
         "const K = vec4<f32>({:?}, {:?}, {:?}, {:?});\nconst FOCAL = {:?};\n\
          const CENTRE = vec2<f32>({:?}, {:?});\nconst SIGMA = {:?};\nconst REACH = {reach};\n\
-         const PAIRS = {filterable};\n",
+         const BSPLINE = {};\nconst PAIRS = {filterable};\n",
         lens[0] as f32,
         lens[1] as f32,
         lens[2] as f32,
@@ -58,7 +59,8 @@ pub(super) fn distort_with(lens: &[f64; 8], filterable: bool) -> String {
         lens[4] as f32,
         lens[5] as f32,
         lens[6] as f32,
-        sigma as f32
+        resampling.gaussian_sigma_px() as f32,
+        resampling == Resampling::BSpline,
     );
     DISTORT.replace("// DISTORTION\n", &consts)
 }
@@ -76,11 +78,11 @@ mod tests {
     use super::*;
     use wgpu::naga;
 
-    /// Every form of the distortion pass that a lens can ask for is valid WGSL: its
-    /// Gaussian read in bilinear pairs (an adapter whose 32-bit floats filter, as
-    /// lavapipe's do) and texel by texel (one whose do not), at the narrowest and the
-    /// widest blur it applies, and the cubic for the blurs outside them. A machine runs
-    /// only the forms its adapter asks for; naga checks them all.
+    /// Every form of the distortion pass that a lens can ask for is valid WGSL: the
+    /// cubic (no blur, or one under 0.5 px), the Gaussian (0.5 px) and the B-spline (0.7
+    /// and 1.25 px), each read in bilinear taps (an adapter whose 32-bit floats filter,
+    /// as lavapipe's do) and texel by texel (one whose do not). A machine runs only the
+    /// forms its adapter asks for; naga checks them all.
     #[test]
     fn every_form_of_the_distortion_pass_is_valid_wgsl() {
         let lens = |sigma: f64| [-0.08, 0.05, 3e-4, -2e-4, 1600.0, 320.0, 240.0, sigma];
