@@ -4,10 +4,10 @@
 //! emissive LEDs; a calibration target's print as each pixel's exact share) into a linear
 //! radiance target; when something moves during the exposure, a motion pass smearing the
 //! belt and what rides it along image x (`shaders/motion.wgsl`); when the lens distorts,
-//! the distortion pass (`shaders/distort.wgsl`, with the lens's blur where it can); the
+//! the distortion pass (`shaders/distort.wgsl`, with some or all of the lens's blur); the
 //! bloom of the light over full scale, spread at a quarter of the resolution
 //! (`shaders/bloom.wgsl`); then the sensor's compute pass (`shaders/sensor.wgsl`, a tile of
-//! 4 x 4 pixels an invocation): the lens's point spread (unless the distortion pass applied
+//! 4 x 4 pixels an invocation): the lens's point spread (what the distortion pass left of
 //! it), then the camera sensor model (exposure, gain, vignetting, the halo, gamma, noise,
 //! saturation, 8-bit quantisation), then a readback to an 8-bit greyscale image. Random terms (light variation, noise) all derive
 //! from the frame's seed; the velocities that smear come from the snapshot.

@@ -670,8 +670,9 @@ pub struct Sensor {
     pub read_noise: NonNegative,
     /// Shot noise standard deviation at full scale, grey levels.
     pub shot_noise: NonNegative,
-    /// Standard deviation of the lens's Gaussian point spread (with the pixel's own
-    /// aperture), px; applied to the linear radiance before the sensor's response.
+    /// Standard deviation of the lens's point spread (with the pixel's own aperture), px:
+    /// a Gaussian's, or with a distorting lens the distortion pass's B-spline's and a
+    /// Gaussian's together; applied to the linear radiance before the sensor's response.
     pub lens_blur_px: NonNegative,
     /// The share of the light over full scale that spreads into a halo round it (CCD
     /// blooming and lens glare round a saturated source such as an LED).

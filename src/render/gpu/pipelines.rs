@@ -398,9 +398,9 @@ pub(super) struct Distortion {
 
 impl Distortion {
     /// The distortion pass of `lens` (`[k1, k2, p1, p2, focal_px, cx_px, cy_px,
-    /// blur_sigma_px]`).
+    /// lens_blur_px]`).
     /// It binds the radiance, the map of where each pixel came from, and a bilinear
-    /// sampler for its Gaussian's pairs of taps where the radiance is `filterable`.
+    /// sampler for its pairs of taps where the radiance is `filterable`.
     pub(super) fn new(
         device: &wgpu::Device,
         pipelines: &Pipelines,
