@@ -2,9 +2,10 @@
 //!
 //! A hole is cut into a block as a set of convex pieces: for each edge of the hole's
 //! outline polygon, the region of the block square inside the wedge from the hole centre
-//! through the edge's ends and outside the edge. Every such region is an intersection of
-//! half-planes, hence convex, which is what the physics engine needs: trimesh rims gave
-//! false penetrations at 0.1 mm clearance (see `docs/engine-facts.md`).
+//! through the edge's ends and outside the edge, with the chamfer above it where there is
+//! one. Every such region is an intersection of half-spaces, hence convex, which is what
+//! the physics engine needs: trimesh rims gave false penetrations at 0.1 mm clearance
+//! (see `docs/engine-facts.md`).
 
 use super::{Block, BlockGeometry, Scene};
 use crate::shape::{Class, Shape};
@@ -200,12 +201,15 @@ pub fn block_parts_of(g: &BlockGeometry, hole_shape: &Shape, chamfer: bool) -> B
         if chamfer {
             let (ma, mb) = (mouth[i], mouth[(i + 1) % n]);
             let upper = wedge_piece(half, ma, mb);
-            let mut wall_piece = lift(&wall, floor);
-            wall_piece.extend(lift(&wall, chamfer_z));
-            let mut chamfer_piece = lift(&wall, chamfer_z);
-            chamfer_piece.extend(lift(&upper, top));
-            pieces.push(wall_piece);
-            pieces.push(chamfer_piece);
+            // The wall and the chamfer above it in one piece: the material outside both
+            // the wall's plane and the chamfer's is convex. As two pieces, the wall's top
+            // face at the chamfer's foot lay inside the material, and a peg sliding off
+            // the chamfer caught on that ledge (a radiused square stalled there and
+            // searched; a square's corner rode on two pieces' contacts down the hole).
+            let mut piece = lift(&wall, floor);
+            piece.extend(lift(&wall, chamfer_z));
+            piece.extend(lift(&upper, top));
+            pieces.push(piece);
             top_faces.push(upper);
         } else {
             let mut wall_piece = lift(&wall, floor);
