@@ -104,6 +104,30 @@ fn radiused_square_inserts_from_the_corners_of_the_error_range() {
 }
 
 #[test]
+fn a_peg_sliding_off_the_chamfer_no_longer_catches_at_its_foot() {
+    // The cause: the chamfer and the wall below it were two convex pieces, and the wall
+    // piece's top face at the chamfer's foot lay inside the block's material. A radiused
+    // square 0.85 mm off and turned by 0.6 degrees (cycle 4 of the chapter's cell) slid
+    // down the chamfer, caught on that ledge, stalled and searched before it went in.
+    // As one piece the chamfer leads it into the wall's line, in the chapter's 150 steps.
+    let r = robot::insert(
+        &Scene::default(),
+        &InsertRequest {
+            shape: Class::RadiusedSquare,
+            chamfer: true,
+            offset_mm: [-0.669, -0.514],
+            angle_deg: -0.6,
+            tilt_deg: 0.0,
+            seed: 1,
+        },
+    )
+    .expect("the request is valid");
+    assert!(r.success, "{:?}", r.reason);
+    assert!(!r.searched, "it searched ({} steps)", r.steps);
+    assert!(r.steps <= 150, "{} steps", r.steps);
+}
+
+#[test]
 fn the_spiral_no_longer_leaves_a_square_peg_that_tilted_into_one_axis_of_the_hole() {
     // The cause: a square peg off on both axes of its chamferless hole rests on an L of
     // the block's top and cannot dip; where the spiral carries it across one of the
