@@ -20,7 +20,6 @@ use crate::shape::Class;
 use crate::shape::Shape;
 use glam::{Quat, Vec3};
 use rapier3d::prelude::*;
-use std::collections::HashMap;
 
 /// Lateral stiffness of the wrist at the compliance centre, N/mm.
 pub const LATERAL_STIFFNESS_N_MM: f32 = 2.0;
@@ -125,6 +124,33 @@ struct PieceBound {
     top_mm: f32,
 }
 
+/// The filter's block pieces by their colliders: a slot a collider index, since the
+/// filter looks two up for every pair the broad phase reports, every step.
+#[derive(Clone, Debug, Default)]
+struct Pieces(Vec<Option<(ColliderHandle, PieceBound)>>);
+
+impl Pieces {
+    fn insert(&mut self, handle: ColliderHandle, bound: PieceBound) {
+        let i = handle.into_raw_parts().0 as usize;
+        if self.0.len() <= i {
+            self.0.resize(i + 1, None);
+        }
+        self.0[i] = Some((handle, bound));
+    }
+
+    fn get(&self, handle: ColliderHandle) -> Option<&PieceBound> {
+        match self.0.get(handle.into_raw_parts().0 as usize) {
+            Some(Some((h, bound))) if *h == handle => Some(bound),
+            _ => None,
+        }
+    }
+
+    #[cfg(test)]
+    fn iter(&self) -> impl Iterator<Item = (ColliderHandle, &PieceBound)> {
+        self.0.iter().flatten().map(|(h, b)| (*h, b))
+    }
+}
+
 /// A contact-pair filter that spares the narrow phase the block pieces the peg cannot
 /// reach this step.
 ///
@@ -135,7 +161,7 @@ struct PieceBound {
 /// contact, only the time spent.
 #[derive(Clone, Debug, Default)]
 struct ClearanceFilter {
-    pieces: HashMap<ColliderHandle, PieceBound>,
+    pieces: Pieces,
     /// Gaps wider than this are skipped: the contact range plus a float-rounding margin, mm.
     reach_mm: f32,
     /// The cylinder of a radiused-square peg, which stands for its rounded corner only:
@@ -277,7 +303,7 @@ impl PhysicsHooks for ClearanceFilter {
         ];
         for (piece, other) in pair {
             let (Some(bound), Some(p), Some(o)) = (
-                self.pieces.get(&piece),
+                self.pieces.get(piece),
                 context.colliders.get(piece),
                 context.colliders.get(other),
             ) else {
@@ -332,7 +358,7 @@ impl AssemblyCell {
         let body = world.insert_body(RigidBodyBuilder::fixed().pose(Pose::from_parts(centre, rot)));
         let params = &world.integration_parameters;
         let mut filter = ClearanceFilter {
-            pieces: HashMap::new(),
+            pieces: Pieces::default(),
             reach_mm: params.normalized_prediction_distance * params.length_unit + 1e-3,
             corner_part: None,
         };
@@ -370,7 +396,9 @@ impl AssemblyCell {
                 // The block frame's origin is the centre of the hole's bounding square.
                 let bound = ClearanceFilter::bound_of(&collider, Vec3::ZERO);
                 let handle = world.insert_collider(collider, Some(body));
-                filter.pieces.extend(bound.map(|b| (handle, b)));
+                if let Some(b) = bound {
+                    filter.pieces.insert(handle, b);
+                }
             }
         }
         // The exact centroid: the circumscribed polygon's differs by far less than the
@@ -603,7 +631,7 @@ mod tests {
                     .get(cell.peg)
                     .map(|b| b.colliders().to_vec())
                     .unwrap_or_default();
-                for (&handle, bound) in &filter.pieces {
+                for (handle, bound) in filter.pieces.iter() {
                     let piece = &cell.world.colliders[handle];
                     for &ph in &peg_colliders {
                         let peg = &cell.world.colliders[ph];
