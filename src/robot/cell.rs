@@ -173,9 +173,8 @@ struct ClearanceFilter {
 
 impl ClearanceFilter {
     /// The bound of a convex-hull collider: a supporting plane along each face normal,
-    /// and one along its horizontal part, which is the plane that separates a chamfer
-    /// piece from a peg deep in the hole (the chamfer face's own plane, extended
-    /// downwards, cuts the hole).
+    /// and one along its horizontal part (a sloping face's own plane, extended
+    /// downwards, cuts the hole; a chamfered wall's piece has that plane in its wall).
     fn bound_of(collider: &Collider, hole_centre: Vec3) -> Option<PieceBound> {
         let poly = collider.shape().as_convex_polyhedron()?;
         let points = poly.points().to_vec();

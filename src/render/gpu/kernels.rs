@@ -22,9 +22,9 @@ const BSPLINE_VARIANCE_PX2: f64 = 1.0 / 3.0;
 /// A read whose spread or skew changed with the fraction of a pixel it reads at would
 /// move edges alike over a ring of the frame (the lens's shift is coherent), which
 /// biases a calibration. The cubic B-spline's weights have the same mean offset (none),
-/// variance (1/3 px^2) and third moment (none) at every fraction (it reproduces cubics
-/// up to a constant spread), and it reads in four bilinear taps; the Gaussian at the
-/// exact point has its moments to exp(-2 pi^2 sigma^2) and reads in nine.
+/// variance (1/3 px^2) and third moment (none) at every fraction, and it reads in four
+/// bilinear taps; the Gaussian at the exact point keeps its moments to
+/// exp(-2 pi^2 sigma^2) and reads in nine.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(super) enum Resampling {
     /// The cubic B-spline, for blurs of its own spread (0.577 px) or more; the sensor
