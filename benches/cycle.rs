@@ -11,12 +11,14 @@
 //! <= 2 ms.
 //!
 //! The two profiles: the chapter's cell (`scenes/chapter-cell.toml`, every error source
-//! on) against the ideal default cell, 18 cycles each at one job.
+//! on) against the ideal default cell, 18 cycles each at one job, in wall time and in the
+//! process's CPU time.
 //!
 //! Flat sampling, 10 samples: a cycle takes a few hundred ms and a batch seconds, so
 //! criterion's default linear sampling (55 iterations at least) would take many minutes.
 
-use criterion::{Criterion, SamplingMode, criterion_group};
+use criterion::measurement::{Measurement, ValueFormatter};
+use criterion::{Criterion, SamplingMode, Throughput, criterion_group};
 use std::hint::black_box;
 use std::sync::Arc;
 use std::time::Duration;
@@ -151,15 +153,25 @@ fn eye_door(c: &mut Criterion) {
 
 /// The chapter's cell against the ideal one: the 18 cycles of the chapter's protocol at
 /// one job, each profile's batch (its cost per cycle is the time over 18). The target:
-/// the chapter's profile at most 1.5 times the ideal one.
+/// the chapter's profile at most 1.5 times the ideal one. `profile18` times the wall
+/// clock, `profile18_cpu` the process's CPU ([`ProcessCpu`]).
 fn profiles(c: &mut Criterion) {
+    profiles_in(c, "profile18");
+}
+
+/// [`profiles`] in the CPU time of every thread of the process.
+fn profiles_cpu(c: &mut Criterion<ProcessCpu>) {
+    profiles_in(c, "profile18_cpu");
+}
+
+fn profiles_in<M: Measurement>(c: &mut Criterion<M>, group_name: &str) {
     if !have_adapter() {
         return;
     }
     let chapter = Scene::from_toml_str(twin::scene::CHAPTER_CELL_TOML, "chapter-cell.toml")
         .expect("the chapter's cell parses");
     let specs = plan::chapter(18, 1);
-    let mut group = c.benchmark_group("profile18");
+    let mut group = c.benchmark_group(group_name);
     group
         .sampling_mode(SamplingMode::Flat)
         .sample_size(10)
@@ -169,6 +181,81 @@ fn profiles(c: &mut Criterion) {
         group.bench_function(name, |b| b.iter(|| whole_batch(&scene, &specs, 1)));
     }
     group.finish();
+}
+
+/// The CPU time of every thread of the process (lavapipe's rasterisers among them), ns.
+/// On a 2-core machine shared with other work the wall clock of one batch swung by a
+/// third between identical runs (a wall-clock ratio of the two profiles from 1.39 to
+/// 2.42 for one binary); the CPU a batch costs moves far less.
+struct ProcessCpu;
+
+impl ProcessCpu {
+    fn now_ns() -> u64 {
+        let mut ts = libc::timespec {
+            tv_sec: 0,
+            tv_nsec: 0,
+        };
+        // SAFETY: `ts` is a valid timespec for the call to write.
+        unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut ts) };
+        ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
+    }
+}
+
+impl Measurement for ProcessCpu {
+    type Intermediate = u64;
+    type Value = u64;
+
+    fn start(&self) -> u64 {
+        Self::now_ns()
+    }
+
+    fn end(&self, start: u64) -> u64 {
+        Self::now_ns().saturating_sub(start)
+    }
+
+    fn add(&self, a: &u64, b: &u64) -> u64 {
+        a + b
+    }
+
+    fn zero(&self) -> u64 {
+        0
+    }
+
+    fn to_f64(&self, value: &u64) -> f64 {
+        *value as f64
+    }
+
+    fn formatter(&self) -> &dyn ValueFormatter {
+        &CpuSeconds
+    }
+}
+
+/// Nanoseconds of CPU shown as ms or s of CPU.
+struct CpuSeconds;
+
+impl ValueFormatter for CpuSeconds {
+    fn scale_values(&self, typical_ns: f64, values: &mut [f64]) -> &'static str {
+        let (factor, unit) = if typical_ns < 1e9 {
+            (1e-6, "ms CPU")
+        } else {
+            (1e-9, "s CPU")
+        };
+        values.iter_mut().for_each(|v| *v *= factor);
+        unit
+    }
+
+    fn scale_throughputs(
+        &self,
+        typical_ns: f64,
+        _throughput: &Throughput,
+        values: &mut [f64],
+    ) -> &'static str {
+        self.scale_values(typical_ns, values)
+    }
+
+    fn scale_for_machines(&self, _values: &mut [f64]) -> &'static str {
+        "ns"
+    }
 }
 
 criterion_group!(benches, eye_door, one_cycle, batch, profiles);
@@ -182,5 +269,9 @@ fn main() {
         unsafe { std::env::set_var("NODEVICE_SELECT", "1") };
     }
     benches();
+    let mut cpu = Criterion::default()
+        .with_measurement(ProcessCpu)
+        .configure_from_args();
+    profiles_cpu(&mut cpu);
     Criterion::default().configure_from_args().final_summary();
 }
