@@ -14,8 +14,16 @@ struct VsOut {
     @location(0) world: vec3<f32>,
     @location(1) normal: vec3<f32>,
     @location(2) tangent: vec3<f32>,
-    @location(3) @interpolate(flat) material: u32,
-    @location(4) velocity_x: f32,
+    @location(3) velocity_x: f32,
+    // What is the same for every fragment of a triangle, looked up or computed once a
+    // vertex: lavapipe runs a fragment stage per pixel and reads a uniform array at a
+    // per-fragment index lane by lane, and the frame's bytes are the same either way.
+    // The material's albedo, specular, shininess and emitted radiance.
+    @location(4) @interpolate(flat) material: vec4<f32>,
+    // The weight of its brushed (anisotropic) specular lobe.
+    @location(5) @interpolate(flat) anisotropy: f32,
+    // The direction towards the key light.
+    @location(6) @interpolate(flat) light: vec3<f32>,
 };
 
 @vertex
@@ -31,8 +39,10 @@ fn vs_main(
     out.world = position;
     out.normal = normal;
     out.tangent = tangent;
-    out.material = material;
     out.velocity_x = velocity_x;
+    out.material = globals.materials[material];
+    out.anisotropy = globals.anisotropy[material].x;
+    out.light = normalize(globals.light_dir.xyz);
     return out;
 }
 
@@ -42,7 +52,9 @@ fn vs_main(
 fn key_visibility(world: vec3<f32>, n: vec3<f32>) -> f32 {
     // A normal offset keeps flat surfaces from shadowing themselves (acne).
     let p = globals.light_view_proj * vec4<f32>(world + n * 0.3, 1.0);
-    let ndc = p.xyz / p.w;
+    // The light's projection is orthographic (w = 1 exactly), and a division a
+    // fragment costs lavapipe a sixteenth of the lit pass.
+    let ndc = p.xyz;
     let uv = vec2<f32>(ndc.x * 0.5 + 0.5, 0.5 - ndc.y * 0.5);
     let depth = ndc.z - 0.0005;
     let lit = textureSampleCompareLevel(shadow_map, shadow_sampler, uv, depth);
@@ -214,14 +226,14 @@ fn print_albedo(frag: vec2<f32>) -> f32 {
 
 // The radiance of a surface of diffuse albedo `albedo` (its material's, or the print's).
 fn shade(in: VsOut, albedo: f32) -> f32 {
-    let m = globals.materials[in.material];
+    let m = in.material;
     var n = normalize(in.normal);
     let v = normalize(globals.camera_pos.xyz - in.world);
     // Meshes are drawn double-sided: face the normal towards the viewer.
     if dot(n, v) < 0.0 {
         n = -n;
     }
-    let l = normalize(globals.light_dir.xyz);
+    let l = in.light;
     let ndl = max(dot(n, l), 0.0);
     // Surfaces turned away from the key light need no shadow lookup.
     var vis = 0.0;
@@ -237,7 +249,7 @@ fn shade(in: VsOut, albedo: f32) -> f32 {
     let th = dot(t, h);
     // pow(sqrt(1 - th^2), 2s) without the square root.
     let aniso = pow(max(1.0 - th * th, 0.0), m.z);
-    let a = globals.anisotropy[in.material].x;
+    let a = in.anisotropy;
     let spec = select(0.0, mix(iso, aniso, a), ndl > 0.0);
     return albedo * (globals.lights.y + key * ndl) + m.y * key * spec + m.w;
 }
@@ -248,7 +260,7 @@ fn shade(in: VsOut, albedo: f32) -> f32 {
 // print's clipping (three times the frame's cost).
 @fragment
 fn fs_main(in: VsOut) -> @location(0) vec4<f32> {
-    let radiance = shade(in, globals.materials[in.material].x);
+    let radiance = shade(in, in.material.x);
     return vec4<f32>(radiance, radiance, radiance, 1.0);
 }
 
@@ -266,7 +278,7 @@ struct Moving {
 
 @fragment
 fn fs_moving(in: VsOut) -> Moving {
-    return moving(in, shade(in, globals.materials[in.material].x));
+    return moving(in, shade(in, in.material.x));
 }
 
 @fragment

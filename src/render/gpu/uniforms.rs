@@ -384,4 +384,24 @@ mod tests {
             rust_layout!(BloomUniform: p, q)
         );
     }
+
+    #[test]
+    fn the_key_lights_projection_leaves_w_at_exactly_one() {
+        // Cause: shaders/lit.wgsl takes the shadow lookup's clip position as its NDC
+        // without dividing by w, which holds only while the projection is orthographic.
+        let scene = Scene::default();
+        for zone in &scene.zones {
+            let cam = CameraModel::at_zone(&scene, zone);
+            for l in [
+                Vec3::new(-0.3, 0.3, 0.9).normalize(),
+                Vec3::new(0.05, -0.02, 0.998).normalize(),
+                Vec3::Z,
+            ] {
+                let m = key_light_view_proj(&scene, zone, &cam, l);
+                assert_eq!(m.row(3), glam::Vec4::W, "light {l}");
+                let p = m * glam::Vec4::new(123.4, -56.7, 8.9, 1.0);
+                assert_eq!(p.w, 1.0);
+            }
+        }
+    }
 }
