@@ -224,6 +224,13 @@ fn print_albedo(frag: vec2<f32>) -> f32 {
     return mix(globals.print_size.z, globals.print_size.w, dark);
 }
 
+// Whether the pipeline draws brushed surfaces (the pegs, the one material with an
+// anisotropic lobe). lavapipe runs both sides of a branch, so the lobe's cost is paid
+// only where the pipeline holds it: the other surfaces' pipeline leaves it out, which
+// took 7 of a zone-1 frame's 109 M instructions (callgrind) off it. Their anisotropy is
+// 0, where the lobe's mix gives the isotropic one exactly.
+override BRUSHED: bool = true;
+
 // The radiance of a surface of diffuse albedo `albedo` (its material's, or the print's).
 fn shade(in: VsOut, albedo: f32) -> f32 {
     let m = in.material;
@@ -243,14 +250,17 @@ fn shade(in: VsOut, albedo: f32) -> f32 {
     let key = globals.lights.x * vis;
     let h = normalize(l + v);
     let iso = pow(max(dot(n, h), 0.0), m.z);
-    // Brushed metal: a Kajiya-Kay lobe around the brushing direction, so that the
-    // highlight of a peg top depends on its orientation relative to the light.
-    let t = normalize(in.tangent - n * dot(n, in.tangent) + vec3<f32>(1e-6, 0.0, 0.0));
-    let th = dot(t, h);
-    // pow(sqrt(1 - th^2), 2s) without the square root.
-    let aniso = pow(max(1.0 - th * th, 0.0), m.z);
-    let a = in.anisotropy;
-    let spec = select(0.0, mix(iso, aniso, a), ndl > 0.0);
+    var lobe = iso;
+    if BRUSHED {
+        // Brushed metal: a Kajiya-Kay lobe around the brushing direction, so that the
+        // highlight of a peg top depends on its orientation relative to the light.
+        let t = normalize(in.tangent - n * dot(n, in.tangent) + vec3<f32>(1e-6, 0.0, 0.0));
+        let th = dot(t, h);
+        // pow(sqrt(1 - th^2), 2s) without the square root.
+        let aniso = pow(max(1.0 - th * th, 0.0), m.z);
+        lobe = mix(iso, aniso, in.anisotropy);
+    }
+    let spec = select(0.0, lobe, ndl > 0.0);
     return albedo * (globals.lights.y + key * ndl) + m.y * key * spec + m.w;
 }
 

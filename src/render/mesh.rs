@@ -70,6 +70,9 @@ pub struct Mesh {
     /// The vertices of the printed target's face (`Material::TargetPrint`), which the lit
     /// pass draws with their own pipeline.
     pub print: Option<std::ops::Range<usize>>,
+    /// The pegs' vertices (the one brushed material), which the lit pass draws with the
+    /// pipeline that holds the anisotropic lobe; empty where the frame shows no peg.
+    pub pegs: std::ops::Range<usize>,
 }
 
 impl Mesh {
@@ -446,7 +449,21 @@ pub fn frame_mesh(
         .bodies
         .iter()
         .position(|b| matches!(b.kind, BodyKind::Target { .. }));
-    for (index, body) in snapshot.bodies.iter().enumerate() {
+    // The pegs first, so that their vertices are one range for their own pipeline.
+    let pegs_first = snapshot
+        .bodies
+        .iter()
+        .enumerate()
+        .filter(|(_, b)| matches!(b.kind, BodyKind::Peg { .. }))
+        .chain(
+            snapshot
+                .bodies
+                .iter()
+                .enumerate()
+                .filter(|(_, b)| !matches!(b.kind, BodyKind::Peg { .. })),
+        );
+    mesh.pegs = mesh.vertices.len()..mesh.vertices.len();
+    for (index, body) in pegs_first {
         let reach = match &body.kind {
             BodyKind::Peg { shape, length_mm } => shape.bounding_radius_mm() + length_mm,
             BodyKind::Block { .. } => {
@@ -474,6 +491,9 @@ pub fn frame_mesh(
         // Motion across the belt (a settling peg's few mm/s) is left out: the motion pass
         // smears along the belt only.
         mesh.set_velocity(start, body.velocity_mm_s.x);
+        if matches!(body.kind, BodyKind::Peg { .. }) {
+            mesh.pegs.end = mesh.vertices.len();
+        }
     }
     mesh
 }

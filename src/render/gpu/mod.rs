@@ -257,6 +257,7 @@ impl Renderer {
                 .ok_or_else(|| RenderError::device("the render targets", "not made"))?,
             vertices: &vertices,
             casters: (mesh.shadow_start as u32).min(count)..count,
+            pegs: (mesh.pegs.start as u32).min(count)..(mesh.pegs.end as u32).min(count),
             print: match (
                 &mesh.print,
                 self.targets
@@ -337,8 +338,9 @@ impl Renderer {
             && t.print_pipelines.is_none()
         {
             let (device, pipelines) = (&self.device, &self.pipelines);
-            t.print_pipelines =
-                Some([false, true].map(|moving| pipelines.lit(device, samples, moving, true)));
+            t.print_pipelines = Some(
+                [false, true].map(|moving| pipelines.lit(device, samples, moving, true, false)),
+            );
         }
     }
 

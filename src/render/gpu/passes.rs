@@ -20,6 +20,8 @@ pub(super) struct PassInputs<'a> {
     pub casters: Range<u32>,
     /// The printed target's face (among the casters) and the lit pipelines that draw it.
     pub print: Option<(Range<u32>, &'a [wgpu::RenderPipeline; 2])>,
+    /// The pegs (among the casters), which the brushed lit pipeline draws.
+    pub pegs: Range<u32>,
     /// Whether anything smears during the exposure (the motion pass and its target).
     pub moves: bool,
     /// Whether any light goes over full scale into a halo (the bloom passes).
@@ -178,21 +180,25 @@ fn lit(enc: &mut wgpu::CommandEncoder, frame: &PassInputs) {
     pass.set_bind_group(0, &t.lit_bind, &[]);
     pass.set_vertex_buffer(0, frame.vertices.slice(..));
     let casters = frame.casters.clone();
-    // The casters but the print's face, which its own pipeline draws.
-    let (before, after) = match &frame.print {
-        Some((face, _)) => (casters.start..face.start, face.end..casters.end),
-        None => (casters.clone(), casters.end..casters.end),
-    };
-    // Nearest first (bodies, then the scenery), so that early depth tests spare the
-    // shading of hidden surfaces.
+    // The casters but the pegs and the print's face, which their own pipelines draw.
+    let mut holes = vec![frame.pegs.clone()];
+    holes.extend(frame.print.as_ref().map(|(face, _)| face.clone()));
+    let plain = gaps(casters.clone(), &mut holes);
+    // Nearest first (the pegs, the other bodies, then the scenery), so that early depth
+    // tests spare the shading of hidden surfaces.
     in_windows(
         &mut pass,
         frame,
         |w| w.upstream,
         |pass| {
-            pass.set_pipeline(&t.lit_pipelines[moves]);
-            pass.draw(before.clone(), 0..1);
-            pass.draw(after.clone(), 0..1);
+            if !frame.pegs.is_empty() {
+                pass.set_pipeline(&t.lit_pipelines[1][moves]);
+                pass.draw(frame.pegs.clone(), 0..1);
+            }
+            pass.set_pipeline(&t.lit_pipelines[0][moves]);
+            for r in &plain {
+                pass.draw(r.clone(), 0..1);
+            }
             pass.draw(0..casters.start, 0..1);
             if let Some((face, pipelines)) = &frame.print {
                 pass.set_pipeline(&pipelines[moves]);
@@ -200,6 +206,24 @@ fn lit(enc: &mut wgpu::CommandEncoder, frame: &PassInputs) {
             }
         },
     );
+}
+
+/// The parts of `outer` outside every one of `holes`, in order.
+fn gaps(outer: Range<u32>, holes: &mut [Range<u32>]) -> Vec<Range<u32>> {
+    holes.sort_by_key(|h| h.start);
+    let mut parts = Vec::new();
+    let mut from = outer.start;
+    for h in holes.iter().filter(|h| !h.is_empty()) {
+        let (start, end) = (h.start.clamp(from, outer.end), h.end.clamp(from, outer.end));
+        if start > from {
+            parts.push(from..start);
+        }
+        from = from.max(end);
+    }
+    if outer.end > from {
+        parts.push(from..outer.end);
+    }
+    parts
 }
 
 /// One full-screen triangle drawn by `pipeline` into `target` (in each window's
@@ -291,4 +315,27 @@ fn sensor(enc: &mut wgpu::CommandEncoder, frame: &PassInputs, src: usize, halo_r
     pass.set_pipeline(&frame.kernels.sensor[usize::from(frame.windows.is_some())]);
     pass.set_bind_group(0, &t.sensor_binds[src][halo_read], &[]);
     pass.dispatch_workgroups(groups[0], groups[1], frame.sensor_rects.len() as u32);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::gaps;
+
+    #[test]
+    fn the_plain_draws_leave_out_the_pegs_and_the_print_and_nothing_else() {
+        assert_eq!(
+            gaps(10..100, &mut [20..40, 60..70]),
+            vec![10..20, 40..60, 70..100]
+        );
+        assert_eq!(gaps(10..100, &mut [60..70, 10..40]), vec![40..60, 70..100]);
+        assert_eq!(gaps(10..100, &mut [40..40, 100..100]), vec![10..100]);
+        assert_eq!(
+            gaps(10..100, &mut [0..50, 50..200]),
+            Vec::<std::ops::Range<u32>>::new()
+        );
+        assert_eq!(
+            gaps(10..10, &mut [10..10, 0..5]),
+            Vec::<std::ops::Range<u32>>::new()
+        );
+    }
 }

@@ -66,6 +66,8 @@ struct PipelineSpec<'a> {
     samples: u32,
     /// The fragment entry point and its targets, for the passes that write colour.
     fragment: Option<(&'a str, &'a [Option<wgpu::ColorTargetState>])>,
+    /// The fragment stage's override constants.
+    constants: &'a [(&'a str, f64)],
 }
 
 /// The pipeline `spec` describes.
@@ -108,7 +110,10 @@ fn render_pipeline(device: &wgpu::Device, spec: &PipelineSpec) -> wgpu::RenderPi
         fragment: spec.fragment.map(|(entry, targets)| wgpu::FragmentState {
             module: spec.module,
             entry_point: Some(entry),
-            compilation_options: Default::default(),
+            compilation_options: wgpu::PipelineCompilationOptions {
+                constants: spec.constants,
+                ..Default::default()
+            },
             targets,
         }),
         multiview_mask: None,
@@ -135,6 +140,7 @@ fn full_screen_pipeline(
             depth_bias: None,
             samples: 1,
             fragment: Some((entry, &[Some(format.into())])),
+            constants: &[],
         },
     )
 }
@@ -160,6 +166,7 @@ fn shadow_pipeline(
             }),
             samples: 1,
             fragment: None,
+            constants: &[],
         },
     )
 }
@@ -352,13 +359,14 @@ impl Pipelines {
     }
 
     /// The lit pipeline for `samples` per pixel; `moving` adds the smear target, `print`
-    /// draws the printed target's face.
+    /// draws the printed target's face, `brushed` the pegs' anisotropic lobe.
     pub(super) fn lit(
         &self,
         device: &wgpu::Device,
         samples: u32,
         moving: bool,
         print: bool,
+        brushed: bool,
     ) -> wgpu::RenderPipeline {
         let format = Some(radiance_format(samples).into());
         let formats = [format.clone(), format];
@@ -382,6 +390,7 @@ impl Pipelines {
                     },
                     &formats[..1 + usize::from(moving)],
                 )),
+                constants: &[("BRUSHED", f64::from(u8::from(brushed)))],
             },
         )
     }

@@ -52,8 +52,9 @@ pub(super) struct Targets {
     /// distortion's, and the blurred halo or the block means, into the readback's
     /// output.
     pub sensor_binds: [[wgpu::BindGroup; 2]; 3],
-    /// The lit pipeline, without and with the smear target.
-    pub lit_pipelines: [wgpu::RenderPipeline; 2],
+    /// The lit pipeline, without and with the smear target: `[0]` for every surface but
+    /// the pegs, `[1]` with the pegs' brushed lobe.
+    pub lit_pipelines: [[wgpu::RenderPipeline; 2]; 2],
     /// The printed target's face's, made for the first frame that shows one.
     pub print_pipelines: Option<[wgpu::RenderPipeline; 2]>,
 }
@@ -237,8 +238,9 @@ impl Targets {
                 sensor_bind(device, uniforms, pipelines, [source, halo], &readback.grey)
             })
         });
-        let lit_pipelines =
-            [false, true].map(|moving| pipelines.lit(device, samples, moving, false));
+        let lit_pipelines = [false, true].map(|brushed| {
+            [false, true].map(|moving| pipelines.lit(device, samples, moving, false, brushed))
+        });
         Targets {
             key,
             shadow_view,
