@@ -181,9 +181,8 @@ fn lit(enc: &mut wgpu::CommandEncoder, frame: &PassInputs) {
     pass.set_vertex_buffer(0, frame.vertices.slice(..));
     let casters = frame.casters.clone();
     // The casters but the pegs and the print's face, which their own pipelines draw.
-    let mut holes = vec![frame.pegs.clone()];
-    holes.extend(frame.print.as_ref().map(|(face, _)| face.clone()));
-    let plain = gaps(casters.clone(), &mut holes);
+    let print = frame.print.as_ref().map_or(0..0, |(face, _)| face.clone());
+    let plain = gaps(casters.clone(), &mut [frame.pegs.clone(), print]);
     // Nearest first (the pegs, the other bodies, then the scenery), so that early depth
     // tests spare the shading of hidden surfaces.
     in_windows(
