@@ -124,19 +124,20 @@ mod tests {
 
     #[test]
     fn a_rectangles_chord_is_its_diagonal() {
-        // Pixels [10, 70) x [10, 30): eq. (1) puts the centroid at (40, 20), on both
-        // diagonals between corner pixel centres, which tie; the smaller angle wins.
+        // Pixels [10, 71) x [10, 31): eq. (1) puts the centroid at the centre of pixel
+        // (40, 20), on both diagonals between corner pixels, which tie; the smaller angle
+        // wins.
         let img = GrayImage::from_fn(80, 40, |x, y| {
-            image::Luma([if (10..70).contains(&x) && (10..30).contains(&y) {
+            image::Luma([if (10..71).contains(&x) && (10..31).contains(&y) {
                 200
             } else {
                 10
             }])
         });
         let blob = &crate::vision::search::find_blobs(&img, 100)[0];
-        assert_eq!(blob.centroid_px(), [40.0, 20.0]);
+        assert_eq!(blob.centroid_px(), [40.5, 20.5]);
         let chord = orientation::pixel_chord_deg(&blob.boundary, blob.centroid_px()).unwrap();
-        let diagonal = 19f64.atan2(59.0).to_degrees();
+        let diagonal = 20f64.atan2(60.0).to_degrees();
         assert!((chord - diagonal).abs() < 1e-12, "{chord} {diagonal}");
         let profile = RadialProfile::of(&blob.boundary, blob.centroid_px(), 360);
         let read = Method::Chapter.orientation(&blob.boundary, blob.centroid_px(), &profile);

@@ -13,7 +13,8 @@
 //! (mod 90) or dropped.
 //!
 //! Under [`super::Method::Chapter`] the chord is read as the chapter read it, between
-//! the traced boundary pixels themselves ([`pixel_chord_deg`]), and the orientation is
+//! the traced boundary pixels themselves, with eq. (2) taken exactly at the centroid's
+//! pixel ([`pixel_chord_deg`]), and the orientation is
 //! that chord's, with no refinement: only which of its four corner directions is the
 //! rounded one is chosen as above.
 
@@ -65,66 +66,64 @@ pub fn nearest_corner_rad(profile: &RadialProfile, corner_rad: f64) -> f64 {
     nearest.rem_euclid(2.0 * PI)
 }
 
-/// How far from the centroid the chapter's chord may pass, px. Eq. (2) asks that the
-/// line through the two boundary points contain the centroid, which between pixel
-/// centres holds only to within a fraction of the pixel pitch: the boundary pixel
-/// nearest where the line from a point through the centroid leaves the piece lies
-/// within sqrt(2)/2 px of that line, so its chord misses the centroid by about half of
-/// that (the centroid near the middle). Half a pixel keeps such a partner for every
-/// boundary pixel. Plausible range 0.35-1 px: below it some pixels have no partner,
-/// above it chords that visibly miss the centroid count as through it.
-pub const CHORD_TOLERANCE_PX: f64 = 0.5;
-
 /// The chapter's orientation on the traced pixels themselves (6.3.6, eqs. 2-4): of all
-/// pairs of boundary pixels (at their centres) whose segment passes within
-/// [`CHORD_TOLERANCE_PX`] of `centroid_px`, the most distant pair, and the direction of
-/// the line through it (eq. 3's slope), degrees in [0, 180), image frame. `None` when no
-/// pair passes (fewer than two pixels).
+/// pairs of boundary pixels whose line satisfies eq. (2) exactly at the pixel that holds
+/// `centroid_px`, with that pixel between them, the most distant pair, and the direction
+/// of the line through it (eq. 3's slope), degrees in [0, 180), image frame. `None` when
+/// no pair passes.
+///
+/// Eq. (2), `Yc - y1 = m (Xc - x1)` with eq. (3)'s slope, is an equality: between pixel
+/// indices it holds exactly, as `(Yc - y1)(x2 - x1) = (y2 - y1)(Xc - x1)` in integers,
+/// only where `(Xc, Yc)` is a pixel too. So the chord is taken through the centroid's
+/// pixel, and only lines on which the boundary meets that pixel's lattice row again at
+/// a boundary pixel pass: near a square's diagonal those are the few directions of small
+/// integer steps, and the chosen one can lie degrees off the corner-to-corner line. That
+/// is the size of the chapter's angle errors (up to 7 degrees in Table 1, 9 in section
+/// 7.2's text). Read instead as passing within half a pixel of the real-valued centroid,
+/// the chord put the chapter's profile's zone-1 |RZ| error at 0.7 degrees mean, 1.2 max
+/// (18 cycles, seed 1), against Table 1's 3.1 and 7.
 ///
 /// Ties in length (squared lengths between pixels are integers, and a square's two
-/// diagonals are often equal) go to the pair whose line passes nearer the centroid,
-/// then to the smaller angle, so that the answer does not depend on where the trace
-/// starts or how often it visits a pixel. All pairs are tried, O(N^2) in the perimeter:
-/// the chapter's own search, a few hundred thousand products for a 25 mm part.
+/// diagonals are often equal) go to the smaller angle, so that the answer does not depend
+/// on where the trace starts or how often it visits a pixel. All pairs are tried, O(N^2)
+/// in the perimeter: the chapter's own search, a few hundred thousand products for a
+/// 25 mm part.
 pub fn pixel_chord_deg(boundary: &[[u32; 2]], centroid_px: [f64; 2]) -> Option<f64> {
     let mut pts = boundary.to_vec();
     pts.sort_unstable();
     pts.dedup();
-    // In pixel-index units pixel centres are the integers, and differences exact.
-    let c = [centroid_px[0] - 0.5, centroid_px[1] - 0.5];
-    let tol2 = CHORD_TOLERANCE_PX * CHORD_TOLERANCE_PX;
-    // (squared length, distance of the line from the centroid, angle in degrees).
-    let mut best: Option<(i64, f64, f64)> = None;
+    // Pixel (i, j) covers [i, i + 1) x [j, j + 1): the centroid's pixel is its floor.
+    let c = [centroid_px[0].floor() as i64, centroid_px[1].floor() as i64];
+    // (squared length, angle in degrees).
+    let mut best: Option<(i64, f64)> = None;
     for (i, p) in pts.iter().enumerate() {
-        let (ux, uy) = (c[0] - p[0] as f64, c[1] - p[1] as f64);
+        let (ux, uy) = (c[0] - p[0] as i64, c[1] - p[1] as i64);
         for q in &pts[i + 1..] {
             let (dx, dy) = (q[0] as i64 - p[0] as i64, q[1] as i64 - p[1] as i64);
             let len2 = dx * dx + dy * dy;
-            if best.is_some_and(|(b, _, _)| len2 < b) {
+            if best.is_some_and(|(b, _)| len2 < b) {
                 continue;
             }
-            // The centroid must lie between the two points, near their line.
-            let along = ux * dx as f64 + uy * dy as f64;
-            if along <= 0.0 || along >= len2 as f64 {
+            // On the line (eq. 2), and strictly between the two points.
+            if dx * uy != dy * ux {
                 continue;
             }
-            let cross = dx as f64 * uy - dy as f64 * ux;
-            let miss2 = cross * cross / len2 as f64;
-            if miss2 > tol2 {
+            let along = ux * dx + uy * dy;
+            if along <= 0 || along >= len2 {
                 continue;
             }
-            let miss = miss2.sqrt();
             let angle = (dy as f64).atan2(dx as f64).to_degrees().rem_euclid(180.0);
+            let angle = if angle >= 180.0 { 0.0 } else { angle };
             let better = match best {
                 None => true,
-                Some((b, m, a)) => len2 > b || (len2 == b && (miss, angle) < (m, a)),
+                Some((b, a)) => len2 > b || angle < a,
             };
             if better {
-                best = Some((len2, miss, angle));
+                best = Some((len2, angle));
             }
         }
     }
-    best.map(|(_, _, angle)| if angle >= 180.0 { 0.0 } else { angle })
+    best.map(|(_, angle)| angle)
 }
 
 /// The spec's orientation of a piece of `class` whose canonical corner points at

@@ -80,14 +80,15 @@ fn a_registration_error_shifts_zone_2_by_itself() {
 }
 
 #[test]
-fn the_fixture_turns_the_radiused_squares_hole_that_the_chord_sees_two_degrees_off() {
-    // The chapter's longest chord reads the radiused square's hole some 2 degrees off (its
-    // centroid lies off the sharp diagonal), beyond what a chamferless hole's 0.1 mm
-    // clearance lets a 25 mm square enter turned. The chapter's zone 2 took the angle from
-    // the block's fixture: the peg then arrives turned only by the grasp and the arm, and
-    // goes in. Cycles 13-15 of the chapter's protocol: the chamferless radiused square.
-    // (The grasp keeps a part of a negative zone-1 angle error: cycles 14 and 15 arrive
-    // turned by -0.38 and -0.25 degrees, the jaws having left -0.36 and -0.22.)
+fn the_fixture_gives_the_hole_its_angle_and_the_grasp_alone_turns_the_peg() {
+    // The chapter's zone 2 took the hole's angle from the block's fixture ("the location
+    // of the female component was fixed, hence the angle"), not from the chord: the peg
+    // then arrives turned only by the grasp and the arm, and a chamferless hole takes it
+    // when that turn is under a degree (a 25 mm square turned by 1 degree is 25.4 mm
+    // wide, against the hole's 25.1). Under `vision` the hole's chord turns the peg by
+    // vision's error besides. Cycles 13-15 of the chapter's protocol: the chamferless
+    // radiused square, whose jaws (flat, against the rounded corner) keep a negative
+    // zone-1 angle error: cycles 13 and 15 arrive turned by about -6 and -4 degrees.
     let specs = plan::chapter(15, 1)[12..].to_vec();
     assert!(
         specs
@@ -99,17 +100,13 @@ fn the_fixture_turns_the_radiused_squares_hole_that_the_chord_sees_two_degrees_o
     let mut measured = fixture.clone();
     measured.recognizer.hole_angle = HoleAngle::Vision;
     let (a, b) = (run(&fixture, &specs), run(&measured, &specs));
+    let mut turned = 0;
     for (f, v) in a.iter().zip(&b) {
         let seen = v.zone2.as_ref().unwrap().error_deg.unwrap();
-        assert!(
-            seen.abs() > 1.0,
-            "cycle {}: the chord's error {seen}",
-            f.cycle
-        );
         let (turn_f, turn_v) = (f.insert_angle_deg.unwrap(), v.insert_angle_deg.unwrap());
         let grasp = f.grasp_angle_deg.unwrap();
         assert!(
-            turn_f.abs() < 0.5 && (turn_f - grasp).abs() < 0.1,
+            (turn_f - grasp).abs() < 0.1,
             "cycle {}: turned {turn_f} deg, the grasp {grasp}",
             f.cycle
         );
@@ -120,8 +117,16 @@ fn the_fixture_turns_the_radiused_squares_hole_that_the_chord_sees_two_degrees_o
             "cycle {}: {turn_v} against {turn_f} - {seen}",
             f.cycle
         );
-        assert!(f.inserted, "cycle {}: {:?}", f.cycle, f.failure);
+        assert_eq!(
+            f.inserted,
+            turn_f.abs() < 1.0,
+            "cycle {}: turned {turn_f} deg, {:?}",
+            f.cycle,
+            f.failure
+        );
+        turned += usize::from(turn_f.abs() >= 1.0);
     }
+    assert!(turned > 0, "no peg arrived turned: the case is not exercised");
 }
 
 #[test]
@@ -179,12 +184,28 @@ fn the_chamferless_insertions_take_about_the_chapters_time() {
     // axis (a round one within about 0.2 mm), so the spiral crept over the 1-2 mm the
     // chapter cell's pegs arrive off: TA 58-98 s in cycles 13-18 against the chapter's
     // 28-38 s. The wobble tilts the peg until its lowest point drops over the hole and
-    // goes that way. Cycles 10-18 of the chapter's protocol: the chamferless holes.
+    // goes that way. Cycles 10-18 of the chapter's protocol: the chamferless holes. A
+    // peg that arrives turned by a degree or more (a radiused square that the jaws left
+    // turned) does not fit, and the search ends without finding the hole.
     let specs = plan::chapter(18, 1)[9..].to_vec();
     assert!(specs.iter().all(|s| !s.chamfer));
+    let mut fitted = 0;
     for r in run(&chapter(), &specs) {
+        let turn = r.insert_angle_deg.unwrap_or(0.0);
+        if turn.abs() >= 1.0 {
+            assert_eq!(r.piece, Class::RadiusedSquare, "cycle {}", r.cycle);
+            let why = r.failure.as_ref().map(|f| f.detail.as_str());
+            assert!(
+                !r.inserted && why.is_some_and(|d| d.starts_with("no hole found")),
+                "cycle {}: turned {turn} deg, {why:?}",
+                r.cycle
+            );
+            continue;
+        }
         assert!(r.inserted, "cycle {}: {:?}", r.cycle, r.failure);
         let ta = r.ta_s.unwrap();
         assert!(ta < 45.0, "cycle {}: TA {ta:.1} s", r.cycle);
+        fitted += 1;
     }
+    assert!(fitted >= 6, "only {fitted} of 9 pegs arrived square to their hole");
 }

@@ -12,7 +12,8 @@
 //! centroids agree to rounding: 1e-9 px, with no allowance for connectivity because
 //! there is no difference of connectivity to allow for. The chord of eqs. (2)-(3) is brute-forced in numpy
 //! over OpenCV's contour points, with the rule that `orientation::pixel_chord_deg`
-//! documents: on the same points and centroid, the same pair wins.
+//! documents (eq. (2) exactly, in integers, at the centroid's pixel): on the same points
+//! and centroid, the same pair wins.
 //!
 //! Breaks when the Chapter method stops using eq. (1) (a sub-pixel or weighted centroid
 //! creeps back in, for parts or LEDs), when its chord stops being the longest one through
@@ -25,7 +26,7 @@ use std::path::Path;
 use twin::shape::{Class, Shape};
 use twin::synthetic::{BlockSpec, FrameSpec, PartSpec, draw};
 use twin::vision::histogram::{Histogram, two_peak_threshold};
-use twin::vision::orientation::{CHORD_TOLERANCE_PX, pixel_chord_deg};
+use twin::vision::orientation::pixel_chord_deg;
 use twin::vision::search::find_blobs;
 use twin::vision::{Calibration, Method, Polarity, Recognition, recognize};
 use util::{Conditions, three_part_frame};
@@ -43,29 +44,24 @@ import json, sys
 import numpy as np
 import cv2
 
-TOL = float(sys.argv[2])
-
 def chord_deg(pts, c):
-    # pts: unique integer pixel indices sorted by (x, y); c: centroid in index units.
+    # pts: unique integer pixel indices sorted by (x, y); c: centroid in index units,
+    # whose pixel is the one eq. (2) is taken at, exactly, in integers.
     P = pts.astype(np.int64)
+    C = np.floor(c + 0.5).astype(np.int64)
     d = P[None, :, :] - P[:, None, :]
     len2 = (d ** 2).sum(-1)
-    u = c[None, :] - P.astype(np.float64)
-    dx, dy = d[..., 0].astype(np.float64), d[..., 1].astype(np.float64)
+    u = C[None, :] - P
+    dx, dy = d[..., 0], d[..., 1]
     along = u[:, None, 0] * dx + u[:, None, 1] * dy
     cross = dx * u[:, None, 1] - dy * u[:, None, 0]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        miss2 = cross * cross / len2
     n = len(P)
-    ok = np.triu(np.ones((n, n), bool), 1) & (along > 0) & (along < len2) & (miss2 <= TOL * TOL)
+    ok = np.triu(np.ones((n, n), bool), 1) & (along > 0) & (along < len2) & (cross == 0)
     i, j = np.nonzero(ok)
     if len(i) == 0:
         return None
     l2 = len2[i, j]
     keep = l2 == l2.max()
-    i, j = i[keep], j[keep]
-    miss = np.sqrt(miss2[i, j])
-    keep = miss == miss.min()
     i, j = i[keep], j[keep]
     ang = np.degrees(np.arctan2(dy[i, j], dx[i, j])) % 180.0
     return float(ang.min())
@@ -132,8 +128,7 @@ struct Job {
 fn opencv(dir: &Path, jobs: &[Job]) -> Vec<Vec<Theirs>> {
     let path = dir.join("jobs.json");
     std::fs::write(&path, serde_json::to_vec(jobs).unwrap()).unwrap();
-    let tol = CHORD_TOLERANCE_PX.to_string();
-    util::python_json(OPENCV, &[path.as_os_str(), std::ffi::OsStr::new(&tol)])
+    util::python_json(OPENCV, &[path.as_os_str()])
 }
 
 fn save(dir: &Path, name: &str, img: &image::GrayImage) -> String {
@@ -231,7 +226,7 @@ fn the_chapter_centroid_and_chord_are_opencvs() {
             worst_mean = worst_mean.max(dist(mean, c));
             let a = pixel_chord_deg(&b.boundary, c).unwrap();
             let d = line_diff_deg(a, t.chord_deg.unwrap());
-            assert!(d <= 0.5, "frame {k}: chord {a} vs numpy {:?}", t.chord_deg);
+            assert!(d < 1e-9, "frame {k}: chord {a} vs numpy {:?}", t.chord_deg);
             worst_a = worst_a.max(d);
         }
     }
@@ -418,12 +413,15 @@ impl Errors {
 /// Squares and radiused squares drawn at 48 turns over 360 degrees (noise, gradient,
 /// shadows, three scales), and rendered zone-1 frames of the default cell: the Chapter
 /// method's angle errors are larger than the refined ones, in mean and in max, for both
-/// classes, and stay within a few degrees (a chord read wrong by a corner would be 90
-/// off). The radiused square's centroid lies off its sharp diagonal, so its longest
-/// chord through the centroid runs from a sharp corner to the opposite edge, about 2.5
-/// degrees off the diagonal, and on one side of it the chord shortens by only about a
-/// quarter of a pixel per degree (at 3.2 px/mm), so the pixels choose among chords
-/// degrees apart: errors of the method, which no refinement of the pixels removes.
+/// classes, and stay within 15 degrees (a chord read wrong by a corner would be 90 off).
+/// Eq. (2) taken exactly at the centroid's pixel admits only lines of small integer
+/// steps near the diagonal, degrees apart. The radiused square's centroid lies off its
+/// sharp diagonal, so its longest chord through the centroid runs from a sharp corner to
+/// the opposite edge, about 2.5 degrees off the diagonal, and on one side of it the
+/// chord shortens by only about a quarter of a pixel per degree (at 3.2 px/mm), so the
+/// admitted lines there differ in length by fractions of a pixel: measured, up to 12
+/// degrees off on these frames, against 2.5 for the square. Errors of the method, which
+/// no refinement of the pixels removes.
 #[test]
 fn the_chapter_method_errs_more_in_angle_than_the_refined_one() {
     let mut refined = Errors::default();
@@ -485,7 +483,7 @@ fn the_chapter_method_errs_more_in_angle_than_the_refined_one() {
                 cm > rm && cx > rx,
                 "{what} {class}: chapter {cm} {cx} vs {rm} {rx}"
             );
-            assert!(cx < 3.5, "{what} {class}: chapter max {cx}");
+            assert!(cx < 15.0, "{what} {class}: chapter max {cx}");
         }
         let (rm, rx) = refined.centroid_stats();
         let (cm, cx) = chap.centroid_stats();
