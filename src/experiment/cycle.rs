@@ -510,7 +510,10 @@ impl CellRunner {
         let seen_at_s = world.time_s();
         let gripper = match scene.gripper.model {
             GripperKind::Ideal => pick::GripperModel::Ideal,
-            GripperKind::Jaws => pick::GripperModel::Jaws(pick::Jaws::default()),
+            GripperKind::Jaws => pick::GripperModel::Jaws(pick::Jaws {
+                pad_friction: scene.gripper.pad_friction.0,
+                ..pick::Jaws::default()
+            }),
         };
         let picked = pick::pick_with(&mut world, &one, &pose, seen_at_s, &gripper);
         times.pick_ms = t.elapsed().as_secs_f64() * 1e3;

@@ -570,12 +570,30 @@ pub enum GripperKind {
 }
 
 /// The gripper.
-#[derive(Clone, Debug, Default, PartialEq, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Gripper {
     /// How it takes a peg.
     #[serde(default)]
     pub model: GripperKind,
+    /// Coulomb friction between the jaws' pads and the peg (`jaws` only). 0.61 when not
+    /// given: dry aluminium on mild steel, static (the Engineering ToolBox's table after
+    /// Marks' Standard Handbook). It decides which turns the jaws take out (`robot::grip`).
+    #[serde(default = "dry_steel_pads")]
+    pub pad_friction: NonNegative,
+}
+
+impl Default for Gripper {
+    fn default() -> Self {
+        Gripper {
+            model: GripperKind::default(),
+            pad_friction: dry_steel_pads(),
+        }
+    }
+}
+
+fn dry_steel_pads() -> NonNegative {
+    NonNegative(0.61)
 }
 
 /// The cell's timing: the controller's step and the machines' speeds. The ideal cell's

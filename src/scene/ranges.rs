@@ -465,6 +465,13 @@ pub const RANGES: &[Range] = &[
          interpolation cycles (12 ms each) to a second",
     ),
     r(
+        "gripper.pad_friction",
+        0.0,
+        2.0,
+        "dry Coulomb coefficients: lightly oiled ground steel about 0.3, dry aluminium on \
+         mild steel 0.61, rubber pads about 1",
+    ),
+    r(
         "timing.arm_speed_override",
         0.01,
         1.0,

@@ -79,34 +79,36 @@ fn a_registration_error_shifts_zone_2_by_itself() {
     }
 }
 
-#[test]
-fn the_fixture_gives_the_hole_its_angle_and_the_grasp_alone_turns_the_peg() {
-    // The chapter's zone 2 took the hole's angle from the block's fixture ("the location
-    // of the female component was fixed, hence the angle"), not from the chord: the peg
-    // then arrives turned only by the grasp and the arm, and a chamferless hole takes it
-    // when that turn is under a degree (a 25 mm square turned by 1 degree is 25.4 mm
-    // wide, against the hole's 25.1). Under `vision` the hole's chord turns the peg by
-    // vision's error besides. Cycles 13-15 of the chapter's protocol: the chamferless
-    // radiused square, whose jaws (flat, against the rounded corner) keep a negative
-    // zone-1 angle error: cycles 13 and 15 arrive turned by about -6 and -4 degrees.
+/// Cycles 13-15 of the chapter's protocol: the chamferless radiused square, read by the
+/// chapter's chord -6.0, +4.2 and -4.3 degrees off in zone 1 (seed 1).
+fn chamferless_radiused_squares() -> Vec<plan::CycleSpec> {
     let specs = plan::chapter(15, 1)[12..].to_vec();
     assert!(
         specs
             .iter()
             .all(|s| s.piece == Class::RadiusedSquare && !s.chamfer)
     );
+    specs
+}
+
+#[test]
+fn the_fixture_gives_the_hole_its_angle_and_the_grasp_alone_turns_the_peg() {
+    // The chapter's zone 2 took the hole's angle from the block's fixture ("the location
+    // of the female component was fixed, hence the angle"), not from the chord: the peg
+    // then arrives turned only by the grasp and the arm, and goes in. Under `vision` the
+    // hole's chord turns the peg by vision's error besides.
+    let specs = chamferless_radiused_squares();
     let fixture = chapter();
     assert_eq!(fixture.recognizer.hole_angle, HoleAngle::Fixture);
     let mut measured = fixture.clone();
     measured.recognizer.hole_angle = HoleAngle::Vision;
     let (a, b) = (run(&fixture, &specs), run(&measured, &specs));
-    let mut turned = 0;
     for (f, v) in a.iter().zip(&b) {
         let seen = v.zone2.as_ref().unwrap().error_deg.unwrap();
         let (turn_f, turn_v) = (f.insert_angle_deg.unwrap(), v.insert_angle_deg.unwrap());
         let grasp = f.grasp_angle_deg.unwrap();
         assert!(
-            (turn_f - grasp).abs() < 0.1,
+            turn_f.abs() < 0.5 && (turn_f - grasp).abs() < 0.1,
             "cycle {}: turned {turn_f} deg, the grasp {grasp}",
             f.cycle
         );
@@ -117,16 +119,45 @@ fn the_fixture_gives_the_hole_its_angle_and_the_grasp_alone_turns_the_peg() {
             "cycle {}: {turn_v} against {turn_f} - {seen}",
             f.cycle
         );
-        assert_eq!(
-            f.inserted,
-            turn_f.abs() < 1.0,
-            "cycle {}: turned {turn_f} deg, {:?}",
-            f.cycle,
-            f.failure
-        );
-        turned += usize::from(turn_f.abs() >= 1.0);
+        assert!(f.inserted, "cycle {}: {:?}", f.cycle, f.failure);
     }
-    assert!(turned > 0, "no peg arrived turned: the case is not exercised");
+}
+
+#[test]
+fn dry_steel_pads_leave_the_radiused_square_turned_and_out_of_a_chamferless_hole() {
+    // The cause of the chapter cell's fitted pads: with the default dry aluminium-on-steel
+    // pads (μ 0.61) the jaws hold a radiused square whose rounded corner meets a jaw
+    // (a negative zone-1 error, cycles 13 and 15) turned as vision left it, and a 25 mm
+    // square turned by a degree is 25.4 mm wide against the hole's 25.1 mm: the search
+    // ends without finding the hole. Cycle 14's positive error meets sharp corners and
+    // is squared. The fitted pads (μ 0.3) square all three.
+    let specs = chamferless_radiused_squares();
+    let mut dry = chapter();
+    assert!(dry.gripper.pad_friction.0 < 0.45);
+    dry.gripper.pad_friction = NonNegative(0.61);
+    let records = run(&dry, &specs);
+    for r in &records {
+        let seen = r.zone1.as_ref().unwrap().error_deg.unwrap();
+        let turn = r.insert_angle_deg.unwrap();
+        if seen < -1.0 {
+            let why = r.failure.as_ref().map(|f| f.detail.as_str());
+            assert!(
+                (turn - seen).abs() < 1.0
+                    && !r.inserted
+                    && why.is_some_and(|d| d.starts_with("no hole found")),
+                "cycle {}: seen {seen} deg, turned {turn} deg, {why:?}",
+                r.cycle
+            );
+        } else {
+            assert!(turn.abs() < 0.5 && r.inserted, "cycle {}: {r:?}", r.cycle);
+        }
+    }
+    assert!(
+        records
+            .iter()
+            .any(|r| r.zone1.as_ref().unwrap().error_deg.unwrap() < -1.0),
+        "no negative error: the case is not exercised"
+    );
 }
 
 #[test]
@@ -184,28 +215,12 @@ fn the_chamferless_insertions_take_about_the_chapters_time() {
     // axis (a round one within about 0.2 mm), so the spiral crept over the 1-2 mm the
     // chapter cell's pegs arrive off: TA 58-98 s in cycles 13-18 against the chapter's
     // 28-38 s. The wobble tilts the peg until its lowest point drops over the hole and
-    // goes that way. Cycles 10-18 of the chapter's protocol: the chamferless holes. A
-    // peg that arrives turned by a degree or more (a radiused square that the jaws left
-    // turned) does not fit, and the search ends without finding the hole.
+    // goes that way. Cycles 10-18 of the chapter's protocol: the chamferless holes.
     let specs = plan::chapter(18, 1)[9..].to_vec();
     assert!(specs.iter().all(|s| !s.chamfer));
-    let mut fitted = 0;
     for r in run(&chapter(), &specs) {
-        let turn = r.insert_angle_deg.unwrap_or(0.0);
-        if turn.abs() >= 1.0 {
-            assert_eq!(r.piece, Class::RadiusedSquare, "cycle {}", r.cycle);
-            let why = r.failure.as_ref().map(|f| f.detail.as_str());
-            assert!(
-                !r.inserted && why.is_some_and(|d| d.starts_with("no hole found")),
-                "cycle {}: turned {turn} deg, {why:?}",
-                r.cycle
-            );
-            continue;
-        }
         assert!(r.inserted, "cycle {}: {:?}", r.cycle, r.failure);
         let ta = r.ta_s.unwrap();
         assert!(ta < 45.0, "cycle {}: TA {ta:.1} s", r.cycle);
-        fitted += 1;
     }
-    assert!(fitted >= 6, "only {fitted} of 9 pegs arrived square to their hole");
 }

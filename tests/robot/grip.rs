@@ -305,3 +305,41 @@ fn the_squaring_limit_is_the_friction_angle() {
     let r = pick_off(Class::Square, &jaws(0.0), 0.0, 0.0, 44.0);
     assert!(off_flat_deg(r.grasp_angle_deg) < 0.5, "{r:?}");
 }
+
+/// The radiused square's rounded corner is a quarter circle about the peg's centre
+/// (radius half the side, `Shape::corner_radius_mm`). Turned by `-a` it meets one jaw on
+/// that arc, at the point on the closing axis, and the other at the opposite sharp
+/// corner: a two-force body whose contacts' line lies
+/// `atan((cos a - sin a) / (1 + cos a + sin a))` off the jaws' normal, 23.6 deg at
+/// a = 5 deg. The jaws turn it flat only if that line lies outside the friction cones:
+/// pads of μ 0.3 (16.7 deg) do, the default 0.61 (31.4 deg) hold it turned. Turned by
+/// `+a` it meets both jaws at sharp corners and is squared as a square is (by the
+/// default pads too: 40 deg against 31.4).
+#[test]
+fn a_radiused_square_on_its_rounded_corner_is_squared_only_outside_the_friction_cone() {
+    let a = 5f64.to_radians();
+    let line_deg = ((a.cos() - a.sin()) / (1.0 + a.cos() + a.sin()))
+        .atan()
+        .to_degrees();
+    assert!((line_deg - 23.6).abs() < 0.05, "{line_deg}");
+    let low = 0.3f64;
+    assert!(low.atan().to_degrees() < line_deg);
+    let r = pick_off(Class::RadiusedSquare, &jaws(low), 0.0, 0.0, -5.0);
+    assert!(
+        off_flat_deg(r.grasp_angle_deg) < 0.5,
+        "mu {low} on the rounded corner: {r:?}"
+    );
+    let dry = Jaws::default().pad_friction;
+    assert!(dry.atan().to_degrees() > line_deg);
+    let model = GripperModel::Jaws(Jaws::default());
+    let r = pick_off(Class::RadiusedSquare, &model, 0.0, 0.0, -5.0);
+    assert!(
+        (r.grasp_angle_deg + 5.0).abs() < 1.0,
+        "mu {dry} on the rounded corner: {r:?}"
+    );
+    let r = pick_off(Class::RadiusedSquare, &model, 0.0, 0.0, 5.0);
+    assert!(
+        off_flat_deg(r.grasp_angle_deg) < 0.5,
+        "mu {dry} on sharp corners: {r:?}"
+    );
+}
