@@ -231,6 +231,14 @@ fn print_albedo(frag: vec2<f32>) -> f32 {
 // 0, where the lobe's mix gives the isotropic one exactly.
 override BRUSHED: bool = true;
 
+// Whether the pipeline looks the key light's shadow up. The surfaces that only receive
+// shadows (the table's, belt's and rails' tops, the LEDs) are drawn where no caster's
+// shadow can reach them by a pipeline without the lookup (a quarter of a zone-1 frame's
+// instructions on lavapipe), which there returns 1 as the lookup would, and again inside
+// the screen rectangles of the casters' shadows by one with it
+// (src/render/gpu/shadowed.rs).
+override SHADOWED: bool = true;
+
 // The radiance of a surface of diffuse albedo `albedo` (its material's, or the print's).
 fn shade(in: VsOut, albedo: f32) -> f32 {
     let m = in.material;
@@ -245,7 +253,11 @@ fn shade(in: VsOut, albedo: f32) -> f32 {
     // Surfaces turned away from the key light need no shadow lookup.
     var vis = 0.0;
     if ndl > 0.0 {
-        vis = key_visibility(in.world, n);
+        if SHADOWED {
+            vis = key_visibility(in.world, n);
+        } else {
+            vis = 1.0;
+        }
     }
     let key = globals.lights.x * vis;
     let h = normalize(l + v);

@@ -73,6 +73,23 @@ pub struct Mesh {
     /// The pegs' vertices (the one brushed material), which the lit pass draws with the
     /// pipeline that holds the anisotropic lobe; empty where the frame shows no peg.
     pub pegs: std::ops::Range<usize>,
+    /// The casters one by one (each side of the scenery's boxes, each body), whose
+    /// bounding boxes bound where their shadows fall (`render::gpu::shadowed`).
+    pub caster_groups: Vec<std::ops::Range<usize>>,
+    /// Where the surfaces before `shadow_start` can be seen, face by face.
+    pub receiving_faces: Vec<ReceivingFace>,
+}
+
+/// A rectangle of a horizontal top that only receives shadows (the table's, the
+/// conveyor's), where nothing of the scenery stands on it: what the camera can see of it.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ReceivingFace {
+    /// The corner of least x and y, mm.
+    pub lo_mm: [f32; 2],
+    /// The corner of greatest x and y, mm.
+    pub hi_mm: [f32; 2],
+    /// Its height, mm.
+    pub z_mm: f32,
 }
 
 impl Mesh {
@@ -222,6 +239,29 @@ pub fn static_mesh(scene: &Scene, mesh: &mut Mesh) {
     for (lo, hi, top, _) in boxes.iter().rev() {
         mesh.cuboid_top(*lo, *hi, *top);
     }
+    // The conveyor's top (belt and rails), and the table's round it: inside the
+    // conveyor's footprint the table is inside the conveyor's box, hidden by its top and
+    // sides.
+    let (table, conveyor) = (boxes[0], [boxes[2].0, boxes[3].1]);
+    let face = |lo: Vec3, hi: Vec3| ReceivingFace {
+        lo_mm: [lo.x, lo.y],
+        hi_mm: [hi.x, hi.y],
+        z_mm: hi.z,
+    };
+    mesh.receiving_faces.push(face(conveyor[0], conveyor[1]));
+    let (t0, t1) = (table.0, table.1);
+    let (c0, c1) = (conveyor[0].max(t0), conveyor[1].min(t1));
+    let top = t1.z;
+    for (lo, hi) in [
+        (Vec3::new(t0.x, t0.y, top), Vec3::new(t1.x, c0.y, top)),
+        (Vec3::new(t0.x, c1.y, top), Vec3::new(t1.x, t1.y, top)),
+        (Vec3::new(t0.x, c0.y, top), Vec3::new(c0.x, c1.y, top)),
+        (Vec3::new(c1.x, c0.y, top), Vec3::new(t1.x, c1.y, top)),
+    ] {
+        if lo.x < hi.x && lo.y < hi.y {
+            mesh.receiving_faces.push(face(lo, hi));
+        }
+    }
     let r = scene.leds.diameter_mm.0 / 2.0;
     for zone in &scene.zones {
         for centre in scene.led_centres_mm(zone) {
@@ -235,11 +275,25 @@ pub fn static_mesh(scene: &Scene, mesh: &mut Mesh) {
                 })
                 .collect();
             mesh.fan(&pts, Vec3::Z, Material::Led);
+            let (lo, hi) = (
+                lift([centre[0] - r, centre[1] - r], z),
+                lift([centre[0] + r, centre[1] + r], z),
+            );
+            mesh.receiving_faces.push(ReceivingFace {
+                lo_mm: [lo.x, lo.y],
+                hi_mm: [hi.x, hi.y],
+                z_mm: lo.z,
+            });
         }
     }
     mesh.shadow_start = mesh.vertices.len();
     for (lo, hi, _, sides) in boxes {
+        let start = mesh.vertices.len();
         mesh.cuboid_sides(lo, hi, sides);
+        // Side by side: a box's own top is above its sides' shadows, and one group
+        // of the whole box would hold it.
+        let quads = (start..mesh.vertices.len()).step_by(6);
+        mesh.caster_groups.extend(quads.map(|q| q..q + 6));
     }
 }
 
@@ -488,6 +542,7 @@ pub fn frame_mesh(
                 target_mesh(body, target, printed == Some(index), &mut mesh)
             }
         }
+        mesh.caster_groups.push(start..mesh.vertices.len());
         // Motion across the belt (a settling peg's few mm/s) is left out: the motion pass
         // smears along the belt only.
         mesh.set_velocity(start, body.velocity_mm_s.x);

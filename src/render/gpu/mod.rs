@@ -11,6 +11,7 @@ mod passes;
 mod pipelines;
 mod readback;
 mod shaders;
+mod shadowed;
 mod targets;
 mod uniforms;
 mod windows;
@@ -26,7 +27,7 @@ use crate::scene::Scene;
 use crate::scene::snapshot::Snapshot;
 use image::GrayImage;
 use kernels::{Resampling, gaussian_kernel, halo_quarter_sigma};
-use pipelines::{Distortion, Kernels, Pipelines};
+use pipelines::{Distortion, Kernels, LitVariant, Pipelines};
 use targets::{Targets, TargetsKey};
 use uniforms::{BloomUniform, Globals, SensorUniform, UniformBuffers};
 use windows::{PassReach, WindowScissors};
@@ -245,6 +246,14 @@ impl Renderer {
             draw_map = self.map_drawn_for != drawn_for;
             self.map_drawn_for = drawn_for;
         }
+        let light = lighting.key_direction.normalize();
+        let shadowed = shadowed::shadow_rects(
+            &mesh,
+            cam.view_proj(),
+            (w, h),
+            light,
+            uniforms::shadow_texel_mm(scene, z, cam, light),
+        );
         let frame = passes::PassInputs {
             pipelines: &self.pipelines,
             kernels: self
@@ -258,6 +267,13 @@ impl Renderer {
             vertices: &vertices,
             casters: (mesh.shadow_start as u32).min(count)..count,
             pegs: (mesh.pegs.start as u32).min(count)..(mesh.pegs.end as u32).min(count),
+            shadowed: &shadowed,
+            whole: windows::Rect {
+                x: 0,
+                y: 0,
+                x1: w,
+                y1: h,
+            },
             print: match (
                 &mesh.print,
                 self.targets
@@ -338,9 +354,15 @@ impl Renderer {
             && t.print_pipelines.is_none()
         {
             let (device, pipelines) = (&self.device, &self.pipelines);
-            t.print_pipelines = Some(
-                [false, true].map(|moving| pipelines.lit(device, samples, moving, true, false)),
-            );
+            t.print_pipelines = Some([false, true].map(|moving| {
+                let variant = LitVariant {
+                    moving,
+                    print: true,
+                    shadowed: true,
+                    ..LitVariant::default()
+                };
+                pipelines.lit(device, samples, variant)
+            }));
         }
     }
 

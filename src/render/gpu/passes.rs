@@ -22,6 +22,11 @@ pub(super) struct PassInputs<'a> {
     pub print: Option<(Range<u32>, &'a [wgpu::RenderPipeline; 2])>,
     /// The pegs (among the casters), which the brushed lit pipeline draws.
     pub pegs: Range<u32>,
+    /// Where the casters' shadows can fall on the surfaces that only receive them
+    /// (`super::shadowed`): those surfaces are drawn with the shadow lookup only there.
+    pub shadowed: &'a [Rect],
+    /// The whole frame.
+    pub whole: Rect,
     /// Whether anything smears during the exposure (the motion pass and its target).
     pub moves: bool,
     /// Whether any light goes over full scale into a halo (the bloom passes).
@@ -180,31 +185,46 @@ fn lit(enc: &mut wgpu::CommandEncoder, frame: &PassInputs) {
     pass.set_bind_group(0, &t.lit_bind, &[]);
     pass.set_vertex_buffer(0, frame.vertices.slice(..));
     let casters = frame.casters.clone();
+    // The surfaces that only receive shadows.
+    let receivers = 0..casters.start;
     // The casters but the pegs and the print's face, which their own pipelines draw.
     let print = frame.print.as_ref().map_or(0..0, |(face, _)| face.clone());
     let plain = gaps(casters.clone(), &mut [frame.pegs.clone(), print]);
-    // Nearest first (the pegs, the other bodies, then the scenery), so that early depth
-    // tests spare the shading of hidden surfaces.
-    in_windows(
-        &mut pass,
-        frame,
-        |w| w.upstream,
-        |pass| {
-            if !frame.pegs.is_empty() {
-                pass.set_pipeline(&t.lit_pipelines[1][moves]);
-                pass.draw(frame.pegs.clone(), 0..1);
+    // Each window in turn (its scissor), or the whole frame.
+    let clips: Vec<Rect> = match frame.windows {
+        None => vec![frame.whole],
+        Some(windows) => windows.iter().map(|w| w.upstream).collect(),
+    };
+    for clip in clips.into_iter().filter(|c| c.x1 > c.x && c.y1 > c.y) {
+        clip.apply(&mut pass);
+        // Nearest first (the pegs, the other bodies, then the scenery), so that early
+        // depth tests spare the shading of hidden surfaces.
+        if !frame.pegs.is_empty() {
+            pass.set_pipeline(&t.lit_pipelines[1][moves]);
+            pass.draw(frame.pegs.clone(), 0..1);
+        }
+        pass.set_pipeline(&t.lit_pipelines[0][moves]);
+        for r in &plain {
+            pass.draw(r.clone(), 0..1);
+        }
+        if !receivers.is_empty() {
+            // With the lookup where shadows can fall, then without it everywhere at a
+            // depth test of less: a pixel drawn first keeps what it got (the same
+            // surface is as near, not nearer), the others get what the lookup would
+            // give them.
+            for r in frame.shadowed.iter().filter_map(|r| r.intersection(&clip)) {
+                r.apply(&mut pass);
+                pass.draw(receivers.clone(), 0..1);
             }
-            pass.set_pipeline(&t.lit_pipelines[0][moves]);
-            for r in &plain {
-                pass.draw(r.clone(), 0..1);
-            }
-            pass.draw(0..casters.start, 0..1);
-            if let Some((face, pipelines)) = &frame.print {
-                pass.set_pipeline(&pipelines[moves]);
-                pass.draw(face.clone(), 0..1);
-            }
-        },
-    );
+            clip.apply(&mut pass);
+            pass.set_pipeline(&t.unshadowed_pipelines[moves]);
+            pass.draw(receivers.clone(), 0..1);
+        }
+        if let Some((face, pipelines)) = &frame.print {
+            pass.set_pipeline(&pipelines[moves]);
+            pass.draw(face.clone(), 0..1);
+        }
+    }
 }
 
 /// The parts of `outer` outside every one of `holes`, in order.

@@ -63,6 +63,8 @@ struct PipelineSpec<'a> {
     attributes: &'a [wgpu::VertexAttribute],
     /// For the passes that test depth.
     depth_bias: Option<wgpu::DepthBiasState>,
+    /// Whether a fragment must be nearer than what is drawn (else no farther).
+    depth_less: bool,
     samples: u32,
     /// The fragment entry point and its targets, for the passes that write colour.
     fragment: Option<(&'a str, &'a [Option<wgpu::ColorTargetState>])>,
@@ -99,7 +101,11 @@ fn render_pipeline(device: &wgpu::Device, spec: &PipelineSpec) -> wgpu::RenderPi
         depth_stencil: spec.depth_bias.map(|bias| wgpu::DepthStencilState {
             format: DEPTH_FORMAT,
             depth_write_enabled: Some(true),
-            depth_compare: Some(wgpu::CompareFunction::LessEqual),
+            depth_compare: Some(if spec.depth_less {
+                wgpu::CompareFunction::Less
+            } else {
+                wgpu::CompareFunction::LessEqual
+            }),
             stencil: Default::default(),
             bias,
         }),
@@ -138,6 +144,7 @@ fn full_screen_pipeline(
             module,
             attributes: &[],
             depth_bias: None,
+            depth_less: false,
             samples: 1,
             fragment: Some((entry, &[Some(format.into())])),
             constants: &[],
@@ -164,6 +171,7 @@ fn shadow_pipeline(
                 slope_scale: 2.0,
                 clamp: 0.0,
             }),
+            depth_less: false,
             samples: 1,
             fragment: None,
             constants: &[],
@@ -358,16 +366,20 @@ impl Pipelines {
         }
     }
 
-    /// The lit pipeline for `samples` per pixel; `moving` adds the smear target, `print`
-    /// draws the printed target's face, `brushed` the pegs' anisotropic lobe.
+    /// The lit pipeline of `variant` for `samples` per pixel.
     pub(super) fn lit(
         &self,
         device: &wgpu::Device,
         samples: u32,
-        moving: bool,
-        print: bool,
-        brushed: bool,
+        variant: LitVariant,
     ) -> wgpu::RenderPipeline {
+        let LitVariant {
+            moving,
+            print,
+            brushed,
+            shadowed,
+            ..
+        } = variant;
         let format = Some(radiance_format(samples).into());
         let formats = [format.clone(), format];
         render_pipeline(
@@ -380,6 +392,7 @@ impl Pipelines {
                     0 => Float32x3, 1 => Float32x3, 2 => Float32x3, 3 => Uint32, 4 => Float32
                 ],
                 depth_bias: Some(Default::default()),
+                depth_less: variant.depth_less,
                 samples,
                 fragment: Some((
                     match (moving, print) {
@@ -390,10 +403,30 @@ impl Pipelines {
                     },
                     &formats[..1 + usize::from(moving)],
                 )),
-                constants: &[("BRUSHED", f64::from(u8::from(brushed)))],
+                constants: &[
+                    ("BRUSHED", f64::from(u8::from(brushed))),
+                    ("SHADOWED", f64::from(u8::from(shadowed))),
+                ],
             },
         )
     }
+}
+
+/// Which lit pipeline: what its fragment stage draws and holds.
+#[derive(Clone, Copy, Debug, Default)]
+pub(super) struct LitVariant {
+    /// The smear target besides the radiance (a frame where something moves).
+    pub moving: bool,
+    /// The printed target's face (`fs_print`).
+    pub print: bool,
+    /// The pegs' anisotropic lobe (`BRUSHED`).
+    pub brushed: bool,
+    /// The key light's shadow lookup (`SHADOWED`).
+    pub shadowed: bool,
+    /// Drawn only where nothing as near is drawn yet (a depth test of less, not less or
+    /// equal): the surfaces that only receive shadows, after they were drawn with the
+    /// lookup where shadows can fall.
+    pub depth_less: bool,
 }
 
 /// The distortion pass holding its lens as constants, and the lens.

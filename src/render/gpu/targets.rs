@@ -3,7 +3,7 @@
 //! one of those changes.
 
 use super::kernels::HALO_BLOCK_PX;
-use super::pipelines::Pipelines;
+use super::pipelines::{LitVariant, Pipelines};
 use super::radiance_format;
 use super::readback::Readback;
 use super::uniforms::UniformBuffers;
@@ -55,6 +55,10 @@ pub(super) struct Targets {
     /// The lit pipeline, without and with the smear target: `[0]` for every surface but
     /// the pegs, `[1]` with the pegs' brushed lobe.
     pub lit_pipelines: [[wgpu::RenderPipeline; 2]; 2],
+    /// The lit pipeline without the shadow lookup, without and with the smear target: the
+    /// surfaces that only receive shadows, where no caster's shadow reaches (drawn after
+    /// the shadowed pieces, with a depth test of less so that it leaves them).
+    pub unshadowed_pipelines: [wgpu::RenderPipeline; 2],
     /// The printed target's face's, made for the first frame that shows one.
     pub print_pipelines: Option<[wgpu::RenderPipeline; 2]>,
 }
@@ -238,9 +242,19 @@ impl Targets {
                 sensor_bind(device, uniforms, pipelines, [source, halo], &readback.grey)
             })
         });
-        let lit_pipelines = [false, true].map(|brushed| {
-            [false, true].map(|moving| pipelines.lit(device, samples, moving, false, brushed))
-        });
+        let lit = |brushed, shadowed, moving| {
+            let variant = LitVariant {
+                moving,
+                brushed,
+                shadowed,
+                depth_less: !shadowed,
+                ..LitVariant::default()
+            };
+            pipelines.lit(device, samples, variant)
+        };
+        let lit_pipelines =
+            [false, true].map(|brushed| [false, true].map(|moving| lit(brushed, true, moving)));
+        let unshadowed_pipelines = [false, true].map(|moving| lit(false, false, moving));
         Targets {
             key,
             shadow_view,
@@ -262,6 +276,7 @@ impl Targets {
             blur_bind,
             sensor_binds,
             lit_pipelines,
+            unshadowed_pipelines,
             print_pipelines: None,
         }
     }

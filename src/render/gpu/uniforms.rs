@@ -157,6 +157,14 @@ fn key_light_view_proj(scene: &Scene, zone: &Zone, cam: &CameraModel, l: Vec3) -
     light_proj * light_view
 }
 
+/// The world size of one of the key light's shadow-map texels over `zone`, mm, for the
+/// light towards `l` (unit).
+pub(super) fn shadow_texel_mm(scene: &Scene, zone: &Zone, cam: &CameraModel, l: Vec3) -> f32 {
+    // The orthographic projection maps [-half, half] to [-1, 1]: its x scale is 1 / half.
+    let m = key_light_view_proj(scene, zone, cam, l);
+    2.0 / (m.x_axis.x.hypot(m.y_axis.x).hypot(m.z_axis.x) * scene.lights.key.shadow_map_px as f32)
+}
+
 /// Per material slot: albedo, specular, shininess, emitted radiance.
 fn materials(scene: &Scene) -> [[f32; 4]; MATERIAL_COUNT] {
     let p = &scene.pegs;

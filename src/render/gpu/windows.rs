@@ -69,6 +69,17 @@ pub(super) struct Rect {
 }
 
 impl Rect {
+    /// The pixels in both, or `None` where they do not meet.
+    pub fn intersection(&self, other: &Rect) -> Option<Rect> {
+        let r = Rect {
+            x: self.x.max(other.x),
+            y: self.y.max(other.y),
+            x1: self.x1.min(other.x1),
+            y1: self.y1.min(other.y1),
+        };
+        (r.x < r.x1 && r.y < r.y1).then_some(r)
+    }
+
     /// Sets it as the scissor of `pass`.
     pub fn apply(&self, pass: &mut wgpu::RenderPass) {
         pass.set_scissor_rect(self.x, self.y, self.x1 - self.x, self.y1 - self.y);
