@@ -27,8 +27,8 @@ use crate::scene::Scene;
 use crate::scene::snapshot::Snapshot;
 use image::GrayImage;
 use kernels::{Resampling, gaussian_kernel, halo_quarter_sigma};
-use pipelines::{Distortion, Kernels, LitVariant, Pipelines};
-use targets::{Targets, TargetsKey};
+use pipelines::{Distortion, Kernels, Pipelines};
+use targets::{LitPipelines, Targets, TargetsKey};
 use uniforms::{BloomUniform, Globals, SensorUniform, UniformBuffers};
 use windows::{PassReach, WindowScissors};
 
@@ -223,9 +223,7 @@ impl Renderer {
             &BloomUniform::new(scene, cam),
             &rects,
         );
-        if mesh.print.is_some() {
-            self.ensure_print_pipelines(samples);
-        }
+        self.ensure_lit_pipelines(samples, moves, mesh.print.is_some());
         let distorts = cam.distorts();
         let mut draw_map = false;
         if distorts {
@@ -274,18 +272,15 @@ impl Renderer {
                 x1: w,
                 y1: h,
             },
-            print: match (
-                &mesh.print,
-                self.targets
-                    .as_ref()
-                    .and_then(|t| t.print_pipelines.as_ref()),
-            ) {
-                (Some(face), Some(pipelines)) => Some((
-                    (face.start as u32).min(count)..(face.end as u32).min(count),
-                    pipelines,
-                )),
-                _ => None,
-            },
+            lit: self
+                .targets
+                .as_ref()
+                .and_then(|t| t.lit[usize::from(moves)].as_ref())
+                .ok_or_else(|| RenderError::device("the lit pipelines", "not made"))?,
+            print: mesh
+                .print
+                .as_ref()
+                .map(|face| (face.start as u32).min(count)..(face.end as u32).min(count)),
             moves,
             blooms,
             distortion: self.distortion.as_ref().filter(|_| distorts).map(|d| {
@@ -347,22 +342,16 @@ impl Renderer {
         }
     }
 
-    /// Makes the lit pipelines of the printed target's face for `samples` per pixel
-    /// unless the targets hold them already.
-    fn ensure_print_pipelines(&mut self, samples: u32) {
-        if let Some(t) = self.targets.as_mut()
-            && t.print_pipelines.is_none()
-        {
-            let (device, pipelines) = (&self.device, &self.pipelines);
-            t.print_pipelines = Some([false, true].map(|moving| {
-                let variant = LitVariant {
-                    moving,
-                    print: true,
-                    shadowed: true,
-                    ..LitVariant::default()
-                };
-                pipelines.lit(device, samples, variant)
-            }));
+    /// Makes the lit pipelines of a still or a `moving` frame for `samples` per pixel,
+    /// and the printed target's face's if `print`, unless the targets hold them already.
+    fn ensure_lit_pipelines(&mut self, samples: u32, moving: bool, print: bool) {
+        let (device, pipelines) = (&self.device, &self.pipelines);
+        if let Some(t) = self.targets.as_mut() {
+            let set = t.lit[usize::from(moving)]
+                .get_or_insert_with(|| LitPipelines::new(device, pipelines, samples, moving));
+            if print {
+                set.ensure_print(device, pipelines, samples, moving);
+            }
         }
     }
 

@@ -6,7 +6,7 @@
 
 use super::kernels::TILE_PX;
 use super::pipelines::{Kernels, Pipelines};
-use super::targets::Targets;
+use super::targets::{LitPipelines, Targets};
 use super::windows::{Rect, WindowScissors};
 use std::ops::Range;
 
@@ -18,8 +18,10 @@ pub(super) struct PassInputs<'a> {
     pub vertices: &'a wgpu::Buffer,
     /// The vertices that cast shadows (the bodies); those before them only receive them.
     pub casters: Range<u32>,
-    /// The printed target's face (among the casters) and the lit pipelines that draw it.
-    pub print: Option<(Range<u32>, &'a [wgpu::RenderPipeline; 2])>,
+    /// The lit pipelines of this frame (still, or moving).
+    pub lit: &'a LitPipelines,
+    /// The printed target's face (among the casters), which its own pipeline draws.
+    pub print: Option<Range<u32>>,
     /// The pegs (among the casters), which the brushed lit pipeline draws.
     pub pegs: Range<u32>,
     /// Where the casters' shadows can fall on the surfaces that only receive them
@@ -184,11 +186,12 @@ fn lit(enc: &mut wgpu::CommandEncoder, frame: &PassInputs) {
     let mut pass = begin(enc, "lit", &targets[..1 + moves], depth);
     pass.set_bind_group(0, &t.lit_bind, &[]);
     pass.set_vertex_buffer(0, frame.vertices.slice(..));
+    let lit = frame.lit;
     let casters = frame.casters.clone();
     // The surfaces that only receive shadows.
     let receivers = 0..casters.start;
     // The casters but the pegs and the print's face, which their own pipelines draw.
-    let print = frame.print.as_ref().map_or(0..0, |(face, _)| face.clone());
+    let print = frame.print.clone().unwrap_or(0..0);
     let plain = gaps(casters.clone(), &mut [frame.pegs.clone(), print]);
     // Each window in turn (its scissor), or the whole frame.
     let clips: Vec<Rect> = match frame.windows {
@@ -200,10 +203,10 @@ fn lit(enc: &mut wgpu::CommandEncoder, frame: &PassInputs) {
         // Nearest first (the pegs, the other bodies, then the scenery), so that early
         // depth tests spare the shading of hidden surfaces.
         if !frame.pegs.is_empty() {
-            pass.set_pipeline(&t.lit_pipelines[1][moves]);
+            pass.set_pipeline(&lit.brushed);
             pass.draw(frame.pegs.clone(), 0..1);
         }
-        pass.set_pipeline(&t.lit_pipelines[0][moves]);
+        pass.set_pipeline(&lit.plain);
         for r in &plain {
             pass.draw(r.clone(), 0..1);
         }
@@ -217,11 +220,11 @@ fn lit(enc: &mut wgpu::CommandEncoder, frame: &PassInputs) {
                 pass.draw(receivers.clone(), 0..1);
             }
             clip.apply(&mut pass);
-            pass.set_pipeline(&t.unshadowed_pipelines[moves]);
+            pass.set_pipeline(&lit.unshadowed);
             pass.draw(receivers.clone(), 0..1);
         }
-        if let Some((face, pipelines)) = &frame.print {
-            pass.set_pipeline(&pipelines[moves]);
+        if let (Some(face), Some(pipeline)) = (&frame.print, &lit.print) {
+            pass.set_pipeline(pipeline);
             pass.draw(face.clone(), 0..1);
         }
     }

@@ -52,15 +52,72 @@ pub(super) struct Targets {
     /// distortion's, and the blurred halo or the block means, into the readback's
     /// output.
     pub sensor_binds: [[wgpu::BindGroup; 2]; 3],
-    /// The lit pipeline, without and with the smear target: `[0]` for every surface but
-    /// the pegs, `[1]` with the pegs' brushed lobe.
-    pub lit_pipelines: [[wgpu::RenderPipeline; 2]; 2],
-    /// The lit pipeline without the shadow lookup, without and with the smear target: the
-    /// surfaces that only receive shadows, where no caster's shadow reaches (drawn after
-    /// the shadowed pieces, with a depth test of less so that it leaves them).
-    pub unshadowed_pipelines: [wgpu::RenderPipeline; 2],
+    /// The lit pipelines of a still frame and of one where something moves (with the
+    /// smear target), each made for the first frame that needs it: a pipeline's compile
+    /// costs lavapipe about as much as a frame, and most batches never move.
+    pub lit: [Option<LitPipelines>; 2],
+}
+
+/// The lit pass's pipelines for one kind of frame (still, or moving).
+pub struct LitPipelines {
+    /// Every surface but the pegs, the print and the surfaces that only receive shadows
+    /// where none can fall.
+    pub plain: wgpu::RenderPipeline,
+    /// The pegs, with their brushed lobe.
+    pub brushed: wgpu::RenderPipeline,
+    /// The surfaces that only receive shadows, where no caster's shadow reaches: no
+    /// lookup, and a depth test of less, so that it leaves the pixels drawn before it
+    /// with the lookup (`super::shadowed`).
+    pub unshadowed: wgpu::RenderPipeline,
     /// The printed target's face's, made for the first frame that shows one.
-    pub print_pipelines: Option<[wgpu::RenderPipeline; 2]>,
+    pub print: Option<wgpu::RenderPipeline>,
+}
+
+impl LitPipelines {
+    /// The pipelines of a still frame or a `moving` one for `samples` per pixel, the
+    /// print's left for [`LitPipelines::ensure_print`].
+    pub(super) fn new(
+        device: &wgpu::Device,
+        pipelines: &Pipelines,
+        samples: u32,
+        moving: bool,
+    ) -> LitPipelines {
+        let lit = |brushed, shadowed| {
+            let variant = LitVariant {
+                moving,
+                brushed,
+                shadowed,
+                depth_less: !shadowed,
+                ..LitVariant::default()
+            };
+            pipelines.lit(device, samples, variant)
+        };
+        LitPipelines {
+            plain: lit(false, true),
+            brushed: lit(true, true),
+            unshadowed: lit(false, false),
+            print: None,
+        }
+    }
+
+    /// Makes the printed target's face's pipeline unless it is made.
+    pub(super) fn ensure_print(
+        &mut self,
+        device: &wgpu::Device,
+        pipelines: &Pipelines,
+        samples: u32,
+        moving: bool,
+    ) {
+        if self.print.is_none() {
+            let variant = LitVariant {
+                moving,
+                print: true,
+                shadowed: true,
+                ..LitVariant::default()
+            };
+            self.print = Some(pipelines.lit(device, samples, variant));
+        }
+    }
 }
 
 fn texture(
@@ -242,19 +299,6 @@ impl Targets {
                 sensor_bind(device, uniforms, pipelines, [source, halo], &readback.grey)
             })
         });
-        let lit = |brushed, shadowed, moving| {
-            let variant = LitVariant {
-                moving,
-                brushed,
-                shadowed,
-                depth_less: !shadowed,
-                ..LitVariant::default()
-            };
-            pipelines.lit(device, samples, variant)
-        };
-        let lit_pipelines =
-            [false, true].map(|brushed| [false, true].map(|moving| lit(brushed, true, moving)));
-        let unshadowed_pipelines = [false, true].map(|moving| lit(false, false, moving));
         Targets {
             key,
             shadow_view,
@@ -275,9 +319,7 @@ impl Targets {
             down_binds,
             blur_bind,
             sensor_binds,
-            lit_pipelines,
-            unshadowed_pipelines,
-            print_pipelines: None,
+            lit: [None, None],
         }
     }
 }
