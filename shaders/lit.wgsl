@@ -233,9 +233,8 @@ override BRUSHED: bool = true;
 
 // Whether the pipeline looks the key light's shadow up. The surfaces that only receive
 // shadows (the table's, belt's and rails' tops, the LEDs) are drawn where no caster's
-// shadow can reach them by a pipeline without the lookup (a quarter of a zone-1 frame's
-// instructions on lavapipe), which there returns 1 as the lookup would, and again inside
-// the screen rectangles of the casters' shadows by one with it
+// shadow can reach them by a pipeline without the lookup, which there returns 1 as the
+// lookup would, and inside the screen rectangles of the casters' shadows by one with it
 // (src/render/gpu/shadowed.rs).
 override SHADOWED: bool = true;
 

@@ -6,8 +6,8 @@
 //! inside the screen rectangles this module gives, then once more without it at a depth
 //! test of less, which leaves the pixels drawn first and fills the rest. Outside the
 //! rectangles every one of the lookup's four texels holds no caster, the comparison
-//! passes for each, and the lookup returns the 1 that the pipeline without it uses. On
-//! lavapipe the lookup on these surfaces was a quarter of a zone-1 frame's instructions.
+//! passes for each, and the lookup returns the 1 that the pipeline without it uses: a
+//! default zone-1 frame costs lavapipe about 5% fewer instructions (README, Measured).
 //!
 //! Those surfaces are horizontal faces ([`Mesh::receiving_faces`]: the parts of each top
 //! that the camera can see). On a face at height `z` a caster's shadow lies in the
