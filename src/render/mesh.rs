@@ -279,11 +279,7 @@ pub fn static_mesh(scene: &Scene, mesh: &mut Mesh) {
                 lift([centre[0] - r, centre[1] - r], z),
                 lift([centre[0] + r, centre[1] + r], z),
             );
-            mesh.receiving_faces.push(ReceivingFace {
-                lo_mm: [lo.x, lo.y],
-                hi_mm: [hi.x, hi.y],
-                z_mm: lo.z,
-            });
+            mesh.receiving_faces.push(face(lo, hi));
         }
     }
     mesh.shadow_start = mesh.vertices.len();
