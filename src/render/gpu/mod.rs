@@ -216,9 +216,10 @@ impl Renderer {
         self.ensure_kernels(lens_kernel, halo_kernel);
         self.ensure_targets((w, h, samples, shadow_px));
         let row_words = self.targets.as_ref().map_or(0, |t| t.readback.row_words());
+        let globals = Globals::new(scene, z, cam, lighting, printed_target(snapshot));
         self.uniforms.write(
             &self.queue,
-            &Globals::new(scene, z, cam, lighting, printed_target(snapshot)),
+            &globals,
             &SensorUniform::new(scene, cam, seed).for_output(row_words, rects.len() as u32, h),
             &BloomUniform::new(scene, cam),
             &rects,
@@ -244,13 +245,12 @@ impl Renderer {
             draw_map = self.map_drawn_for != drawn_for;
             self.map_drawn_for = drawn_for;
         }
-        let light = lighting.key_direction.normalize();
         let shadowed = shadowed::shadow_rects(
             &mesh,
             cam.view_proj(),
             (w, h),
-            light,
-            uniforms::shadow_texel_mm(scene, z, cam, light),
+            globals.toward_light(),
+            globals.shadow_texel_mm(shadow_px),
         );
         let frame = passes::PassInputs {
             pipelines: &self.pipelines,

@@ -29,6 +29,19 @@ pub(super) struct Globals {
 }
 
 impl Globals {
+    /// The unit direction towards the key light.
+    pub(super) fn toward_light(&self) -> Vec3 {
+        Vec3::from_slice(&self.light_dir[..3])
+    }
+
+    /// The world size of one of the key light's `shadow_px` shadow-map texels, mm.
+    pub(super) fn shadow_texel_mm(&self, shadow_px: u32) -> f32 {
+        // The orthographic projection maps [-half, half] to [-1, 1]: its x row's scale
+        // is 1 / half.
+        let m = Mat4::from_cols_array_2d(&self.light_view_proj);
+        2.0 / (m.x_axis.x.hypot(m.y_axis.x).hypot(m.z_axis.x) * shadow_px as f32)
+    }
+
     /// The views of `cam` and of the key light over `zone`, the lights, the materials and
     /// the print of the frame's target (`printed`, [`crate::render::mesh::printed_target`]).
     pub(super) fn new(
@@ -155,14 +168,6 @@ fn key_light_view_proj(scene: &Scene, zone: &Zone, cam: &CameraModel, l: Vec3) -
     let light_proj =
         glam::camera::rh::proj::directx::orthographic(-half, half, -half, half, 1.0, 1200.0);
     light_proj * light_view
-}
-
-/// The world size of one of the key light's shadow-map texels over `zone`, mm, for the
-/// light towards `l` (unit).
-pub(super) fn shadow_texel_mm(scene: &Scene, zone: &Zone, cam: &CameraModel, l: Vec3) -> f32 {
-    // The orthographic projection maps [-half, half] to [-1, 1]: its x scale is 1 / half.
-    let m = key_light_view_proj(scene, zone, cam, l);
-    2.0 / (m.x_axis.x.hypot(m.y_axis.x).hypot(m.z_axis.x) * scene.lights.key.shadow_map_px as f32)
 }
 
 /// Per material slot: albedo, specular, shininess, emitted radiance.
